@@ -1,0 +1,89 @@
+"""The Zenoh session `sitl up` runs: an embedded router, or a client of an existing router.
+
+An embedded router is a zenoh session opened in mode "router", listening on loopback TCP
+(tcp/127.0.0.1:7447 by default), with multicast scouting off so nothing leaves the machine. The
+simulators and autopilots it starts join it with `--zenoh-connect`. The same session also serves
+the launcher itself (readiness, the demo's ground-truth subscription).
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+
+DEFAULT_LISTEN = "tcp/127.0.0.1:7447"  # Zenoh's default router port, loopback only
+
+
+class ZenohError(Exception):
+    """The Zenoh session could not be opened; the message says why."""
+
+
+def parse_tcp_endpoint(endpoint: str) -> tuple[str, int]:
+    """'tcp/HOST:PORT' -> (host, port); ZenohError for anything else."""
+    proto, sep, address = endpoint.partition("/")
+    host, colon, port_text = address.rpartition(":")
+    if proto != "tcp" or not sep or not colon or not host:
+        raise ZenohError(f"endpoint {endpoint!r} is not of the form tcp/HOST:PORT")
+    try:
+        port = int(port_text)
+    except ValueError:
+        raise ZenohError(f"endpoint {endpoint!r}: port {port_text!r} is not a number") from None
+    if not 0 < port < 65536:
+        raise ZenohError(f"endpoint {endpoint!r}: port {port} is outside 1..65535")
+    return host.strip("[]"), port
+
+
+def check_listen_port_free(endpoint: str) -> None:
+    """Fail clearly (instead of inside zenoh) when the router's TCP port is already taken."""
+    host, port = parse_tcp_endpoint(endpoint)
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind((host, port))
+        except OSError as exc:
+            raise ZenohError(
+                f"cannot listen on {endpoint}: {exc.strerror or exc} (another router or `sitl up` running? "
+                "use --zenoh-listen with another port, or --zenoh-connect to join it)"
+            ) from None
+
+
+def free_tcp_endpoint(host: str = "127.0.0.1") -> str:
+    """A tcp/HOST:PORT endpoint on a port the kernel reports free right now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.bind((host, 0))
+        return f"tcp/{host}:{probe.getsockname()[1]}"
+
+
+def session_config(mode: str, listen: list[str] | None = None, connect: list[str] | None = None):
+    """A zenoh.Config: mode 'router' or 'client', the given endpoints, multicast scouting off."""
+    import zenoh
+
+    config = zenoh.Config()
+    config.insert_json5("mode", json.dumps(mode))
+    config.insert_json5("listen/endpoints", json.dumps(list(listen or [])))
+    config.insert_json5("connect/endpoints", json.dumps(list(connect or [])))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    return config
+
+
+def open_router(listen: str = DEFAULT_LISTEN):
+    """Open the embedded router listening on `listen`; returns the zenoh.Session."""
+    import zenoh
+
+    check_listen_port_free(listen)
+    try:
+        return zenoh.open(session_config("router", listen=[listen]))
+    except Exception as exc:  # zenoh raises ZError with the transport's message
+        raise ZenohError(f"cannot start the Zenoh router on {listen}: {exc}") from exc
+
+
+def open_client(connect: str):
+    """Join the router at `connect` as a client; returns the zenoh.Session."""
+    import zenoh
+
+    parse_tcp_endpoint(connect)
+    try:
+        return zenoh.open(session_config("client", connect=[connect]))
+    except Exception as exc:
+        raise ZenohError(f"cannot reach the Zenoh router at {connect}: {exc}") from exc
