@@ -112,3 +112,34 @@ def compute_flight_metrics(
         landing_distance_m=float(horizontal_m[-1]),
         samples=int(t_s.size),
     )
+
+
+@dataclass(frozen=True)
+class FlightBounds:
+    """Limits a flight must meet (project requirements: takeoff, hover and landing figures)."""
+
+    takeoff_time_s: float = 8.0  # within 0.3 m of the target within 8 s of the command
+    overshoot_m: float = 0.5  # overshoot below 0.5 m
+    hover_rms_horizontal_m: float = 0.3  # calm air; 1 m in a 5 m/s wind
+    hover_rms_vertical_m: float = 0.2
+    landing_distance_m: float = 0.5  # land within 0.5 m of the takeoff point
+
+
+CALM_AIR_BOUNDS = FlightBounds()
+WIND_HOVER_RMS_HORIZONTAL_M = 1.0  # hover horizontal RMS bound in a 5 m/s wind (project requirements)
+
+
+def bound_failures(metrics: FlightMetrics, bounds: FlightBounds) -> list[str]:
+    """One line per figure outside its bound (empty when the flight meets all of them)."""
+    failures = []
+    if not metrics.takeoff_time_s <= bounds.takeoff_time_s:  # NaN (never reached) fails too
+        failures.append(f"takeoff time {metrics.takeoff_time_s:.2f} s > {bounds.takeoff_time_s:g} s")
+    if not metrics.overshoot_m < bounds.overshoot_m:
+        failures.append(f"overshoot {metrics.overshoot_m:.3f} m >= {bounds.overshoot_m:g} m")
+    if not metrics.hover_rms_horizontal_m <= bounds.hover_rms_horizontal_m:
+        failures.append(f"hover horizontal RMS {metrics.hover_rms_horizontal_m:.3f} m > {bounds.hover_rms_horizontal_m:g} m")
+    if not metrics.hover_rms_vertical_m <= bounds.hover_rms_vertical_m:
+        failures.append(f"hover vertical RMS {metrics.hover_rms_vertical_m:.3f} m > {bounds.hover_rms_vertical_m:g} m")
+    if not metrics.landing_distance_m <= bounds.landing_distance_m:
+        failures.append(f"landing distance {metrics.landing_distance_m:.3f} m > {bounds.landing_distance_m:g} m")
+    return failures

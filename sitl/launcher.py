@@ -157,9 +157,16 @@ class StopRequested(Exception):
 
 
 def raise_on_stop_signals() -> Callable[[], None]:
-    """Turn SIGINT and SIGTERM into StopRequested in the main thread; returns a restore function."""
+    """Turn the first SIGINT or SIGTERM into StopRequested in the main thread (later ones are
+    ignored so cleanup runs to the end); returns a function restoring the previous handlers."""
+
+    fired = False
 
     def handler(signum: int, _frame: object) -> None:
+        nonlocal fired
+        if fired:  # a second Ctrl-C must not interrupt the cleanup the first one started
+            return
+        fired = True
         raise StopRequested(signum)
 
     previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}

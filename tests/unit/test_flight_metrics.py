@@ -5,7 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from sitl.flight_metrics import MetricsError, StepTimes, compute_flight_metrics
+from sitl.flight_metrics import (
+    CALM_AIR_BOUNDS,
+    FlightBounds,
+    MetricsError,
+    StepTimes,
+    bound_failures,
+    compute_flight_metrics,
+)
 
 DT_S = 0.01
 STEPS = StepTimes(takeoff_command_s=1.0, hover_start_s=10.0, hover_end_s=20.0, land_command_s=20.0)
@@ -75,3 +82,21 @@ def test_trajectory_not_covering_the_flight_is_refused():
         compute_flight_metrics(t[t < 15.0], pos[t < 15.0], STEPS, 10.0, "synthetic")
     with pytest.raises(MetricsError, match=r"\(N, 3\)"):
         compute_flight_metrics(t, pos[:, :2], STEPS, 10.0, "synthetic")
+
+
+def test_bounds_name_every_figure_outside_them():
+    t, pos = synthetic_flight()
+    m = compute_flight_metrics(t, pos, STEPS, 10.0, "synthetic")
+    # takeoff 9.7 s > 8 s; vertical RMS 0.222 m (the climb through the window) > 0.2 m; overshoot
+    # 0.4 m < 0.5 m, horizontal RMS 0.179 m <= 0.3 m and landing 0.5 m <= 0.5 m pass
+    assert m.hover_rms_vertical_m > 0.2 and m.hover_rms_horizontal_m < 0.3, m
+    assert bound_failures(m, CALM_AIR_BOUNDS) == [
+        f"takeoff time {m.takeoff_time_s:.2f} s > 8 s",
+        f"hover vertical RMS {m.hover_rms_vertical_m:.3f} m > 0.2 m",
+    ]
+    strict = FlightBounds(takeoff_time_s=10.0, overshoot_m=0.4, hover_rms_horizontal_m=0.01,
+                          hover_rms_vertical_m=10.0, landing_distance_m=0.4)
+    failures = bound_failures(m, strict)
+    assert [f.split()[0] + " " + f.split()[1] for f in failures] == ["overshoot 0.400", "hover horizontal", "landing distance"], failures
+    never = compute_flight_metrics(t, pos, STEPS, 20.0, "synthetic")
+    assert any(f.startswith("takeoff time nan") for f in bound_failures(never, CALM_AIR_BOUNDS))

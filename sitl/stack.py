@@ -1,0 +1,219 @@
+"""A whole stack: a Zenoh router (or a client of one) and N simulator/autopilot pairs.
+
+Instance i: `sitl run --instance i` serving HIL on port hil_base+i, `autopilot run --instance i`
+(MAVLink system id 1+i) talking to it, sending GCS traffic to the GCS port and API traffic to
+api_base+i, both joined to the same Zenoh router. `Stack.start()` returns once every autopilot
+reports ready, or raises StackError (a child died, or the bounded wait ran out) after stopping
+everything. Used by `sitl up`, `sitl demo`, the integration tests and the benchmarks.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from sitl.launcher import Child, Supervisor
+from sitl.readiness import ReadinessMonitor
+from sitl.zenoh_router import DEFAULT_LISTEN, open_client, open_router
+
+MAX_VEHICLES = 16  # instance numbers map to ports base+i; 16 keeps every default range disjoint
+READY_TIMEOUT_S = 120.0  # wall seconds for every autopilot to report ready (numba compiles first)
+PROGRESS_PERIOD_S = 5.0  # wall seconds between two progress lines while waiting
+POLL_S = 0.2  # wall seconds between two checks of the children
+
+
+class StackError(Exception):
+    """The stack could not start or lost a process; the message says which and why."""
+
+
+@dataclass(frozen=True)
+class StackPorts:
+    """UDP ports of one stack (docs/architecture.md, processes and ports)."""
+
+    hil_base: int = 4560  # sitl i serves HIL on hil_base+i (PX4 simulator port)
+    gcs: int = 14550  # every autopilot sends GCS traffic here (QGroundControl's port)
+    api_base: int = 14540  # autopilot i sends API traffic to api_base+i (MAVSDK's port)
+    gcs_bind_base: int = 18570  # autopilot i's local GCS-link port (PX4 SITL uses 18570+i)
+    api_bind_base: int = 14580  # autopilot i's local API-link port (PX4 SITL uses 14580+i)
+
+    def for_instance(self, i: int) -> dict[str, int]:
+        return {
+            "hil": self.hil_base + i,
+            "gcs": self.gcs,
+            "api": self.api_base + i,
+            "gcs_bind": self.gcs_bind_base + i,
+            "api_bind": self.api_bind_base + i,
+        }
+
+    @classmethod
+    def offset(cls, delta: int) -> StackPorts:
+        """Every port shifted by delta (tests give each stack its own range)."""
+        base = cls()
+        return cls(base.hil_base + delta, base.gcs + delta, base.api_base + delta,
+                   base.gcs_bind_base + delta, base.api_bind_base + delta)
+
+
+@dataclass(frozen=True)
+class StackConfig:
+    airframe: str = "quad_x"
+    vehicles: int = 1
+    speed: float = 1.0  # simulation speed: 1 real time, k times real time, 0 as fast as possible
+    seed: int = 0
+    zenoh_connect: str | None = None  # join this router instead of embedding one
+    zenoh_listen: str = DEFAULT_LISTEN  # where the embedded router listens
+    ports: StackPorts = field(default_factory=StackPorts)
+    sim_args: tuple[str, ...] = ()  # extra `sitl run` arguments, e.g. ("--wind", "5")
+    autopilot_args: tuple[str, ...] = ()  # extra `autopilot run` arguments
+    state_dir: Path | None = None  # autopilot parameter storage root (instance i under it)
+    log_dir: Path | None = None  # where children's logs go (a fresh temp dir when None)
+    ready_timeout_s: float = READY_TIMEOUT_S
+
+    def validate(self) -> None:
+        if not 1 <= self.vehicles <= MAX_VEHICLES:
+            raise StackError(f"--vehicles {self.vehicles} is outside 1..{MAX_VEHICLES}")
+        if not (self.speed == 0 or 0.01 <= self.speed <= 1000):
+            raise StackError(f"--speed {self.speed} must be 0 (as fast as possible) or within 0.01..1000")
+        if self.seed < 0:
+            raise StackError(f"--seed {self.seed} must be >= 0")
+        top = max(self.ports.hil_base, self.ports.api_base, self.ports.gcs_bind_base, self.ports.api_bind_base)
+        if min(self.ports.hil_base, self.ports.gcs, self.ports.api_base) < 1024 or top + self.vehicles > 65535:
+            raise StackError(f"ports {self.ports} do not fit 1024..65535 for {self.vehicles} vehicles")
+
+    @property
+    def zenoh_endpoint(self) -> str:
+        """The router every child connects to."""
+        return self.zenoh_connect or self.zenoh_listen
+
+
+def python_entry(module: str) -> list[str]:
+    """Command prefix running `module.main()` with this interpreter (no PATH lookup needed)."""
+    return [sys.executable, "-c", f"import sys; from {module} import main; sys.exit(main())"]
+
+
+def sim_argv(config: StackConfig, i: int) -> list[str]:
+    ports = config.ports.for_instance(i)
+    return [
+        sys.executable, "-m", "sitl", "run",
+        "--instance", str(i),
+        "--airframe", config.airframe,
+        "--speed", f"{config.speed:g}",
+        "--seed", str(config.seed + i),
+        "--hil-port", str(ports["hil"]),
+        "--zenoh-connect", config.zenoh_endpoint,
+        *config.sim_args,
+    ]
+
+
+def autopilot_argv(config: StackConfig, i: int, state_root: Path) -> list[str]:
+    ports = config.ports.for_instance(i)
+    return [
+        *python_entry("autopilot.cli"), "run",
+        "--instance", str(i),
+        "--airframe", config.airframe,
+        "--hil", f"udp:127.0.0.1:{ports['hil']}",
+        "--gcs-port", str(ports["gcs"]),
+        "--api-port", str(ports["api"]),
+        "--gcs-bind-port", str(ports["gcs_bind"]),
+        "--api-bind-port", str(ports["api_bind"]),
+        "--zenoh-connect", config.zenoh_endpoint,
+        "--state-dir", str(state_root / f"autopilot{i}"),
+        *config.autopilot_args,
+    ]
+
+
+class Stack:
+    """Context manager: `with Stack(config) as stack:` starts and waits ready; exit stops it all."""
+
+    def __init__(self, config: StackConfig, progress: Callable[[str], None] = print):
+        config.validate()
+        self.config = config
+        self.progress = progress
+        self.log_dir = config.log_dir or Path(tempfile.mkdtemp(prefix="sitl-stack-"))
+        self.state_root = config.state_dir or self.log_dir / "state"
+        self.supervisor = Supervisor(self.log_dir)
+        self.session = None
+        self.readiness: ReadinessMonitor | None = None
+
+    def __enter__(self) -> Stack:
+        try:
+            self.start()
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.stop()
+
+    # ---- start ------------------------------------------------------------------------
+    def start(self) -> None:
+        cfg = self.config
+        if cfg.zenoh_connect:
+            self.session = open_client(cfg.zenoh_connect)
+        else:
+            self.session = open_router(cfg.zenoh_listen)
+        self.readiness = ReadinessMonitor(self.session, cfg.vehicles)
+        self.progress(f"logs in {self.log_dir}")
+        for i in range(cfg.vehicles):
+            self.supervisor.start(f"sitl{i}", sim_argv(cfg, i))
+        for i in range(cfg.vehicles):
+            self.supervisor.start(f"autopilot{i}", autopilot_argv(cfg, i, self.state_root))
+        self.wait_ready()
+
+    def wait_ready(self) -> None:
+        """Poll until every autopilot is ready; StackError on a dead child or on timeout."""
+        start_s = time.monotonic()
+        next_progress_s = start_s + PROGRESS_PERIOD_S
+        while not self.readiness.all_ready():
+            self.raise_if_child_died()
+            now_s = time.monotonic()
+            if now_s - start_s > self.config.ready_timeout_s:
+                raise StackError(
+                    f"not ready after {self.config.ready_timeout_s:g} s: {self.readiness.describe()}\n"
+                    + self.tails(self.supervisor.children)
+                )
+            if now_s >= next_progress_s:
+                self.progress(f"waiting ({now_s - start_s:.0f} s): {self.readiness.describe()}")
+                next_progress_s = now_s + PROGRESS_PERIOD_S
+            time.sleep(POLL_S)
+
+    def raise_if_child_died(self) -> None:
+        dead = self.supervisor.dead_children()
+        if dead:
+            names = ", ".join(f"{c.name} (exit code {c.exit_code()})" for c in dead)
+            raise StackError(f"{names} stopped unexpectedly\n" + self.tails(dead))
+
+    @staticmethod
+    def tails(children: list[Child]) -> str:
+        parts = []
+        for child in children:
+            lines = child.log_tail()
+            body = "\n".join(f"    {line}" for line in lines) if lines else "    (no output)"
+            parts.append(f"  last lines of {child.log_path}:\n{body}")
+        return "\n".join(parts)
+
+    # ---- report and stop --------------------------------------------------------------
+    def ready_line(self) -> str:
+        cfg, n = self.config, self.config.vehicles
+        sysids = ", ".join(str(1 + i) for i in range(n))
+        api = ", ".join(str(cfg.ports.api_base + i) for i in range(n))
+        plural = "vehicle" if n == 1 else "vehicles"
+        return (f"ready: {n} {plural}; GCS udp 127.0.0.1:{cfg.ports.gcs} (sysid {sysids}); "
+                f"API udp 127.0.0.1:{api}; zenoh {cfg.zenoh_endpoint}")
+
+    def stop(self) -> None:
+        """Stop every child (SIGTERM, then SIGKILL), then close the Zenoh session. Idempotent."""
+        for note in self.supervisor.stop_all():
+            self.progress(note)
+        if self.readiness is not None:
+            self.readiness.close()
+            self.readiness = None
+        if self.session is not None:
+            try:
+                self.session.close()
+            finally:
+                self.session = None

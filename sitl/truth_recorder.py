@@ -1,0 +1,65 @@
+"""Records one simulator's ground truth (`sitl/{i}/truth`, JSON, docs/hil.md) from a Zenoh session."""
+
+from __future__ import annotations
+
+import json
+import threading
+from typing import Any
+
+import numpy as np
+
+from sitl import keys
+
+
+class TruthRecorder:
+    """Subscribes to sitl/{instance}/truth and keeps (time_usec, pos_ned_m, on_ground) samples."""
+
+    def __init__(self, session: Any, instance: int):
+        self.key = keys.truth_key(instance)
+        self._lock = threading.Lock()
+        self._t_us: list[int] = []
+        self._pos_ned_m: list[list[float]] = []
+        self._on_ground: list[bool] = []
+        self.bad_samples = 0
+        self._subscriber = session.declare_subscriber(self.key, self._on_sample)
+
+    def _on_sample(self, sample: Any) -> None:
+        try:
+            truth = json.loads(sample.payload.to_bytes())
+            t_us = int(truth["time_usec"])
+            pos = [float(v) for v in truth["pos_ned_m"]]
+            on_ground = bool(truth.get("on_ground", False))
+            if len(pos) != 3:
+                raise ValueError("pos_ned_m is not 3 numbers")
+        except (ValueError, KeyError, TypeError, UnicodeDecodeError):
+            self.bad_samples += 1
+            return
+        with self._lock:
+            self._t_us.append(t_us)
+            self._pos_ned_m.append(pos)
+            self._on_ground.append(on_ground)
+
+    @property
+    def count(self) -> int:
+        with self._lock:
+            return len(self._t_us)
+
+    def latest(self) -> tuple[int, list[float], bool] | None:
+        with self._lock:
+            if not self._t_us:
+                return None
+            return self._t_us[-1], list(self._pos_ned_m[-1]), self._on_ground[-1]
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t_s (N,), pos_ned_m (N, 3), on_ground (N,)) copies of everything recorded so far."""
+        with self._lock:
+            t_s = np.asarray(self._t_us, dtype=np.int64) / 1e6
+            pos = np.asarray(self._pos_ned_m, dtype=float).reshape(-1, 3)
+            on_ground = np.asarray(self._on_ground, dtype=bool)
+        return t_s, pos, on_ground
+
+    def close(self) -> None:
+        try:
+            self._subscriber.undeclare()
+        except Exception:  # session already closed: nothing left to release
+            pass
