@@ -1,0 +1,208 @@
+"""`sitl run`: one simulator instance serving PX4's HIL protocol on 127.0.0.1:4560+instance."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import signal
+import threading
+
+from sitl.hil_link import DEFAULT_BASE_PORT
+
+log = logging.getLogger("sitl.run")
+
+MAX_INSTANCE = 1000   # keeps 4560+instance a valid, unprivileged port range
+
+
+def _vector3(text: str) -> tuple[float, float, float]:
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected N,E,D in m/s (3 numbers), got {text!r}") from None
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected N,E,D in m/s (3 finite numbers), got {text!r}")
+    return values
+
+
+def _non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def _instance(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 0 <= value <= MAX_INSTANCE:
+        raise argparse.ArgumentTypeError(f"instance must be within 0..{MAX_INSTANCE}, got {value}")
+    return value
+
+
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
+    if not 0 < value < 65536:
+        raise argparse.ArgumentTypeError(f"port must be within 1..65535, got {value}")
+    return value
+
+
+def register(subparsers) -> None:
+    from sitl.cli import add_log_level_option
+
+    parser = subparsers.add_parser(
+        "run", help="run one simulator instance (PX4 HIL protocol, lockstep)",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        description="Simulate one multirotor and serve PX4's simulator protocol on "
+                    "127.0.0.1:4560+instance: HIL_SENSOR (250 Hz), HIL_GPS (10 Hz) and "
+                    "HIL_STATE_QUATERNION (50 Hz, SET_MESSAGE_INTERVAL) out, "
+                    "HIL_ACTUATOR_CONTROLS in, in lockstep. The autopilot speaks first "
+                    "(HEARTBEAT). Ground truth is published over Zenoh on sitl/INSTANCE/truth. "
+                    "Stop with Ctrl-C or SIGTERM. Protocol: docs/hil.md.")
+    parser.add_argument("--airframe", default="quad_x",
+                        help="bundled airframe name (see `sitl airframes`) or path to a .toml file")
+    parser.add_argument("--instance", type=_instance, default=0,
+                        help="instance number i: HIL port 4560+i, Zenoh keys sitl/i/*")
+    parser.add_argument("--speed", type=_non_negative_float, default=1.0,
+                        help="1 = real time, k = k x real time, 0 = as fast as the autopilot replies")
+    parser.add_argument("--seed", type=int, default=0, help="seed of sensor noise and turbulence")
+    parser.add_argument("--tcp", action="store_true",
+                        help="listen on TCP (the autopilot connects, like jMAVSim / Gazebo) instead of UDP")
+    parser.add_argument("--no-lockstep", action="store_true",
+                        help="run free in real time (x speed) with the latest actuator values")
+    parser.add_argument("--wind", type=_vector3, default=(0.0, 0.0, 0.0), metavar="N,E,D",
+                        help="mean wind, NED m/s (the velocity of the air)")
+    parser.add_argument("--turbulence", type=_non_negative_float, default=0.0, metavar="M_S",
+                        help="turbulence standard deviation per axis, m/s")
+    parser.add_argument("--home", default=None, metavar="LAT,LON,ALT",
+                        help="home: latitude, longitude (deg), altitude AMSL (m); default PX4's "
+                             "SITL home 47.397742,8.545594,488")
+    parser.add_argument("--physics-hz", type=int, default=1000,
+                        help="physics substep rate, a multiple of the 250 Hz sensor rate")
+    parser.add_argument("--no-noise", action="store_true", help="exact sensor readings (no noise, no bias)")
+    parser.add_argument("--hil-port", type=_port, default=None, metavar="PORT",
+                        help="HIL port (default 4560 + instance)")
+    parser.add_argument("--zenoh-connect", default=None, metavar="ENDPOINT",
+                        help="Zenoh endpoint to join, e.g. tcp/127.0.0.1:7447 (peer mode; "
+                             "without it: a loopback-only peer with multicast scouting off)")
+    parser.add_argument("--no-zenoh", action="store_true", help="publish nothing over Zenoh")
+    add_log_level_option(parser)
+    parser.set_defaults(handler=run)
+
+
+class StopRequest:
+    """Set by SIGINT / SIGTERM; the loop polls it between steps and in every bounded wait."""
+
+    def __init__(self):
+        self._event = threading.Event()
+        self.signal_name = ""
+
+    def install(self) -> None:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, self._on_signal)
+
+    def _on_signal(self, signum, _frame) -> None:
+        self.signal_name = signal.Signals(signum).name
+        self._event.set()
+
+    def is_set(self) -> bool:
+        return self._event.is_set()
+
+
+def run(args) -> int:
+    stop = StopRequest()
+    stop.install()
+    sim, link, telemetry, airframe_name = build(args)
+    try:
+        log.info("sitl ready: instance %d, airframe %s, HIL %s %s:%d (waiting for the autopilot's "
+                 "HEARTBEAT), physics %d Hz, speed %s, %s, seed %d, zenoh %s",
+                 args.instance, airframe_name, link.transport.kind.upper(),
+                 *link.transport.local_address, args.physics_hz,
+                 "unthrottled" if args.speed == 0 else f"{args.speed:g}x",
+                 "no lockstep" if args.no_lockstep else "lockstep", args.seed,
+                 "off" if telemetry is None else (args.zenoh_connect or "peer"))
+        sim.run(stop.is_set)
+    except Exception as exc:
+        log.error("simulation stopped by an internal error at sim t=%.6f s: %s: %s",
+                  sim.t_us / 1e6, type(exc).__name__, exc)
+        log.debug("internal error", exc_info=True)
+        return 1
+    finally:
+        log.info("sitl stopped: %s%s", sim.summary(),
+                 f" (on {stop.signal_name})" if stop.signal_name else "")
+        link.close()
+        if telemetry is not None:
+            telemetry.close()
+    return 0
+
+
+def build(args):
+    """(Simulation, HilLink, ZenohTelemetry | None, airframe name) from the parsed arguments;
+    CliError for anything the user can fix."""
+    from sitl.actuators import ActuatorMap
+    from sitl.airframe import AirframeError, load_airframe
+    from sitl.cli import CliError
+    from sitl.dynamics.vehicle import Vehicle
+    from sitl.environment import Wind
+    from sitl.geo import DEFAULT_HOME, parse_home
+    from sitl.hil_link import HilLink, LinkCounters, LinkError, open_transport
+    from sitl.hil_messages import HilPacker
+    from sitl.lockstep import LoopConfig, Simulation
+    from sitl.sensors import SensorSuite
+    from sitl.telemetry import ZenohTelemetry
+
+    try:
+        airframe = load_airframe(args.airframe)
+    except AirframeError as exc:
+        raise CliError(f"--airframe {args.airframe}: {exc}") from None
+    try:
+        home = parse_home(args.home) if args.home is not None else DEFAULT_HOME
+    except ValueError as exc:
+        raise CliError(f"--home: {exc}") from None
+    try:
+        config = LoopConfig(speed=args.speed, lockstep=not args.no_lockstep,
+                            physics_hz=args.physics_hz)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    try:
+        sensors = SensorSuite(home, seed=args.seed, noise=not args.no_noise)
+        wind = Wind(args.wind, args.turbulence, seed=args.seed)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    vehicle = Vehicle(airframe)
+    actuators = ActuatorMap(airframe)
+    _warm_up(airframe, config.physics_hz)
+    counters = LinkCounters()
+    port = args.hil_port if args.hil_port is not None else DEFAULT_BASE_PORT + args.instance
+    try:
+        transport = open_transport(args.tcp, "127.0.0.1", port, counters)
+    except LinkError as exc:
+        raise CliError(str(exc)) from None
+    packer = HilPacker()
+    link = HilLink(transport, counters, packer)
+    telemetry = None
+    if not args.no_zenoh:
+        telemetry = ZenohTelemetry(args.instance, args.zenoh_connect)
+        telemetry.start()
+    sim = Simulation(config, vehicle, actuators, sensors, wind, home, link, packer, telemetry)
+    return sim, link, telemetry, airframe.name
+
+
+def _warm_up(airframe, physics_hz: int) -> None:
+    """Step a scratch vehicle once so the physics kernels are compiled before the link opens."""
+    import numpy as np
+
+    from sitl.dynamics.vehicle import Vehicle
+
+    scratch = Vehicle(airframe)
+    scratch.step_n(1, 1.0 / physics_hz, np.zeros(scratch.n_rotors),
+                   np.zeros(scratch.n_servos), np.zeros(3))

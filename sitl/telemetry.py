@@ -1,0 +1,152 @@
+"""Ground truth and link status over Zenoh, without ever blocking or crashing the loop.
+
+Session: a Zenoh *peer* with multicast scouting off, listening on loopback only
+(tcp/127.0.0.1, port chosen by the OS). With `--zenoh-connect ENDPOINT` it also connects to that
+endpoint (normally the router `sitl up` runs). A peer rather than a client because a peer keeps
+retrying the connection in the background, so the simulator starts and runs whether or not the
+router is up yet, and joins it when it appears; a client refuses to open without its router.
+
+The session is opened on a background thread; until it is open, and after any failure (logged
+once, then telemetry is off for the rest of the run), publishing is a no-op. Puts use Zenoh's
+default congestion control for put, DROP, so a slow subscriber can never stall the loop.
+
+Payloads are JSON objects (UTF-8); the fields are documented in docs/hil.md.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+
+from sitl import keys
+
+log = logging.getLogger("sitl.telemetry")
+
+LOOPBACK_LISTEN = "tcp/127.0.0.1:0"   # Zenoh listen endpoint: loopback only, any free port
+
+
+def zenoh_config(connect_endpoint: str | None):
+    """The zenoh.Config of the simulator's session (see the module docstring)."""
+    import zenoh
+
+    config = zenoh.Config()
+    config.insert_json5("mode", json.dumps("peer"))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    config.insert_json5("listen/endpoints", json.dumps([LOOPBACK_LISTEN]))
+    if connect_endpoint:
+        config.insert_json5("connect/endpoints", json.dumps([connect_endpoint]))
+    return config
+
+
+def _floats(values) -> list[float]:
+    return [float(v) for v in values]
+
+
+def encode_truth(seq: int, t_us: int, truth, geodetic: tuple[float, float, float], armed: bool,
+                 wind_ned_m_s) -> bytes:
+    """The `sitl/{i}/truth` payload: JSON, SI units, frames in the names (docs/hil.md)."""
+    lat_deg, lon_deg, alt_m = geodetic
+    payload = {
+        "seq": seq,
+        "time_usec": t_us,
+        "pos_ned_m": _floats(truth.pos_ned_m),
+        "vel_ned_m_s": _floats(truth.vel_ned_m_s),
+        "q_wxyz": _floats(truth.q_ned_frd),
+        "omega_frd_rad_s": _floats(truth.omega_frd_rad_s),
+        "specific_force_frd_m_s2": _floats(truth.specific_force_frd_m_s2),
+        "lat_deg": float(lat_deg),
+        "lon_deg": float(lon_deg),
+        "alt_m": float(alt_m),
+        "rotor_rad_s": _floats(truth.rotor_w_rad_s),
+        "servo_rad": _floats(truth.servo_angle_rad),
+        "wind_ned_m_s": _floats(wind_ned_m_s),
+        "on_ground": bool(truth.on_ground),
+        "armed": bool(armed),
+    }
+    # allow_nan: a corrupted state is shown as it is (NaN) rather than raising in the loop
+    return json.dumps(payload, separators=(",", ":"), allow_nan=True).encode()
+
+
+class ZenohTelemetry:
+    """Publishes `sitl/{instance}/truth` and `sitl/{instance}/status` for one simulator."""
+
+    def __init__(self, instance: int, connect_endpoint: str | None = None):
+        self.instance = instance
+        self.connect_endpoint = connect_endpoint
+        self._session = None
+        self._truth_pub = None
+        self._status_pub = None
+        self._disabled = False
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._open, name="zenoh-open", daemon=True)
+        self.published = 0
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def wait_open(self, timeout_s: float) -> bool:
+        """True once the session is open (for callers that want to know); never needed to publish."""
+        self._thread.join(timeout_s)
+        return self._truth_pub is not None
+
+    def _open(self) -> None:
+        try:
+            import zenoh
+
+            session = zenoh.open(zenoh_config(self.connect_endpoint))
+            truth_pub = session.declare_publisher(keys.truth_key(self.instance))
+            status_pub = session.declare_publisher(keys.status_key(self.instance))
+        except Exception as exc:  # zenoh raises its own error types; any failure disables
+            self._disable(f"cannot open the Zenoh session: {exc}")
+            return
+        with self._lock:
+            if self._disabled:           # closed while opening
+                session.close()
+                return
+            self._session = session
+            self._status_pub = status_pub
+            self._truth_pub = truth_pub
+        where = f"connecting to {self.connect_endpoint}" if self.connect_endpoint else "peer, loopback only"
+        log.info("zenoh telemetry on %s (%s)", keys.truth_key(self.instance), where)
+
+    def _disable(self, reason: str) -> None:
+        with self._lock:
+            if self._disabled:
+                return
+            self._disabled = True
+            self._truth_pub = None
+            self._status_pub = None
+        log.error("zenoh telemetry disabled: %s", reason)
+
+    def publish_truth(self, seq: int, t_us: int, truth, geodetic, armed: bool, wind_ned_m_s) -> None:
+        pub = self._truth_pub
+        if pub is None:
+            return
+        try:
+            pub.put(encode_truth(seq, t_us, truth, geodetic, armed, wind_ned_m_s))
+            self.published += 1
+        except Exception as exc:
+            self._disable(f"put on {keys.truth_key(self.instance)} failed: {exc}")
+
+    def publish_status(self, status: dict) -> None:
+        pub = self._status_pub
+        if pub is None:
+            return
+        try:
+            pub.put(json.dumps(status, separators=(",", ":")).encode())
+        except Exception as exc:
+            self._disable(f"put on {keys.status_key(self.instance)} failed: {exc}")
+
+    def close(self) -> None:
+        with self._lock:
+            session = self._session
+            self._session = None
+            self._truth_pub = None
+            self._status_pub = None
+            self._disabled = True
+        if session is not None:
+            try:
+                session.close()
+            except Exception as exc:
+                log.debug("closing the Zenoh session: %s", exc)
