@@ -55,6 +55,14 @@ def _floats(values, count: int, name: str) -> list[float]:
     return out
 
 
+def _all_finite(*groups) -> bool:
+    """True if every value is a finite number; False for NaN, inf or a non-number."""
+    try:
+        return math.isfinite(sum(sum(group) for group in groups))
+    except TypeError:
+        return False
+
+
 class SensorSuite:
     """IMU, magnetometer, barometer and GPS of one vehicle.
 
@@ -149,10 +157,10 @@ class SensorSuite:
         force = _floats(truth.specific_force_frd_m_s2, 3, "specific_force_frd_m_s2")
         omega = _floats(truth.omega_frd_rad_s, 3, "omega_frd_rad_s")
         q = _floats(truth.q_ned_frd, 4, "q_ned_frd")
-        down_m = float(truth.pos_ned_m[2])
-        if not math.isfinite(sum(force) + sum(omega) + sum(q) + down_m):
+        down_m = _floats(truth.pos_ned_m, 3, "pos_ned_m")[2]
+        if not _all_finite(force, omega, q, (down_m,)):
             raise ValueError(
-                f"truth has non-finite values at t_us {t}: specific force {force}, omega {omega}, q {q}, down {down_m}"
+                f"truth has non-finite or non-numeric values at t_us {t}: specific force {force}, omega {omega}, q {q}, down {down_m}"
             )
         if q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] < 1e-12:
             raise ValueError(f"truth.q_ned_frd is not a rotation (zero norm) at t_us {t}: {q}")
@@ -171,6 +179,6 @@ class SensorSuite:
         t = _time_us(t_us)
         pos = _floats(truth.pos_ned_m, 3, "pos_ned_m")
         vel = _floats(truth.vel_ned_m_s, 3, "vel_ned_m_s")
-        if not math.isfinite(sum(pos) + sum(vel)):
-            raise ValueError(f"truth has non-finite position or velocity at t_us {t}: {pos}, {vel}")
+        if not _all_finite(pos, vel):
+            raise ValueError(f"truth has non-finite or non-numeric position or velocity at t_us {t}: {pos}, {vel}")
         return self._gps.record(t, pos, vel)

@@ -395,3 +395,14 @@ def test_bad_construction_arguments(kwargs, fragment):
 def test_bad_parameters_raise_value_error(make):
     with pytest.raises(ValueError):
         make()
+
+
+def test_malformed_truth_arrays_raise_value_error():
+    suite = SensorSuite(DEFAULT_HOME, seed=3)
+    with pytest.raises(ValueError, match="non-numeric"):
+        suite.sample_hil_sensor(0, truth(omega=np.zeros((3, 1))))
+    with pytest.raises(ValueError, match="pos_ned_m must have 3"):
+        suite.sample_hil_sensor(0, truth(pos=(0.0, 0.0)))
+    with pytest.raises(ValueError, match="vel_ned_m_s must have 3"):
+        suite.sample_gps(0, truth(vel=(0.0,)))
+    assert suite.sample_hil_sensor(0, REST).fields_updated == HIL_SENSOR_FIELDS_UPDATED
