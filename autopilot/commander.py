@@ -1,0 +1,417 @@
+"""Commander: arming, PX4 flight modes, landed state, auto-disarm and failsafes.
+
+    cmd = Commander(core, params, navigator, events)
+    cmd.update(t_us)              # once per HIL_SENSOR, after core.on_sensor
+    cmd.setpoint                  # what core.control flies this iteration
+    cmd.request_arm(force) / request_disarm(force) / request_mode(main, sub) /
+    request_takeoff(alt_m) / request_land() / request_rtl() / request_hold() -> Result
+    cmd.note_gcs_heartbeat(t_us); cmd.note_gps_fix(t_us, fix_type); cmd.status
+
+All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
+time behaves exactly like one at 1x. Every mode change, refusal and failsafe goes to the
+EventBus (the MAVLink side turns events into STATUSTEXT). Behaviour follows PX4 where PX4 has
+one (see docs/commander.md).
+"""
+from __future__ import annotations
+
+import logging
+import math
+
+from autopilot import events as ev
+from autopilot.commander_checks import first_failure, preflight_checks, refusal_text
+from autopilot.commander_params import (
+    DLL_ACT_DISABLED, DLL_ACT_DISARM, DLL_ACT_HOLD, DLL_ACT_LAND, DLL_ACT_RTL, DLL_ACT_TERMINATE,
+    BORROWED_PARAM_NAMES, PARAMS, CommanderConfig,
+)
+from autopilot.commander_status import (
+    LANDED_STATE_IN_AIR, LANDED_STATE_LANDING, LANDED_STATE_ON_GROUND, LANDED_STATE_TAKEOFF, Home,
+    Result, VehicleStatus,
+)
+from autopilot.landing_detector import LandDetector, ThrustModel
+from autopilot.mavlink.px4_modes import (
+    MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF, mode_name,
+)
+from autopilot.navigator import Navigator
+
+_log = logging.getLogger(__name__)
+
+# Modes this autopilot flies; everything else is refused by name.
+SUPPORTED_MODES = frozenset({
+    (MAIN_POSCTL, 0),
+    (MAIN_AUTO, SUB_AUTO_TAKEOFF),
+    (MAIN_AUTO, SUB_AUTO_LOITER),
+    (MAIN_AUTO, SUB_AUTO_RTL),
+    (MAIN_AUTO, SUB_AUTO_LAND),
+})
+# Modes that refuse arming ("Mode prevents arming", PX4 docs for Land and Return modes).
+MODES_PREVENTING_ARMING = frozenset({(MAIN_AUTO, SUB_AUTO_RTL), (MAIN_AUTO, SUB_AUTO_LAND)})
+# After an auto-disarm on landing in these modes the commander switches to Hold
+# (PX4-Autopilot pull request 19720, "Switch mode after autonomous disarm").
+MODES_LEFT_AFTER_LANDING = MODES_PREVENTING_ARMING
+INITIAL_MODE = (MAIN_AUTO, SUB_AUTO_LOITER)   # Hold: an RC-less vehicle boots into it
+CHECKS_REFRESH_US = 100_000                    # status checks recomputed at most at 10 Hz (sim time)
+GRAVITY_M_S2 = 9.80665                         # standard gravity (CGPM 1901)
+_LANDED_SINCE_NONE = -1
+
+
+class Commander:
+    def __init__(self, core, params, navigator: Navigator, events: ev.EventBus) -> None:
+        self._core = core
+        self._params = params
+        self._nav = navigator
+        self._events = events
+        self._config = CommanderConfig.from_params(params)
+        self._config_dirty = False
+        if hasattr(params, "subscribe"):
+            params.subscribe(self._on_param_change)
+        self._land = LandDetector(self._config)
+        self._nav.apply_config(self._config)
+        self._thrust_model = self._read_thrust_model()
+
+        self._t_us = 0
+        self.armed = False
+        self.main_mode, self.sub_mode = INITIAL_MODE
+        self._armed_at_us = 0
+        self._took_off = False
+        self._landed_since_us = _LANDED_SINCE_NONE
+        self._home: Home | None = None
+        self._gps_fix_type = -1
+        self._gps_fix_t_us = -1
+        self._gcs_last_us = -1
+        self._gcs_lost = False
+        self._failsafe: str | None = None
+        self._checks = preflight_checks(None, -1, -1, False)
+        self._checks_t_us = -CHECKS_REFRESH_US
+        self._status: VehicleStatus | None = None
+        self._nav.start_hold((math.nan,) * 3, (0.0,) * 3, math.nan)
+
+    # ------------------------------------------------------------------ inputs
+    def note_gcs_heartbeat(self, t_us: int) -> None:
+        """A heartbeat from a ground station or API client (simulation time)."""
+        self._gcs_last_us = int(t_us)
+        if self._gcs_lost:
+            self._gcs_lost = False
+            self._failsafe = None
+            self._status = None
+            self._emit(ev.INFO, "GCS link regained", "failsafe")
+
+    def note_gps_fix(self, t_us: int, fix_type: int) -> None:
+        """Fix type of each HIL_GPS (for the 'GPS fix' preflight check)."""
+        self._gps_fix_type = int(fix_type)
+        self._gps_fix_t_us = int(t_us)
+
+    def apply_params(self) -> None:
+        """Re-read the commander parameters (automatic when the table has subscribe())."""
+        self._config = CommanderConfig.from_params(self._params)
+        self._land.apply_config(self._config)
+        self._nav.apply_config(self._config)
+        self._thrust_model = self._read_thrust_model()
+        self._config_dirty = False
+
+    # ------------------------------------------------------------------ outputs
+    @property
+    def setpoint(self):
+        return self._nav.setpoint
+
+    @property
+    def config(self) -> CommanderConfig:
+        return self._config
+
+    @property
+    def landed(self) -> bool:
+        return self._land.landed
+
+    @property
+    def mode_name(self) -> str:
+        return mode_name(self.main_mode, self.sub_mode)
+
+    @property
+    def home(self) -> Home | None:
+        return self._home
+
+    @property
+    def landed_state(self) -> int:
+        if self._land.landed:
+            return LANDED_STATE_ON_GROUND
+        if (self.main_mode, self.sub_mode) == (MAIN_AUTO, SUB_AUTO_TAKEOFF):
+            return LANDED_STATE_TAKEOFF
+        if self._nav.is_landing:
+            return LANDED_STATE_LANDING
+        return LANDED_STATE_IN_AIR
+
+    @property
+    def status(self) -> VehicleStatus:
+        if self._status is None:
+            if self._t_us - self._checks_t_us >= CHECKS_REFRESH_US:
+                self._refresh_checks()
+            self._status = VehicleStatus(
+                time_usec=self._t_us, armed=self.armed, main_mode=self.main_mode,
+                sub_mode=self.sub_mode, mode_name=self.mode_name, landed_state=self.landed_state,
+                ground_contact=self._land.ground_contact, maybe_landed=self._land.maybe_landed,
+                landed=self._land.landed, checks=self._checks, home=self._home,
+                failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_lost)
+        return self._status
+
+    # ------------------------------------------------------------------ the iteration
+    def update(self, t_us: int) -> None:
+        """One commander step at simulation time t_us (after core.on_sensor)."""
+        self._t_us = t_us = int(t_us)
+        self._status = None
+        if self._config_dirty:
+            self.apply_params()
+        est = self._core.estimate
+        self._update_land_detector(t_us, est)
+        self._update_home(est)
+        self._check_auto_disarm(t_us)
+        self._check_gcs_link(t_us, est)
+        if self._nav.phase == "takeoff" and self._nav.takeoff_done:
+            self._finish_takeoff(est)
+        home_ned = self._home.pos_ned_m if self._home is not None else (math.nan,) * 3
+        self._nav.update(t_us, self.armed, est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, home_ned,
+                         self._land.landed, self._land.ground_contact, self._land.maybe_landed)
+
+    # ------------------------------------------------------------------ requests
+    def request_arm(self, force: bool = False) -> Result:
+        if self.armed:
+            return Result(True, "already armed")
+        if not force:
+            mode = (self.main_mode, self.sub_mode)
+            if mode in MODES_PREVENTING_ARMING:
+                return self._refuse(f"Arming denied: mode {self.mode_name} does not allow arming",
+                                    ev.CRITICAL)
+            self._refresh_checks()
+            failing = first_failure(self._checks)
+            if failing is not None:
+                return self._refuse(refusal_text(failing), ev.CRITICAL)
+        est = self._core.estimate
+        if est.flags.position_ok and math.isfinite(est.lat_deg) and math.isfinite(est.alt_m):
+            self._set_home_from(est)   # PX4 sets home at arming
+        self.armed = True
+        self._status = None
+        self._armed_at_us = self._t_us
+        self._took_off = False
+        self._landed_since_us = _LANDED_SINCE_NONE
+        self._core.reset_control()
+        self._emit(ev.INFO, "Armed" + (" (forced)" if force else ""), "arming")
+        return Result(True, "armed")
+
+    def request_disarm(self, force: bool = False) -> Result:
+        if not self.armed:
+            return Result(True, "already disarmed")
+        if not force and not self._land.landed:
+            return self._refuse("Disarming denied: not landed", ev.CRITICAL)
+        self._disarm("forced" if force else "commanded")
+        return Result(True, "disarmed")
+
+    def request_mode(self, main_mode: int, sub_mode: int = 0) -> Result:
+        main, sub = int(main_mode), int(sub_mode) if int(main_mode) == MAIN_AUTO else 0
+        if (main, sub) == (self.main_mode, self.sub_mode):
+            return Result(True, f"already in {self.mode_name}")
+        name = mode_name(main, sub)
+        if (main, sub) not in SUPPORTED_MODES:
+            return self._refuse(f"Mode {name} not supported", ev.WARNING)
+        if (main, sub) == (MAIN_AUTO, SUB_AUTO_TAKEOFF):
+            return self.request_takeoff()
+        if (main, sub) == (MAIN_AUTO, SUB_AUTO_RTL):
+            return self.request_rtl()
+        if (main, sub) == (MAIN_AUTO, SUB_AUTO_LAND):
+            return self.request_land()
+        refusal = self._position_refusal(name)
+        if refusal is not None:
+            return refusal
+        est = self._core.estimate
+        self._nav.start_hold(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
+        self._set_mode(main, sub)
+        return Result(True, f"mode {name}")
+
+    def request_hold(self) -> Result:
+        return self.request_mode(MAIN_AUTO, SUB_AUTO_LOITER)
+
+    def request_takeoff(self, alt_m: float = math.nan) -> Result:
+        """AUTO.TAKEOFF to alt_m above home (MIS_TAKEOFF_ALT when NaN); holds when done."""
+        alt_m = float(alt_m)
+        if math.isnan(alt_m):
+            alt_m = self._config.mis_takeoff_alt
+        if not math.isfinite(alt_m) or alt_m <= 0.0:
+            return self._refuse(f"Takeoff denied: altitude {alt_m:g} m is not above home", ev.WARNING)
+        refusal = self._position_refusal("AUTO.TAKEOFF", need_home=True)
+        if refusal is not None:
+            return refusal
+        est = self._core.estimate
+        current_alt_m = self._home.pos_ned_m[2] - est.pos_ned_m[2]
+        target_m = alt_m if self._land.landed else max(alt_m, current_alt_m)
+        self._nav.start_takeoff(target_m)
+        self._set_mode(MAIN_AUTO, SUB_AUTO_TAKEOFF, f" to {target_m:.1f} m")
+        return Result(True, f"takeoff to {target_m:.1f} m above home")
+
+    def request_land(self) -> Result:
+        refusal = self._position_refusal("AUTO.LAND")
+        if refusal is not None:
+            return refusal
+        est = self._core.estimate
+        self._nav.start_land(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
+        self._set_mode(MAIN_AUTO, SUB_AUTO_LAND)
+        return Result(True, "landing")
+
+    def request_rtl(self) -> Result:
+        refusal = self._position_refusal("AUTO.RTL", need_home=True)
+        if refusal is not None:
+            return refusal
+        est = self._core.estimate
+        self._nav.start_rtl(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, self._home.pos_ned_m)
+        self._set_mode(MAIN_AUTO, SUB_AUTO_RTL)
+        return Result(True, "returning")
+
+    def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> Result:
+        """MAV_CMD_DO_SET_HOME with a given location (needs the estimator's local origin)."""
+        origin = self._core.estimate.origin
+        values = (lat_deg, lon_deg, alt_m)
+        if origin is None or not all(math.isfinite(float(v)) for v in values):
+            return self._refuse("Set home denied: no local origin or bad location", ev.WARNING)
+        try:
+            pos = origin.to_local(float(lat_deg), float(lon_deg), float(alt_m))
+        except ValueError as exc:
+            return self._refuse(f"Set home denied: {exc}", ev.WARNING)
+        self._home = Home(float(lat_deg), float(lon_deg), float(alt_m), (float(pos[0]), float(pos[1]), float(pos[2])))
+        self._status = None
+        self._emit(ev.INFO, f"Home set to {lat_deg:.7f}, {lon_deg:.7f}, {alt_m:.1f} m", "info")
+        return Result(True, "home set")
+
+    # ------------------------------------------------------------------ internals
+    def _on_param_change(self, name: str, value: float) -> None:
+        if name in _PARAM_NAMES or name in ("MPC_THR_HOVER", "MPC_THR_MIN"):
+            self._config_dirty = True
+
+    def _read_thrust_model(self) -> ThrustModel:
+        params = self._core.params
+        return ThrustModel(hover=float(params["MPC_THR_HOVER"]), minimum=float(params["MPC_THR_MIN"]),
+                           hover_estimated=False)
+
+    def _update_land_detector(self, t_us: int, est) -> None:
+        was_landed = self._land.landed
+        thrust = self._core.outputs.collective_thrust if self.armed else 0.0
+        a = est.accel_ned_m_s2
+        specific_force_ned = (a[0], a[1], a[2] - GRAVITY_M_S2)
+        self._land.update(t_us, self.armed, est.vel_ned_m_s, est.omega_frd_rad_s, specific_force_ned,
+                          thrust, self._thrust_model, self._nav.vz_setpoint_down_m_s)
+        if not self.armed:
+            return
+        if was_landed and not self._land.landed:
+            self._took_off = True
+            self._landed_since_us = _LANDED_SINCE_NONE
+            self._emit(ev.INFO, "Takeoff detected", "info")
+        elif not was_landed and self._land.landed:
+            self._landed_since_us = t_us
+            self._emit(ev.INFO, "Landing detected", "info")
+
+    def _update_home(self, est) -> None:
+        if self._home is not None or self.armed:
+            return
+        if est.flags.position_ok and math.isfinite(est.lat_deg) and math.isfinite(est.alt_m):
+            self._set_home_from(est)
+
+    def _set_home_from(self, est) -> None:
+        p = est.pos_ned_m
+        self._home = Home(float(est.lat_deg), float(est.lon_deg), float(est.alt_m),
+                          (float(p[0]), float(p[1]), float(p[2])))
+        self._status = None
+        self._emit(ev.INFO, f"Home set to {est.lat_deg:.7f}, {est.lon_deg:.7f}, {est.alt_m:.1f} m", "info")
+
+    def _check_auto_disarm(self, t_us: int) -> None:
+        if not self.armed or not self._land.landed:
+            return
+        cfg = self._config
+        if self._took_off:
+            if self._landed_since_us < 0:
+                self._landed_since_us = t_us
+            if cfg.com_disarm_land > 0 and t_us - self._landed_since_us >= cfg.com_disarm_land * 1e6:
+                mode = (self.main_mode, self.sub_mode)
+                self._disarm("auto: landed")
+                if mode in MODES_LEFT_AFTER_LANDING:
+                    self._enter_hold_after_landing()
+        elif cfg.com_disarm_prflt > 0 and t_us - self._armed_at_us >= cfg.com_disarm_prflt * 1e6:
+            self._disarm("auto: no takeoff")
+
+    def _check_gcs_link(self, t_us: int, est) -> None:
+        if self._gcs_last_us < 0 or self._gcs_lost:
+            return
+        if t_us - self._gcs_last_us <= self._config.com_dl_loss_t * 1_000_000:
+            return
+        self._gcs_lost = True
+        self._status = None
+        action = self._config.nav_dll_act
+        if action == DLL_ACT_DISABLED:
+            self._emit(ev.WARNING, "GCS link lost (NAV_DLL_ACT 0: no action)", "failsafe")
+            return
+        self._failsafe = "GCS link lost"
+        if not self.armed or self._land.landed:
+            self._emit(ev.WARNING, "GCS link lost (on the ground: no action)", "failsafe")
+            return
+        self._run_failsafe_action(action, "GCS link lost")
+
+    def _run_failsafe_action(self, action: int, cause: str) -> None:
+        if action in (DLL_ACT_TERMINATE, DLL_ACT_DISARM):
+            self._emit(ev.CRITICAL, f"Failsafe: {cause}, stopping motors", "failsafe")
+            self._disarm(f"failsafe: {cause}")
+            return
+        if action == DLL_ACT_RTL and self._home is not None:
+            self._emit(ev.CRITICAL, f"Failsafe: {cause}, returning", "failsafe")
+            result = self.request_rtl()
+        elif action in (DLL_ACT_RTL, DLL_ACT_LAND):
+            self._emit(ev.CRITICAL, f"Failsafe: {cause}, landing", "failsafe")
+            result = self.request_land()
+        else:
+            if action != DLL_ACT_HOLD:
+                self._emit(ev.WARNING, f"NAV_DLL_ACT {action} is not a PX4 action; holding", "failsafe")
+            self._emit(ev.CRITICAL, f"Failsafe: {cause}, holding", "failsafe")
+            result = self.request_hold()
+        if not result.ok:  # e.g. no position estimate: the last resort is to descend in place
+            self._emit(ev.CRITICAL, f"Failsafe action refused ({result.reason})", "failsafe")
+
+    def _finish_takeoff(self, est) -> None:
+        """Takeoff reached its altitude: hold there (PX4 COM_TAKEOFF_ACT 0, Hold)."""
+        self._nav.hold_at(self._nav.target_ned_m, est.yaw_rad)
+        self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER, " (takeoff complete)")
+
+    def _enter_hold_after_landing(self) -> None:
+        est = self._core.estimate
+        self._nav.start_hold(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
+        self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER, " (landed)")
+
+    def _position_refusal(self, name: str, need_home: bool = False) -> Result | None:
+        est = self._core.estimate
+        if not est.flags.position_ok or not math.isfinite(est.pos_ned_m[0]):
+            return self._refuse(f"Mode {name} denied: no valid position estimate", ev.WARNING)
+        if need_home and self._home is None:
+            return self._refuse(f"Mode {name} denied: no home position", ev.WARNING)
+        return None
+
+    def _set_mode(self, main: int, sub: int, detail: str = "") -> None:
+        changed = (main, sub) != (self.main_mode, self.sub_mode)
+        self.main_mode, self.sub_mode = main, sub
+        self._status = None
+        self._emit(ev.INFO, f"Mode {mode_name(main, sub)}{detail}" if changed
+                   else f"Mode {mode_name(main, sub)} restarted{detail}", "mode")
+
+    def _disarm(self, why: str) -> None:
+        self.armed = False
+        self._status = None
+        self._landed_since_us = _LANDED_SINCE_NONE
+        self._emit(ev.INFO, f"Disarmed ({why})", "arming")
+
+    def _refresh_checks(self) -> None:
+        est = self._core.estimate
+        age_us = self._t_us - self._gps_fix_t_us if self._gps_fix_t_us >= 0 else -1
+        self._checks = preflight_checks(est.flags, self._gps_fix_type, age_us, self._home is not None)
+        self._checks_t_us = self._t_us
+
+    def _refuse(self, text: str, severity: int) -> Result:
+        self._emit(severity, text, "refusal")
+        return Result(False, text)
+
+    def _emit(self, severity: int, text: str, kind: str) -> None:
+        _log.info("%s", text)
+        self._events.emit(severity, text, kind)
+
+
+_PARAM_NAMES = frozenset(d.name for d in PARAMS) | frozenset(BORROWED_PARAM_NAMES)

@@ -1,0 +1,170 @@
+"""Parameters of the commander, the navigator and the land detector (PX4 names and defaults).
+
+Each default names its PX4 source file. The parameter table (autopilot/mavlink/params.py) gathers
+this module's PARAMS with the other subsystems' tuples; the commander reads them through
+CommanderConfig, a typed snapshot refreshed when the table changes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Protocol
+
+from autopilot.control.params import CONTROL_PARAMS
+from autopilot.param_def import ParamDef
+
+# GCS link loss actions, NAV_DLL_ACT values (PX4 commander_params.c)
+DLL_ACT_DISABLED = 0
+DLL_ACT_HOLD = 1
+DLL_ACT_RTL = 2
+DLL_ACT_LAND = 3
+DLL_ACT_TERMINATE = 5
+DLL_ACT_DISARM = 6
+
+COMMANDER_PARAMS: tuple[ParamDef, ...] = (
+    ParamDef("COM_DISARM_LAND", 2.0, "s", -1.0, 20.0,
+             "Time-out for auto disarm after landing; zero or negative disables it "
+             "(PX4 commander_params.c default 2 s)"),
+    ParamDef("COM_DISARM_PRFLT", 10.0, "s", -1.0, 300.0,
+             "Time-out for auto disarm if the vehicle does not take off after arming; zero or "
+             "negative disables it (PX4 commander_params.c default 10 s)"),
+    ParamDef("COM_DL_LOSS_T", 10, "s", 5, 300,
+             "GCS connection loss time threshold, in simulation time, counted only after a GCS "
+             "heartbeat was once seen (PX4 commander_params.c default 10 s, range 5..300)",
+             is_int=True),
+    ParamDef("NAV_DLL_ACT", DLL_ACT_DISABLED, "enum", 0, 6,
+             "GCS connection loss failsafe action: 0 disabled, 1 Hold, 2 Return, 3 Land, "
+             "5 Terminate (motors off), 6 Disarm (PX4 commander_params.c default 0)",
+             is_int=True),
+)
+
+NAVIGATOR_PARAMS: tuple[ParamDef, ...] = (
+    ParamDef("MIS_TAKEOFF_ALT", 2.5, "m", 0.0, 1000.0,
+             "Default takeoff altitude above home (PX4 mission_params.c default 2.5 m)"),
+    ParamDef("NAV_MC_ALT_RAD", 0.8, "m", 0.05, 200.0,
+             "Multicopter altitude acceptance radius: takeoff is complete within it "
+             "(PX4 navigator_params.c default 0.8 m)"),
+    ParamDef("NAV_ACC_RAD", 10.0, "m", 0.05, 200.0,
+             "Horizontal acceptance radius: Return ends its cruise phase within it "
+             "(PX4 navigator_params.c default 10 m)"),
+    ParamDef("MPC_LAND_ALT1", 10.0, "m", 0.0, 122.0,
+             "Height above home below which the descent slows from MPC_Z_V_AUTO_DN toward "
+             "MPC_LAND_SPEED (PX4 mc_pos_control_params.c default 10 m)"),
+    ParamDef("MPC_LAND_ALT2", 5.0, "m", 0.0, 122.0,
+             "Height above home below which the descent rate is MPC_LAND_SPEED "
+             "(PX4 mc_pos_control_params.c default 5 m)"),
+    ParamDef("MPC_Z_V_AUTO_UP", 3.0, "m/s", 0.5, 8.0,
+             "Ascent velocity in autonomous modes, used by Return's climb "
+             "(PX4 mc_pos_control_params.c default 3 m/s)"),
+    ParamDef("MPC_Z_V_AUTO_DN", 1.5, "m/s", 0.5, 4.0,
+             "Descent velocity in autonomous modes above MPC_LAND_ALT1 "
+             "(PX4 mc_pos_control_params.c default 1.5 m/s)"),
+    ParamDef("MPC_XY_CRUISE", 5.0, "m/s", 3.0, 20.0,
+             "Horizontal velocity in autonomous modes (Return) "
+             "(PX4 mc_pos_control_params.c default 5 m/s)"),
+    ParamDef("RTL_RETURN_ALT", 60.0, "m", 0.0, 150.0,
+             "Return altitude above home; the vehicle climbs to it unless already higher "
+             "(PX4 rtl_params.c default 60 m)"),
+    ParamDef("RTL_DESCEND_ALT", 30.0, "m", 2.0, 100.0,
+             "Return loiter altitude above home: descend to it over home, wait RTL_LAND_DELAY, "
+             "then land (PX4 rtl_params.c default 30 m)"),
+    ParamDef("RTL_LAND_DELAY", 0.0, "s", -1.0, 300.0,
+             "Delay at RTL_DESCEND_ALT before landing; -1 loiters there until another mode is "
+             "chosen (PX4 rtl_params.c default 0 s)"),
+    ParamDef("RTL_MIN_DIST", 10.0, "m", 0.5, 100.0,
+             "Horizontal radius around home within which Return does not climb: it returns at "
+             "its current altitude (PX4 rtl_params.c default 10 m)"),
+)
+
+LAND_DETECTOR_PARAMS: tuple[ParamDef, ...] = (
+    ParamDef("LNDMC_TRIG_TIME", 1.0, "s", 0.1, 10.0,
+             "Total time through the three land detection stages, one third each "
+             "(PX4 land_detector_params_mc.c default 1 s)"),
+    ParamDef("LNDMC_Z_VEL_MAX", 0.25, "m/s", 0.0, 5.0,
+             "Vertical speed below which the vehicle may be landed "
+             "(PX4 land_detector_params_mc.c default 0.25 m/s)"),
+    ParamDef("LNDMC_XY_VEL_MAX", 1.5, "m/s", 0.0, 10.0,
+             "Horizontal speed below which the vehicle may be landed "
+             "(PX4 land_detector_params_mc.c default 1.5 m/s)"),
+    ParamDef("LNDMC_ROT_MAX", 20.0, "deg/s", 0.0, 360.0,
+             "Roll/pitch rate norm below which the vehicle may be landed "
+             "(PX4 land_detector_params_mc.c default 20 deg/s)"),
+    ParamDef("LNDMC_FFALL_THR", 2.0, "m/s^2", 0.1, 10.0,
+             "Specific force norm below which the vehicle is in free fall "
+             "(PX4 land_detector_params_mc.c default 2 m/s^2)"),
+    ParamDef("LNDMC_FFALL_TTRI", 0.3, "s", 0.02, 5.0,
+             "Time free-fall conditions must hold before free fall is declared "
+             "(PX4 land_detector_params_mc.c default 0.3 s)"),
+)
+
+PARAMS: tuple[ParamDef, ...] = COMMANDER_PARAMS + NAVIGATOR_PARAMS + LAND_DETECTOR_PARAMS
+
+# Read by the navigator but defined with the position controller (autopilot/control/params.py).
+BORROWED_PARAM_NAMES: tuple[str, ...] = ("MPC_TKO_SPEED", "MPC_LAND_SPEED")
+
+
+class ParamReader(Protocol):
+    def get(self, name: str) -> float: ...
+
+
+@dataclass(frozen=True)
+class CommanderConfig:
+    """Typed snapshot of PARAMS; field names are the lowercase parameter names."""
+    com_disarm_land: float
+    com_disarm_prflt: float
+    com_dl_loss_t: int
+    nav_dll_act: int
+    mis_takeoff_alt: float
+    nav_mc_alt_rad: float
+    nav_acc_rad: float
+    mpc_tko_speed: float
+    mpc_land_speed: float
+    mpc_land_alt1: float
+    mpc_land_alt2: float
+    mpc_z_v_auto_up: float
+    mpc_z_v_auto_dn: float
+    mpc_xy_cruise: float
+    rtl_return_alt: float
+    rtl_descend_alt: float
+    rtl_land_delay: float
+    rtl_min_dist: float
+    lndmc_trig_time: float
+    lndmc_z_vel_max: float
+    lndmc_xy_vel_max: float
+    lndmc_rot_max: float
+    lndmc_ffall_thr: float
+    lndmc_ffall_ttri: float
+
+    @classmethod
+    def from_params(cls, params: ParamReader) -> "CommanderConfig":
+        """Read every field from a parameter table (anything with get(name) -> number)."""
+        values = {}
+        for f in fields(cls):
+            value = params.get(f.name.upper())
+            values[f.name] = int(value) if f.type in ("int", int) else float(value)
+        return cls(**values)
+
+    @classmethod
+    def defaults(cls) -> "CommanderConfig":
+        return cls.from_params(DefaultParams())
+
+
+class DefaultParams:
+    """A read-only table of the defaults of PARAMS and the borrowed parameters (tests, tools)."""
+
+    def __init__(self, overrides: dict[str, float] | None = None) -> None:
+        borrowed = {d.name: d.default for d in CONTROL_PARAMS if d.name in BORROWED_PARAM_NAMES}
+        self._values = {**{d.name: d.default for d in PARAMS}, **borrowed}
+        for name, value in (overrides or {}).items():
+            if name not in self._values:
+                raise KeyError(f"unknown commander parameter {name!r}")
+            self._values[name] = value
+
+    def get(self, name: str) -> float:
+        return self._values[name]
+
+
+_names = [d.name for d in PARAMS]
+if len(_names) != len(set(_names)):
+    raise RuntimeError(f"duplicate parameter names in commander_params: {_names}")
+if {f.name.upper() for f in fields(CommanderConfig)} != set(_names) | set(BORROWED_PARAM_NAMES):
+    raise RuntimeError("CommanderConfig fields disagree with PARAMS and BORROWED_PARAM_NAMES")

@@ -1,0 +1,61 @@
+"""What the commander reports: request results, home, vehicle status (read by MAVLink and Zenoh)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from autopilot.commander_checks import Check
+
+# MAV_LANDED_STATE (MAVLink common.xml)
+LANDED_STATE_UNDEFINED = 0
+LANDED_STATE_ON_GROUND = 1
+LANDED_STATE_IN_AIR = 2
+LANDED_STATE_TAKEOFF = 3
+LANDED_STATE_LANDING = 4
+
+LANDED_STATE_NAMES = {
+    LANDED_STATE_UNDEFINED: "undefined",
+    LANDED_STATE_ON_GROUND: "on_ground",
+    LANDED_STATE_IN_AIR: "in_air",
+    LANDED_STATE_TAKEOFF: "takeoff",
+    LANDED_STATE_LANDING: "landing",
+}
+
+
+@dataclass(frozen=True)
+class Result:
+    ok: bool
+    reason: str     # the refusal (also sent as STATUSTEXT), or what was done
+
+
+@dataclass(frozen=True)
+class Home:
+    lat_deg: float
+    lon_deg: float
+    alt_m: float                                # AMSL
+    pos_ned_m: tuple[float, float, float]       # in the estimator's local frame
+
+
+@dataclass(frozen=True)
+class VehicleStatus:
+    time_usec: int                  # simulation time of the commander update it describes
+    armed: bool
+    main_mode: int                  # PX4 custom main mode
+    sub_mode: int                   # PX4 custom sub mode (AUTO only, else 0)
+    mode_name: str                  # "POSCTL", "AUTO.LOITER", ...
+    landed_state: int               # MAV_LANDED_STATE
+    ground_contact: bool            # land detector stages
+    maybe_landed: bool
+    landed: bool
+    checks: tuple[Check, ...]       # preflight checks, in report order
+    home: Home | None
+    failsafe: str | None            # active failsafe in words, None when none
+    nav_phase: str                  # navigator task/phase ("idle", "hold", "takeoff", "rtl_return", ...)
+    gcs_link_lost: bool             # True after COM_DL_LOSS_T without a GCS heartbeat (once one was seen)
+
+    @property
+    def landed_state_name(self) -> str:
+        return LANDED_STATE_NAMES.get(self.landed_state, str(self.landed_state))
+
+    @property
+    def checks_ok(self) -> bool:
+        return all(c.ok for c in self.checks)
