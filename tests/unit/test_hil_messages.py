@@ -1,0 +1,118 @@
+"""HIL message packing: unit conversions at the protocol edge and wire round trips."""
+
+import math
+
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl.dynamics.vehicle import Truth
+from sitl.hil_messages import (
+    SENSOR_PERIOD_US,
+    SIM_COMPONENT_ID,
+    SIM_SYSTEM_ID,
+    UINT16_UNKNOWN,
+    HilPacker,
+    deg_to_degE7,
+    m_s2_to_mg_i16,
+    m_s_to_cm_s_i16,
+    m_s_to_cm_s_u16,
+    m_to_cm_u16,
+    m_to_mm,
+    rad_to_cdeg_heading_u16,
+)
+from sitl.sensors import GpsSample, HilSensorSample
+
+
+def parse_one(data: bytes):
+    parser = mavlink.MAVLink(None)
+    msgs = parser.parse_buffer(data)
+    assert msgs is not None and len(msgs) == 1, f"expected one frame, parsed {msgs}"
+    return msgs[0]
+
+
+def test_conversions_scale_round_and_saturate():
+    assert deg_to_degE7(47.397742) == 473977420
+    assert deg_to_degE7(-180.0) == -1800000000
+    assert m_to_mm(488.0) == 488000 and m_to_mm(-0.0004) == 0 and m_to_mm(0.0006) == 1
+    assert m_to_cm_u16(1.234) == 123
+    assert m_to_cm_u16(1e6) == UINT16_UNKNOWN - 1, "a huge accuracy saturates below 'unknown'"
+    assert m_to_cm_u16(-1.0) == 0
+    assert m_s_to_cm_s_i16(-1.005) == -100 and m_s_to_cm_s_i16(-1.006) == -101
+    assert m_s_to_cm_s_i16(400.0) == 32767 and m_s_to_cm_s_i16(-400.0) == -32768
+    assert m_s_to_cm_s_u16(12.34) == 1234
+    assert rad_to_cdeg_heading_u16(math.pi / 2) == 9000
+    assert rad_to_cdeg_heading_u16(-math.pi / 2) == 27000, "headings wrap into [0, 36000)"
+    assert rad_to_cdeg_heading_u16(2 * math.pi - 1e-9) == 0
+    assert m_s2_to_mg_i16(-9.80665) == -1000
+    assert m_s2_to_mg_i16(1e6) == 32767
+
+
+def test_conversions_never_raise_on_non_finite_input():
+    nan, inf = math.nan, math.inf
+    assert deg_to_degE7(nan) == 0 and m_to_mm(inf) == 0
+    assert m_to_cm_u16(nan) == UINT16_UNKNOWN and m_s_to_cm_s_u16(inf) == UINT16_UNKNOWN
+    assert m_s_to_cm_s_i16(-inf) == 0 and m_s2_to_mg_i16(nan) == 0
+    assert rad_to_cdeg_heading_u16(nan) == UINT16_UNKNOWN
+
+
+def sensor_sample(t_us: int, flags: int) -> HilSensorSample:
+    return HilSensorSample(t_us, 0.1, -0.2, -9.81, 0.01, -0.02, 0.03, 0.21, 0.015, 0.43,
+                           955.25, 0.0, 488.5, 15.0, flags)
+
+
+def test_hil_sensor_round_trip_identity_and_sequence():
+    packer = HilPacker()
+    first = parse_one(packer.pack_hil_sensor(sensor_sample(4000, 7167)))
+    second = parse_one(packer.pack_hil_sensor(sensor_sample(8000, 7167 | (1 << 31))))
+    assert first.get_type() == "HIL_SENSOR"
+    assert (first.get_srcSystem(), first.get_srcComponent()) == (SIM_SYSTEM_ID, SIM_COMPONENT_ID) == (1, 200)
+    assert second.get_seq() == (first.get_seq() + 1) % 256, "each frame takes the next sequence number"
+    assert first.time_usec == 4000 and second.time_usec == 4000 + SENSOR_PERIOD_US
+    assert first.fields_updated == 7167 and second.fields_updated == 7167 | (1 << 31)
+    for name, value in (("xacc", 0.1), ("zacc", -9.81), ("zgyro", 0.03), ("xmag", 0.21),
+                        ("abs_pressure", 955.25), ("pressure_alt", 488.5), ("temperature", 15.0)):
+        assert getattr(first, name) == pytest.approx(value, rel=1e-6), name
+    assert first.id == 0
+
+
+def test_hil_gps_units():
+    gps = GpsSample(time_usec=100_000, lat_deg=47.3977421, lon_deg=8.5455939, alt_m=488.123,
+                    vel_ned_m_s=np.array([3.0, 4.0, -0.5]), ground_speed_m_s=5.0,
+                    cog_rad=math.atan2(4.0, 3.0), eph_m=0.8, epv_m=1.2, fix_type=3,
+                    satellites_visible=10, measurement_time_usec=0)
+    msg = parse_one(HilPacker().pack_hil_gps(gps))
+    assert msg.get_type() == "HIL_GPS"
+    assert (msg.lat, msg.lon, msg.alt) == (473977421, 85455939, 488123)
+    assert (msg.eph, msg.epv) == (80, 120), "accuracies in cm"
+    assert (msg.vel, msg.vn, msg.ve, msg.vd) == (500, 300, 400, -50), "velocities in cm/s"
+    assert msg.cog == round(math.degrees(math.atan2(4.0, 3.0)) * 100), "course in cdeg"
+    assert (msg.fix_type, msg.satellites_visible, msg.time_usec) == (3, 10, 100_000)
+
+
+def test_hil_gps_course_unknown_when_standing_still():
+    gps = GpsSample(0, 47.0, 8.0, 400.0, np.zeros(3), 0.0, 0.0, 1.0, 1.0, 3, 10, 0)
+    assert parse_one(HilPacker().pack_hil_gps(gps)).cog == UINT16_UNKNOWN
+
+
+def test_hil_state_quaternion_units():
+    half = math.sqrt(0.5)
+    truth = Truth(pos_ned_m=np.array([1.0, 2.0, -3.0]), vel_ned_m_s=np.array([0.5, -0.25, -1.0]),
+                  q_ned_frd=np.array([half, 0.0, 0.0, half]),
+                  omega_frd_rad_s=np.array([0.1, -0.2, 0.3]),
+                  specific_force_frd_m_s2=np.array([0.0, 0.0, -9.80665]),
+                  rotor_w_rad_s=np.zeros(4), servo_angle_rad=np.zeros(0), on_ground=False)
+    msg = parse_one(HilPacker().pack_hil_state_quaternion(8000, truth, 47.5, 8.5, 491.0, 1.0, 1.1))
+    assert msg.get_type() == "HIL_STATE_QUATERNION"
+    assert msg.attitude_quaternion == pytest.approx([half, 0.0, 0.0, half], rel=1e-6)
+    assert (msg.rollspeed, msg.pitchspeed, msg.yawspeed) == pytest.approx((0.1, -0.2, 0.3), rel=1e-6)
+    assert (msg.lat, msg.lon, msg.alt) == (475000000, 85000000, 491000)
+    assert (msg.vx, msg.vy, msg.vz) == (50, -25, -100), "NED velocity in cm/s"
+    assert (msg.ind_airspeed, msg.true_airspeed) == (100, 110)
+    assert (msg.xacc, msg.yacc, msg.zacc) == (0, 0, -1000), "specific force in milli-g"
+
+
+def test_command_ack_targets_the_sender():
+    msg = parse_one(HilPacker().pack_command_ack(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+                                                 mavlink.MAV_RESULT_ACCEPTED, 1, 1))
+    assert (msg.command, msg.result, msg.target_system, msg.target_component) == (511, 0, 1, 1)
