@@ -268,24 +268,24 @@ class Simulation:
         return True
 
     def _run_free_step(self, should_stop) -> None:
-        """Freewheel / free running: service the link until this step's real-time deadline."""
+        """Freewheel / free running: service the link until this step's real-time deadline;
+        in freewheel, an actuator message with the lockstep flag ends the wait (lockstep)."""
         link, clock = self._link, self._clock
         speed = self.config.speed if self.config.speed > 0.0 else 1.0
         start_s = clock()
         deadline_s = self._deadline_s(self.t_us + SENSOR_PERIOD_US, speed)
-        while not should_stop():
+        while self.phase is not Phase.LOCKSTEP and not should_stop():
             if link.actuator_count != self._applied_count:
                 self._apply_actuators()
-                if self.phase is Phase.FREEWHEEL and self._enter_linked_phase():
-                    break
+                continue
             now = clock()
             if now >= deadline_s:
                 break
             link.service(min(deadline_s - now, STOP_CHECK_S))
         self.times.wait += clock() - start_s
 
-    def _enter_linked_phase(self) -> bool:
-        """First actuator message: lockstep if both sides want it. True if now in lockstep."""
+    def _enter_linked_phase(self) -> None:
+        """First actuator message: lockstep if both sides want it, else free running."""
         if self.config.lockstep and self._link.actuator_flags & _LOCKSTEP_FLAG:
             self.phase = Phase.LOCKSTEP
         else:
@@ -295,7 +295,6 @@ class Simulation:
                             "running free in real time")
         log.info("first actuator message at sim t=%.6f s: %s", self.t_us / 1e6, self.phase.value)
         self._pace_reset()
-        return self.phase is Phase.LOCKSTEP
 
     def _apply_actuators(self) -> None:
         link = self._link
@@ -308,6 +307,8 @@ class Simulation:
             self._limited.warning("actuator_invalid", "clamped %d invalid actuator value(s) "
                                   "(NaN, inf or out of range) at sim t=%.6f s", invalid,
                                   self.t_us / 1e6)
+        if self.phase is Phase.FREEWHEEL:
+            self._enter_linked_phase()
 
     def _integrate(self) -> None:
         t0 = self._clock()
