@@ -57,7 +57,7 @@ class Estimate:
     origin: LocalOrigin | None    # set at the first good GPS fix
     gyro_bias_frd_rad_s: np.ndarray   # (3,)
     accel_bias_ned_m_s2: np.ndarray   # (3,) as learned by the velocity filter
-    baro_offset_m: float          # baro altitude minus estimated altitude
+    baro_offset_m: float          # baro altitude minus GPS altitude as estimated (0 before GPS)
     pos_std_ned_m: np.ndarray     # (3,) 1-sigma
     vel_std_ned_m_s: np.ndarray   # (3,) 1-sigma
     tilt_std_rad: float           # 1-sigma

@@ -23,13 +23,17 @@ ESTIMATOR_PARAMS: tuple[ParamDef, ...] = (
              "1-sigma tilt angle uncertainty after gravity vector alignment"),
     ParamDef("EKF2_GYR_B_LIM", 0.15, "rad/s", 0.0, 0.4, "Gyro bias learning limit"),
     ParamDef("EKF2_ABL_LIM", 0.4, "m/s^2", 0.0, 0.8, "Accelerometer bias learning limit"),
-    ParamDef("EKF2_GRAV_NOISE", 1.0, "g0", 0.1, 10.0,
-             "Accelerometer measurement noise for gravity based observations (tilt correction)"),
+    ParamDef("EKF2_GRAV_NOISE", 0.1, "g0", 0.1, 10.0,
+             "Accelerometer direction noise as an observation of gravity (tilt correction). Default "
+             "differs from PX4 (1.0, where gravity is a secondary aid to GPS velocity): here it is "
+             "the only tilt observation, and 0.1 g0 gives a ~4 s correction time constant"),
     # --- magnetometer heading
     ParamDef("EKF2_HEAD_NOISE", 0.3, "rad", 0.01, 1.0, "Measurement noise for magnetic heading fusion"),
     ParamDef("EKF2_HDG_GATE", 2.6, "SD", 1.0, 100.0, "Gate size for heading fusion"),
-    ParamDef("EKF2_MAG_DECL", 0.0, "deg", -180.0, 180.0,
-             "Magnetic declination (true north minus magnetic north)"),
+    ParamDef("EKF2_MAG_DECL", 3.547, "deg", -180.0, 180.0,
+             "Magnetic declination, east of true north. Default: the value at PX4's default home "
+             "(47.397742 N 8.545594 E, 488 m), WMM2025 at 2026.0 per NOAA's wmm-calculator; set it "
+             "for other places (this stack has no declination table)"),
     ParamDef("EKF2_MAG_CHK_STR", 0.2, "gauss", 0.0, 1.0,
              "Magnetic field strength check tolerance around the strength seen at alignment"),
     # --- GNSS

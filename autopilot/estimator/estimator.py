@@ -1,0 +1,413 @@
+"""Estimator: attitude MEKF + delayed-horizon position/velocity KF, GPS checks, health flags.
+
+Inputs come through on_sensor (every HIL_SENSOR) and on_gps (every HIL_GPS); the current
+state lives in small numpy arrays that the control cascade reads directly (q, omega_frd,
+xc = [p, v, b_acc, h_off], accel_ned); snapshot() copies them into an Estimate.
+"""
+from __future__ import annotations
+
+import math
+from typing import Mapping
+
+import numpy as np
+
+from autopilot.estimator import attitude_filter as af
+from autopilot.estimator import position_filter as pf
+from autopilot.estimator.baro import pressure_altitude_m
+from autopilot.estimator.estimate import Estimate, EstimatorFlags, TestRatios
+from autopilot.estimator.local_frame import LocalOrigin, geodetic_to_local, local_to_geodetic
+
+GRAVITY_M_S2 = af.STANDARD_GRAVITY_M_S2
+NOMINAL_IMU_PERIOD_S = 0.004        # 250 Hz HIL_SENSOR (PX4 Gazebo classic lockstep rate)
+MAX_IMU_PERIOD_S = 0.02             # longer gaps are integrated as 20 ms (and flagged by timing)
+ALIGN_SAMPLES = 10                  # accel samples averaged for the initial tilt
+GYRO_RANGE_RAD_S = 35.0             # ~2000 deg/s, a common MEMS gyro full scale
+ACCEL_RANGE_M_S2 = 16.0 * GRAVITY_M_S2   # +-16 g, a common MEMS accelerometer full scale
+MAG_RANGE_GAUSS = (0.1, 1.5)        # plausible Earth field magnitude band at the sensor
+SENSOR_TIMEOUT_US = 1_000_000       # mag/baro/GPS "recent" window
+HGT_FUSION_TIMEOUT_US = 5_000_000   # PX4 EKF2 hgt_fusion_timeout_max (5 s)
+RESET_TIMEOUT_US = 7_000_000        # PX4 EKF2 reset_timeout_max (7 s): rejected GPS -> reset to it
+HEADING_RESET_TIMEOUT_US = 5_000_000   # heading rejected this long -> reset yaw to the mag heading
+BARO_BIAS_NSD_M_S = 0.13            # PX4 EKF2 baro_bias_nsd (EKF/common.h), m/s/sqrt(Hz)
+GPS_VERTICAL_NOISE_FACTOR = 1.5     # PX4 EKF2: GPS height noise floor = 1.5 x EKF2_GPS_P_NOISE
+ATTITUDE_TILT_STD_OK_RAD = 0.05     # attitude_ok thresholds
+ATTITUDE_YAW_STD_OK_RAD = 0.2
+CONVERGED_POS_STD_M = 2.0           # converged thresholds (1-sigma)
+CONVERGED_VEL_STD_M_S = 0.5
+FIX_TYPE_3D = 3                     # MAVLink GPS_FIX_TYPE_3D_FIX
+
+
+class Estimator:
+    """See the module docstring; FlightCore owns one."""
+
+    def __init__(self, params: Mapping[str, float]) -> None:
+        self.q = np.array([1.0, 0.0, 0.0, 0.0])
+        self.bias_gyro = np.zeros(3)
+        self.P_att = np.zeros((6, 6))
+        self.omega_frd = np.zeros(3)
+        self.accel_ned = np.zeros(3)       # kinematic acceleration, bias corrected
+        self._a_ned_raw = np.zeros(3)      # R f + g (input of the position filter)
+        self._accel = np.zeros(3)
+        self._gyro = np.zeros(3)
+        self._mag = np.zeros(3)
+        self._att_cfg = np.zeros(af.CFG_SIZE)
+        self._att_status = np.zeros(af.ST_SIZE)
+        self._std = np.zeros(2)
+        b = pf.new_buffers()
+        self._pf = b
+        self.xc = b["xc"]                  # current-time [p, v, b_acc, h_off]
+        self._params: dict[str, float] = {}
+        self.apply_params(params)
+        self._reset_state()
+
+    # ------------------------------------------------------------------ configuration
+    def apply_params(self, params: Mapping[str, float]) -> None:
+        p = dict(params)
+        self._params = p
+        px4 = af.PX4_PREDICT_PERIOD_S
+        c = self._att_cfg
+        c[af.CFG_Q_ANGLE] = p["EKF2_GYR_NOISE"] ** 2 * px4
+        c[af.CFG_Q_BIAS] = p["EKF2_GYR_B_NOISE"] ** 2 * px4
+        c[af.CFG_GRAV_VAR] = p["EKF2_GRAV_NOISE"] ** 2
+        c[af.CFG_HEAD_VAR] = p["EKF2_HEAD_NOISE"] ** 2
+        c[af.CFG_HEAD_GATE] = p["EKF2_HDG_GATE"]
+        c[af.CFG_DECL_RAD] = math.radians(p["EKF2_MAG_DECL"])
+        c[af.CFG_BIAS_LIM] = p["EKF2_GYR_B_LIM"]
+        k = self._pf["cfg"]
+        k[pf.CFG_Q_VEL] = p["EKF2_ACC_NOISE"] ** 2 * px4
+        k[pf.CFG_Q_ABIAS] = p["EKF2_ACC_B_NOISE"] ** 2 * px4
+        k[pf.CFG_Q_HOFF] = BARO_BIAS_NSD_M_S ** 2
+        k[pf.CFG_BARO_VAR] = p["EKF2_BARO_NOISE"] ** 2
+        k[pf.CFG_POS_GATE] = p["EKF2_GPS_P_GATE"]
+        k[pf.CFG_VEL_GATE] = p["EKF2_GPS_V_GATE"]
+        k[pf.CFG_HGT_GATE] = p["EKF2_BARO_GATE"]
+        k[pf.CFG_HGT_REF_GPS] = 1.0 if int(p["EKF2_HGT_REF"]) == 1 else 0.0
+        k[pf.CFG_DELAY_US] = p["EKF2_GPS_DELAY"] * 1000.0
+        k[pf.CFG_ABIAS_LIM] = p["EKF2_ABL_LIM"]
+        self._baro_delay_us = int(p["EKF2_BARO_DELAY"] * 1000.0)
+        self._gps_delay_us = int(p["EKF2_GPS_DELAY"] * 1000.0)
+
+    def _reset_state(self) -> None:
+        p = self._params
+        self.t_us = 0
+        self._t_last: int | None = None
+        self.aligned = False
+        self.mag_aligned = False
+        self._align_sum = np.zeros(3)
+        self._align_count = 0
+        self._mag_last = np.zeros(3)
+        self._have_mag = False
+        self._mag_strength_ref = math.nan
+        self._t_mag_ok = -SENSOR_TIMEOUT_US
+        self._t_head_reject: int | None = None
+        self.bad_imu_samples = 0
+        self.bad_time_samples = 0
+        self._imu_ok = False
+        self._h_ref_baro = math.nan
+        self._h_ref_gps = math.nan
+        self._t_baro = -SENSOR_TIMEOUT_US
+        self.origin: LocalOrigin | None = None
+        self._gps_checks_since: int | None = None
+        self._t_gps = -SENSOR_TIMEOUT_US
+        self._gps_pass = False
+        b = self._pf
+        for key in ("x", "xc", "ring_idx", "baro_idx", "gps_flags", "status"):
+            b[key][:] = 0
+        pf.reset_covariance(b["P"], p["EKF2_BARO_NOISE"] ** 2, 0.25, p["EKF2_ABIAS_INIT"] ** 2, 0.01)
+        st = b["status"]
+        st[pf.ST_T_POS_REJECT] = -1.0
+        st[pf.ST_T_HGT_REJECT] = -1.0
+        for key in (pf.ST_T_POS_FUSED, pf.ST_T_VEL_FUSED, pf.ST_T_GPS_HGT_FUSED, pf.ST_T_BARO_FUSED):
+            st[key] = -1e18
+        b["cfg"][pf.CFG_XY_AIDED] = 0.0
+
+    # ------------------------------------------------------------------ inputs
+    def on_sensor(self, t_us: int, accel, gyro, mag, abs_pressure_hpa, temperature_c) -> None:
+        if self._t_last is not None:
+            dt_us = t_us - self._t_last
+            if dt_us <= 0:
+                self.bad_time_samples += 1
+                return
+            dt = min(dt_us * 1e-6, MAX_IMU_PERIOD_S)
+        else:
+            dt = NOMINAL_IMU_PERIOD_S
+        if not self._read_imu(accel, gyro):
+            self.bad_imu_samples += 1
+            self._imu_ok = False
+            self._t_last = t_us
+            return
+        self._imu_ok = True
+        self._t_last = t_us
+        self.t_us = t_us
+        if mag is not None:
+            self._read_mag(mag)
+        if not self.aligned:
+            self._accumulate_alignment()
+            return
+        self._attitude_update(t_us, dt, mag is not None)
+        if abs_pressure_hpa is not None:
+            self._baro_sample(t_us, abs_pressure_hpa)
+        b = self._pf
+        pf.position_step(t_us, self._a_ned_raw, dt, b["x"], b["P"], b["xc"], b["ring_t"], b["ring_a"],
+                         b["ring_dt"], b["ring_idx"], b["baro_t"], b["baro_h"], b["baro_idx"], b["gps_t"],
+                         b["gps_meas"], b["gps_var"], b["gps_flags"], b["cfg"], b["status"])
+        for i in range(3):
+            self.accel_ned[i] = self._a_ned_raw[i] - b["xc"][pf.IX_B + i]
+        if b["status"][pf.ST_GPS_DONE]:
+            b["status"][pf.ST_GPS_DONE] = 0.0
+            self._check_gps_resets()
+
+    def _read_imu(self, accel, gyro) -> bool:
+        try:
+            ax, ay, az = float(accel[0]), float(accel[1]), float(accel[2])
+            gx, gy, gz = float(gyro[0]), float(gyro[1]), float(gyro[2])
+        except (TypeError, ValueError, IndexError):
+            return False
+        if not (math.isfinite(ax + ay + az) and math.isfinite(gx + gy + gz)):
+            return False
+        if ax * ax + ay * ay + az * az > ACCEL_RANGE_M_S2 ** 2 or gx * gx + gy * gy + gz * gz > GYRO_RANGE_RAD_S ** 2:
+            return False
+        a, g = self._accel, self._gyro
+        a[0], a[1], a[2] = ax, ay, az
+        g[0], g[1], g[2] = gx, gy, gz
+        return True
+
+    def _read_mag(self, mag) -> None:
+        try:
+            mx, my, mz = float(mag[0]), float(mag[1]), float(mag[2])
+        except (TypeError, ValueError, IndexError):
+            self._have_mag = False
+            return
+        strength = math.sqrt(mx * mx + my * my + mz * mz)
+        self._have_mag = math.isfinite(strength) and MAG_RANGE_GAUSS[0] <= strength <= MAG_RANGE_GAUSS[1]
+        if self._have_mag and math.isfinite(self._mag_strength_ref):
+            self._have_mag = abs(strength - self._mag_strength_ref) <= self._params["EKF2_MAG_CHK_STR"]
+        if self._have_mag:
+            m = self._mag
+            m[0], m[1], m[2] = mx, my, mz
+
+    def _accumulate_alignment(self) -> None:
+        self._align_sum += self._accel
+        self._align_count += 1
+        if self._align_count < ALIGN_SAMPLES:
+            return
+        mean = self._align_sum / self._align_count
+        if not af.align_from_accel_mag(mean, self._mag, self._have_mag, self._att_cfg[af.CFG_DECL_RAD], self.q):
+            self._align_sum[:] = 0.0
+            self._align_count = 0
+            return
+        p = self._params
+        self.P_att[:] = 0.0
+        for i in range(3):
+            self.P_att[i, i] = p["EKF2_ANGERR_INIT"] ** 2
+            self.P_att[3 + i, 3 + i] = p["EKF2_GBIAS_INIT"] ** 2
+        self._set_yaw_variance(p["EKF2_HEAD_NOISE"] ** 2 if self._have_mag else math.pi ** 2)
+        self.mag_aligned = self._have_mag
+        if self._have_mag:
+            self._mag_strength_ref = float(np.linalg.norm(self._mag))
+            self._t_mag_ok = self.t_us
+        self.aligned = True
+
+    def _set_yaw_variance(self, var: float) -> None:
+        """Set the variance of rotation about NED down (body-frame error covariance)."""
+        R = np.empty((3, 3))
+        af.quat_to_dcm(self.q, R)
+        d = R[2, :]  # body-frame direction of NED down
+        Pw = R @ self.P_att[:3, :3] @ R.T
+        Pw[2, :] = 0.0
+        Pw[:, 2] = 0.0
+        Pw[2, 2] = var
+        self.P_att[:3, :3] = R.T @ Pw @ R
+        self.P_att[:3, 3:] -= np.outer(d, d @ self.P_att[:3, 3:])
+        self.P_att[3:, :3] = self.P_att[:3, 3:].T
+
+    def _attitude_update(self, t_us: int, dt: float, mag_updated: bool) -> None:
+        af.attitude_predict(self.q, self.bias_gyro, self.P_att, self._gyro, dt, self._att_cfg, self.omega_frd)
+        af.fuse_gravity(self.q, self.bias_gyro, self.P_att, self._accel, self._att_cfg, self._att_status)
+        if mag_updated and self._have_mag:
+            if not self.mag_aligned:
+                af.fuse_heading(self.q, self.bias_gyro, self.P_att, self._mag, self._att_cfg, self._att_status, True)
+                self._set_yaw_variance(self._params["EKF2_HEAD_NOISE"] ** 2)
+                self._mag_strength_ref = float(np.linalg.norm(self._mag))
+                self.mag_aligned = True
+                self._t_mag_ok = t_us
+            elif af.fuse_heading(self.q, self.bias_gyro, self.P_att, self._mag, self._att_cfg,
+                                 self._att_status, False):
+                self._t_mag_ok = t_us
+                self._t_head_reject = None
+            else:
+                if self._t_head_reject is None:
+                    self._t_head_reject = t_us
+                elif t_us - self._t_head_reject > HEADING_RESET_TIMEOUT_US:
+                    af.fuse_heading(self.q, self.bias_gyro, self.P_att, self._mag, self._att_cfg,
+                                    self._att_status, True)
+                    self._t_head_reject = None
+        af.specific_force_to_ned(self.q, self._accel, self._a_ned_raw)
+
+    def _baro_sample(self, t_us: int, abs_pressure_hpa) -> None:
+        try:
+            h = pressure_altitude_m(float(abs_pressure_hpa))
+        except (TypeError, ValueError):
+            return
+        if not math.isfinite(h):
+            return
+        if math.isnan(self._h_ref_baro):
+            self._h_ref_baro = h
+        self._t_baro = t_us
+        b = self._pf
+        pf.push_baro(t_us - self._baro_delay_us, h - self._h_ref_baro, b["baro_t"], b["baro_h"], b["baro_idx"])
+
+    def on_gps(self, t_us: int, lat_deg, lon_deg, alt_m, vel_ned_m_s, eph_m, epv_m, fix_type: int,
+               satellites: int) -> None:
+        try:
+            lat, lon, alt = float(lat_deg), float(lon_deg), float(alt_m)
+            vn, ve, vd = float(vel_ned_m_s[0]), float(vel_ned_m_s[1]), float(vel_ned_m_s[2])
+            eph, epv = float(eph_m), float(epv_m)
+        except (TypeError, ValueError, IndexError):
+            self._gps_pass = False
+            return
+        p = self._params
+        ok = (fix_type >= FIX_TYPE_3D and satellites >= p["EKF2_REQ_NSATS"]
+              and math.isfinite(lat + lon + alt + vn + ve + vd + eph + epv)
+              and -90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0
+              and eph <= p["EKF2_REQ_EPH"] and epv <= p["EKF2_REQ_EPV"])
+        self._gps_pass = ok
+        if not ok:
+            self._gps_checks_since = None
+            return
+        self._t_gps = t_us
+        if self._gps_checks_since is None:
+            self._gps_checks_since = t_us
+        if t_us - self._gps_checks_since < p["EKF2_REQ_GPS_H"] * 1e6 or not self.aligned \
+                or math.isnan(self._h_ref_baro):
+            return
+        b = self._pf
+        if self.origin is None:
+            self._start_gps_aiding(lat, lon, alt, vn, ve, vd, eph, t_us)
+        pos = geodetic_to_local(self.origin, lat, lon, alt)
+        meas, var = b["gps_meas"], b["gps_var"]
+        meas[pf.G_PN], meas[pf.G_PE] = pos[0], pos[1]
+        meas[pf.G_ALT] = alt - self._h_ref_gps
+        meas[pf.G_VN], meas[pf.G_VE], meas[pf.G_VD] = vn, ve, vd
+        var_h = max(eph, p["EKF2_GPS_P_NOISE"]) ** 2
+        var[pf.G_PN] = var[pf.G_PE] = var_h
+        var[pf.G_ALT] = max(epv, GPS_VERTICAL_NOISE_FACTOR * p["EKF2_GPS_P_NOISE"]) ** 2
+        var[pf.G_VN] = var[pf.G_VE] = var[pf.G_VD] = p["EKF2_GPS_V_NOISE"] ** 2
+        b["gps_t"][0] = t_us - self._gps_delay_us
+        b["gps_flags"][:] = (1, 1, 1, 1)
+        self._gps_fix = (lat, lon, alt, vn, ve, vd, eph, epv)
+
+    def _start_gps_aiding(self, lat, lon, alt, vn, ve, vd, eph, t_us) -> None:
+        """First good fix: it becomes the local origin (its lat/lon, the baro datum's altitude)."""
+        b = self._pf
+        x, xc, P = b["x"], b["xc"], b["P"]
+        hgt_ref_gps = b["cfg"][pf.CFG_HGT_REF_GPS] > 0.5
+        self._h_ref_gps = alt + x[2]   # GPS altitude of local down = 0, so h_off starts at 0
+        origin_alt = self._h_ref_gps if hgt_ref_gps else self._h_ref_baro
+        self.origin = LocalOrigin(lat, lon, origin_alt)
+        # the fix describes the horizon: position 0 there, velocity the GPS's
+        tau = (t_us - b["status"][pf.ST_T_HORIZON]) * 1e-6
+        for i, v in ((0, vn), (1, ve)):
+            x[i] = 0.0
+            x[3 + i] = v
+            xc[3 + i] = v
+            xc[i] = v * max(0.0, tau)
+            for j in range(pf.N_STATES):
+                P[i, j] = P[j, i] = 0.0
+                P[3 + i, j] = P[j, 3 + i] = 0.0
+            P[i, i] = max(eph, self._params["EKF2_GPS_P_NOISE"]) ** 2
+            P[3 + i, 3 + i] = self._params["EKF2_GPS_V_NOISE"] ** 2
+        b["cfg"][pf.CFG_XY_AIDED] = 1.0
+
+    def _check_gps_resets(self) -> None:
+        """GPS rejected for longer than RESET_TIMEOUT_US: reset position/height to it."""
+        b = self._pf
+        st, x, xc, P = b["status"], b["x"], b["xc"], b["P"]
+        horizon = st[pf.ST_T_HORIZON]
+        meas = b["gps_meas"]
+        if st[pf.ST_T_POS_REJECT] >= 0.0 and horizon - st[pf.ST_T_POS_REJECT] > RESET_TIMEOUT_US:
+            for i in range(2):
+                d_pos, d_vel = meas[i] - x[i], meas[3 + i] - x[3 + i]
+                x[i] += d_pos
+                x[3 + i] += d_vel
+                xc[i] += d_pos
+                xc[3 + i] += d_vel
+                for j in range(pf.N_STATES):
+                    P[i, j] = P[j, i] = P[3 + i, j] = P[j, 3 + i] = 0.0
+                P[i, i] = b["gps_var"][i]
+                P[3 + i, 3 + i] = b["gps_var"][3 + i]
+            st[pf.ST_T_POS_REJECT] = -1.0
+        if st[pf.ST_T_HGT_REJECT] >= 0.0 and horizon - st[pf.ST_T_HGT_REJECT] > RESET_TIMEOUT_US:
+            if b["cfg"][pf.CFG_HGT_REF_GPS] > 0.5:   # GPS is the reference: move the height to it
+                d = -meas[pf.G_ALT] - x[2]
+                x[2] += d
+                xc[2] += d
+            else:                                     # baro is the reference: re-anchor the GPS offset
+                d = meas[pf.G_ALT] + x[2] - x[pf.IX_OFF]
+                x[pf.IX_OFF] += d
+                xc[pf.IX_OFF] += d
+            st[pf.ST_T_HGT_REJECT] = -1.0
+
+    # ------------------------------------------------------------------ outputs
+    @property
+    def yaw_rad(self) -> float:
+        q = self.q
+        return math.atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
+
+    def flags(self) -> EstimatorFlags:
+        st = self._pf["status"]
+        t = self.t_us
+        horizon = st[pf.ST_T_HORIZON]
+        p = self._params
+        af.world_attitude_std(self.q, self.P_att, self._std)
+        tilt_std, yaw_std = float(self._std[0]), float(self._std[1])
+        imu_ok = self._imu_ok and self.aligned
+        mag_ok = self.mag_aligned and t - self._t_mag_ok <= SENSOR_TIMEOUT_US
+        baro_ok = t - self._t_baro <= SENSOR_TIMEOUT_US and horizon - st[pf.ST_T_BARO_FUSED] <= SENSOR_TIMEOUT_US
+        gps_ok = (self._gps_pass and t - self._t_gps <= SENSOR_TIMEOUT_US and self._gps_checks_since is not None
+                  and t - self._gps_checks_since >= p["EKF2_REQ_GPS_H"] * 1e6)
+        attitude_ok = (self.aligned and self.mag_aligned and tilt_std < ATTITUDE_TILT_STD_OK_RAD
+                       and yaw_std < ATTITUDE_YAW_STD_OK_RAD)
+        xy_aided = self._pf["cfg"][pf.CFG_XY_AIDED] > 0.5
+        noaid = p["EKF2_NOAID_TOUT"]
+        velocity_ok = xy_aided and horizon - st[pf.ST_T_VEL_FUSED] <= noaid
+        pos_xy_ok = xy_aided and horizon - st[pf.ST_T_POS_FUSED] <= noaid
+        pos_z_ok = horizon - max(st[pf.ST_T_BARO_FUSED], st[pf.ST_T_GPS_HGT_FUSED]) <= HGT_FUSION_TIMEOUT_US
+        P = self._pf["P"]
+        pos_std = math.sqrt(max(P[0, 0], P[1, 1], P[2, 2]))
+        vel_std = math.sqrt(max(P[3, 3], P[4, 4], P[5, 5]))
+        converged = (imu_ok and attitude_ok and mag_ok and baro_ok and gps_ok and velocity_ok and pos_xy_ok
+                     and pos_z_ok and pos_std < CONVERGED_POS_STD_M and vel_std < CONVERGED_VEL_STD_M_S)
+        return EstimatorFlags(gyro_ok=imu_ok, accel_ok=imu_ok, mag_ok=mag_ok, baro_ok=baro_ok, gps_ok=gps_ok,
+                              attitude_ok=attitude_ok, velocity_ok=velocity_ok, position_xy_ok=pos_xy_ok,
+                              position_z_ok=pos_z_ok, position_ok=pos_xy_ok and pos_z_ok, converged=converged)
+
+    def snapshot(self) -> Estimate:
+        b = self._pf
+        xc, P, st = b["xc"], b["P"], b["status"]
+        q = self.q.copy()
+        roll = math.atan2(2.0 * (q[0] * q[1] + q[2] * q[3]), 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]))
+        pitch = math.asin(max(-1.0, min(1.0, 2.0 * (q[0] * q[2] - q[3] * q[1]))))
+        pos = xc[0:3].copy()
+        hgt_ref = self._h_ref_gps if b["cfg"][pf.CFG_HGT_REF_GPS] > 0.5 else self._h_ref_baro
+        alt = hgt_ref - pos[2] if math.isfinite(hgt_ref) else math.nan
+        lat = lon = math.nan
+        if self.origin is not None:
+            lat, lon, _ = local_to_geodetic(self.origin, pos)
+        baro_offset = 0.0  # baro altitude minus GPS altitude as the filter sees them
+        if math.isfinite(self._h_ref_gps):
+            sign = 1.0 if b["cfg"][pf.CFG_HGT_REF_GPS] > 0.5 else -1.0
+            baro_offset = self._h_ref_baro - self._h_ref_gps + sign * xc[pf.IX_OFF]
+        ratios = TestRatios(mag_heading=float(self._att_status[af.ST_HEAD_RATIO]),
+                            gps_vel=float(st[pf.ST_RATIO_VEL]), gps_pos=float(st[pf.ST_RATIO_POS]),
+                            gps_hgt=float(st[pf.ST_RATIO_GPS_HGT]), baro_hgt=float(st[pf.ST_RATIO_BARO]))
+        flags = self.flags()
+        return Estimate(
+            t_us=self.t_us, q_ned_frd=q, roll_rad=roll, pitch_rad=pitch, yaw_rad=self.yaw_rad,
+            omega_frd_rad_s=self.omega_frd.copy(), pos_ned_m=pos, vel_ned_m_s=xc[3:6].copy(),
+            accel_ned_m_s2=self.accel_ned.copy(), lat_deg=lat, lon_deg=lon, alt_m=alt, origin=self.origin,
+            gyro_bias_frd_rad_s=self.bias_gyro.copy(), accel_bias_ned_m_s2=xc[6:9].copy(),
+            baro_offset_m=float(baro_offset),
+            pos_std_ned_m=np.sqrt(np.maximum(np.diag(P)[0:3], 0.0)),
+            vel_std_ned_m_s=np.sqrt(np.maximum(np.diag(P)[3:6], 0.0)),
+            tilt_std_rad=float(self._std[0]), yaw_std_rad=float(self._std[1]), flags=flags, test_ratios=ratios)

@@ -1,0 +1,305 @@
+"""Position and velocity: a 10-state linear Kalman filter on a delayed time horizon.
+
+State x = [p_ned (3) m, v_ned (3) m/s, b_acc_ned (3) m/s^2, h_off (1) m]:
+  p' = v,  v' = a_ned - b_acc,  b_acc and h_off random walks,
+where a_ned = R f_frd + g is the accelerometer rotated into NED by the attitude filter.
+h_off is the offset of the height sensor that is not the reference (EKF2_HGT_REF):
+  baro reference:  baro_h - h_ref = -p_d          gps_alt - h_ref = -p_d + h_off
+  GPS reference:   baro_h - h_ref = -p_d + h_off  gps_alt - h_ref = -p_d
+(h_ref: the altitude of local down = 0; for the GPS reference set at the first fix.)
+
+GPS latency (EKF2_GPS_DELAY): as PX4's EKF2, the filter runs on a delayed horizon
+t_now - delay. IMU samples wait in a ring buffer until the horizon reaches them; a GPS fix
+received at t refers to t - delay and is fused when the horizon gets there; baro samples
+(EKF2_BARO_DELAY) wait in their own ring. The current-time state x_c is the delayed state
+propagated through the buffered IMU samples; since the model is linear, a correction dx at the
+horizon moves x_c by Phi(tau) dx with tau = t_now - t_horizon:
+  dp += dv tau - db tau^2 / 2,  dv += -db tau.
+
+Noise: process noise rates as the attitude filter (PX4 figures per 10 ms step); GPS position
+noise max(eph, EKF2_GPS_P_NOISE), height max(epv, 1.5 EKF2_GPS_P_NOISE) (PX4's vertical
+floor), velocity EKF2_GPS_V_NOISE; baro EKF2_BARO_NOISE. Scalar sequential updates with
+innovation gates (test ratio = innov^2 / (gate^2 S), fused when <= 1).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+N_STATES = 10
+IX_P, IX_V, IX_B, IX_OFF = 0, 3, 6, 9
+IMU_RING = 128     # > EKF2_GPS_DELAY max 300 ms at 250 Hz (75 samples)
+BARO_RING = 128
+
+# config indices
+CFG_Q_VEL = 0          # (m/s)^2/s
+CFG_Q_ABIAS = 1        # (m/s^2)^2/s
+CFG_Q_HOFF = 2         # m^2/s
+CFG_BARO_VAR = 3       # m^2
+CFG_POS_GATE = 4       # SD
+CFG_VEL_GATE = 5
+CFG_HGT_GATE = 6
+CFG_HGT_REF_GPS = 7    # 1.0: GPS is the height reference
+CFG_DELAY_US = 8       # GPS delay
+CFG_ABIAS_LIM = 9      # m/s^2
+CFG_XY_AIDED = 10      # 1.0 once horizontal aiding started (else horizontal states held at 0)
+CFG_SIZE = 11
+
+# status indices
+ST_T_HORIZON = 0       # us, time of the delayed horizon
+ST_RATIO_POS = 1
+ST_RATIO_VEL = 2
+ST_RATIO_GPS_HGT = 3
+ST_RATIO_BARO = 4
+ST_T_POS_FUSED = 5     # us, horizon time of the last accepted fusion of each kind
+ST_T_VEL_FUSED = 6
+ST_T_GPS_HGT_FUSED = 7
+ST_T_BARO_FUSED = 8
+ST_GPS_DONE = 9        # 1.0 when the pending fix has been processed
+ST_T_POS_REJECT = 10   # us, first rejection of a run of rejected GPS positions (-1: none)
+ST_T_HGT_REJECT = 11
+ST_SIZE = 12
+
+# GPS slot: measurement values and variances
+G_PN, G_PE, G_ALT, G_VN, G_VE, G_VD = 0, 1, 2, 3, 4, 5
+
+
+@njit(cache=True)
+def _predict(x, P, a, dt, cfg):
+    """One step of x' = F x + B a, P' = F P F^T + Q (in place)."""
+    h = 0.5 * dt * dt
+    for i in range(3):
+        acc = a[i] - x[IX_B + i]
+        x[IX_P + i] += x[IX_V + i] * dt + acc * h
+        x[IX_V + i] += acc * dt
+    # F = I + E with E[p, v] = dt, E[p, b] = -dt^2/2, E[v, b] = -dt (per axis)
+    F = np.eye(N_STATES)
+    for i in range(3):
+        F[IX_P + i, IX_V + i] = dt
+        F[IX_P + i, IX_B + i] = -h
+        F[IX_V + i, IX_B + i] = -dt
+    Pn = F @ P @ F.T
+    qv = cfg[CFG_Q_VEL] * dt
+    qb = cfg[CFG_Q_ABIAS] * dt
+    for i in range(3):
+        Pn[IX_P + i, IX_P + i] += qv * dt * dt / 3.0
+        Pn[IX_P + i, IX_V + i] += qv * dt * 0.5
+        Pn[IX_V + i, IX_P + i] += qv * dt * 0.5
+        Pn[IX_V + i, IX_V + i] += qv
+        Pn[IX_B + i, IX_B + i] += qb
+    Pn[IX_OFF, IX_OFF] += cfg[CFG_Q_HOFF] * dt
+    for i in range(N_STATES):
+        for j in range(N_STATES):
+            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+
+
+@njit(cache=True)
+def _hold_horizontal(x, P, var_pos, var_vel):
+    """Before horizontal aiding: keep north/east position and velocity at 0 with fixed variance."""
+    for i in (0, 1, 3, 4):
+        x[i] = 0.0
+        for j in range(N_STATES):
+            P[i, j] = 0.0
+            P[j, i] = 0.0
+    P[0, 0] = var_pos
+    P[1, 1] = var_pos
+    P[3, 3] = var_vel
+    P[4, 4] = var_vel
+
+
+@njit(cache=True)
+def _fuse(x, P, i1, h1, i2, h2, innov, var, gate, dx):
+    """Scalar update with H = h1 e_i1 + h2 e_i2 (i2 < 0: unused). Returns the test ratio; the
+    state is updated (and dx accumulates the correction) only if ratio <= 1."""
+    n = N_STATES
+    PHt = np.empty(n)
+    for k in range(n):
+        PHt[k] = P[k, i1] * h1
+        if i2 >= 0:
+            PHt[k] += P[k, i2] * h2
+    S = h1 * PHt[i1] + var
+    if i2 >= 0:
+        S += h2 * PHt[i2]
+    ratio = innov * innov / (gate * gate * S)
+    if ratio > 1.0:
+        return ratio
+    for k in range(n):
+        K = PHt[k] / S
+        x[k] += K * innov
+        dx[k] += K * innov
+    for r in range(n):
+        Kr = PHt[r] / S
+        for c in range(n):
+            P[r, c] -= Kr * PHt[c]
+    return ratio
+
+
+@njit(cache=True)
+def _fuse_gps(x, P, meas, var, flags, cfg, status, dx):
+    """flags: [use position, use velocity, use height]."""
+    t = status[ST_T_HORIZON]
+    if flags[0]:
+        r_n = _fuse(x, P, 0, 1.0, -1, 0.0, meas[G_PN] - x[0], var[G_PN], cfg[CFG_POS_GATE], dx)
+        r_e = _fuse(x, P, 1, 1.0, -1, 0.0, meas[G_PE] - x[1], var[G_PE], cfg[CFG_POS_GATE], dx)
+        status[ST_RATIO_POS] = max(r_n, r_e)
+        if r_n <= 1.0 and r_e <= 1.0:
+            status[ST_T_POS_FUSED] = t
+            status[ST_T_POS_REJECT] = -1.0
+        elif status[ST_T_POS_REJECT] < 0.0:
+            status[ST_T_POS_REJECT] = t
+    if flags[1]:
+        worst = 0.0
+        for i in range(3):
+            r = _fuse(x, P, IX_V + i, 1.0, -1, 0.0, meas[G_VN + i] - x[IX_V + i], var[G_VN + i],
+                      cfg[CFG_VEL_GATE], dx)
+            worst = max(worst, r)
+        status[ST_RATIO_VEL] = worst
+        if worst <= 1.0:
+            status[ST_T_VEL_FUSED] = t
+    if flags[2]:
+        if cfg[CFG_HGT_REF_GPS] > 0.5:
+            innov = meas[G_ALT] + x[2]
+            r = _fuse(x, P, 2, -1.0, -1, 0.0, innov, var[G_ALT], cfg[CFG_HGT_GATE], dx)
+        else:
+            innov = meas[G_ALT] + x[2] - x[IX_OFF]
+            r = _fuse(x, P, 2, -1.0, IX_OFF, 1.0, innov, var[G_ALT], cfg[CFG_HGT_GATE], dx)
+        status[ST_RATIO_GPS_HGT] = r
+        if r <= 1.0:
+            status[ST_T_GPS_HGT_FUSED] = t
+            status[ST_T_HGT_REJECT] = -1.0
+        elif status[ST_T_HGT_REJECT] < 0.0:
+            status[ST_T_HGT_REJECT] = t
+
+
+@njit(cache=True)
+def _fuse_baro(x, P, h_rel, cfg, status, dx):
+    if cfg[CFG_HGT_REF_GPS] > 0.5:
+        innov = h_rel + x[2] - x[IX_OFF]
+        r = _fuse(x, P, 2, -1.0, IX_OFF, 1.0, innov, cfg[CFG_BARO_VAR], cfg[CFG_HGT_GATE], dx)
+    else:
+        innov = h_rel + x[2]
+        r = _fuse(x, P, 2, -1.0, -1, 0.0, innov, cfg[CFG_BARO_VAR], cfg[CFG_HGT_GATE], dx)
+    status[ST_RATIO_BARO] = r
+    if r <= 1.0:
+        status[ST_T_BARO_FUSED] = status[ST_T_HORIZON]
+
+
+@njit(cache=True)
+def _propagate_correction(xc, dx, tau):
+    """x_c += Phi(tau) dx for the linear model."""
+    for i in range(3):
+        xc[IX_P + i] += dx[IX_P + i] + dx[IX_V + i] * tau - 0.5 * dx[IX_B + i] * tau * tau
+        xc[IX_V + i] += dx[IX_V + i] - dx[IX_B + i] * tau
+        xc[IX_B + i] += dx[IX_B + i]
+    xc[IX_OFF] += dx[IX_OFF]
+
+
+@njit(cache=True)
+def position_step(t_us, a_ned, dt, x, P, xc, ring_t, ring_a, ring_dt, ring_idx,
+                  baro_t, baro_h, baro_idx, gps_t, gps_meas, gps_var, gps_flags, cfg, status):
+    """One IMU sample: propagate the current state, advance the delayed horizon through the
+    samples that are old enough, fusing due baro samples and the pending GPS fix on the way.
+
+    ring_idx = [head, count]; baro_idx = [head, count]; gps_t[0] = measurement time (us) of the
+    pending fix, gps_flags[3] = 1 while pending."""
+    xy_aided = cfg[CFG_XY_AIDED] > 0.5
+    # current-time propagation
+    hstep = 0.5 * dt * dt
+    for i in range(3):
+        acc = a_ned[i] - xc[IX_B + i]
+        xc[IX_P + i] += xc[IX_V + i] * dt + acc * hstep
+        xc[IX_V + i] += acc * dt
+    # push into the ring (overwrite the oldest when full: advance the horizon first)
+    n = ring_t.shape[0]
+    if ring_idx[1] == n:
+        _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
+                     gps_meas, gps_var, gps_flags, cfg, status, t_us, xy_aided)
+    k = (ring_idx[0] + ring_idx[1]) % n
+    ring_t[k] = t_us
+    for i in range(3):
+        ring_a[k, i] = a_ned[i]
+    ring_dt[k] = dt
+    ring_idx[1] += 1
+    # advance the horizon to t_now - delay
+    horizon = t_us - int(cfg[CFG_DELAY_US])
+    while ring_idx[1] > 0 and ring_t[ring_idx[0]] <= horizon:
+        _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
+                     gps_meas, gps_var, gps_flags, cfg, status, t_us, xy_aided)
+    if not xy_aided:
+        for i in (0, 1, 3, 4):
+            xc[i] = 0.0
+
+
+@njit(cache=True)
+def _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
+                 gps_meas, gps_var, gps_flags, cfg, status, t_now, xy_aided):
+    n = ring_t.shape[0]
+    k = ring_idx[0]
+    _predict(x, P, ring_a[k], ring_dt[k], cfg)
+    t_h = ring_t[k]
+    status[ST_T_HORIZON] = t_h
+    ring_idx[0] = (k + 1) % n
+    ring_idx[1] -= 1
+    if not xy_aided:
+        _hold_horizontal(x, P, 1.0, 0.25)
+    dx = np.zeros(N_STATES)
+    nb = baro_t.shape[0]
+    while baro_idx[1] > 0 and baro_t[baro_idx[0]] <= t_h:
+        _fuse_baro(x, P, baro_h[baro_idx[0]], cfg, status, dx)
+        baro_idx[0] = (baro_idx[0] + 1) % nb
+        baro_idx[1] -= 1
+    if gps_flags[3] and gps_t[0] <= t_h:
+        _fuse_gps(x, P, gps_meas, gps_var, gps_flags, cfg, status, dx)
+        gps_flags[3] = 0
+        status[ST_GPS_DONE] = 1.0
+    lim = cfg[CFG_ABIAS_LIM]
+    for i in range(3):
+        b = x[IX_B + i]
+        if b > lim or b < -lim:
+            clipped = min(lim, max(-lim, b))
+            dx[IX_B + i] += clipped - b
+            x[IX_B + i] = clipped
+    tau = (t_now - t_h) * 1e-6
+    _propagate_correction(xc, dx, tau)
+
+
+@njit(cache=True)
+def push_baro(t_us, h_rel, baro_t, baro_h, baro_idx):
+    """Queue a baro height (m above h_ref) measured at t_us; drops the oldest when full."""
+    n = baro_t.shape[0]
+    if baro_idx[1] == n:
+        baro_idx[0] = (baro_idx[0] + 1) % n
+        baro_idx[1] -= 1
+    k = (baro_idx[0] + baro_idx[1]) % n
+    baro_t[k] = t_us
+    baro_h[k] = h_rel
+    baro_idx[1] += 1
+
+
+def new_buffers() -> dict[str, np.ndarray]:
+    """Fresh arrays for one position filter."""
+    return {
+        "x": np.zeros(N_STATES), "P": np.zeros((N_STATES, N_STATES)), "xc": np.zeros(N_STATES),
+        "ring_t": np.zeros(IMU_RING, dtype=np.int64), "ring_a": np.zeros((IMU_RING, 3)),
+        "ring_dt": np.zeros(IMU_RING), "ring_idx": np.zeros(2, dtype=np.int64),
+        "baro_t": np.zeros(BARO_RING, dtype=np.int64), "baro_h": np.zeros(BARO_RING),
+        "baro_idx": np.zeros(2, dtype=np.int64),
+        "gps_t": np.zeros(1, dtype=np.int64), "gps_meas": np.zeros(6), "gps_var": np.ones(6),
+        "gps_flags": np.zeros(4, dtype=np.int64),
+        "cfg": np.zeros(CFG_SIZE), "status": np.zeros(ST_SIZE),
+    }
+
+
+def reset_covariance(P: np.ndarray, pos_var: float, vel_var: float, abias_var: float, hoff_var: float) -> None:
+    P[:] = 0.0
+    for i in range(3):
+        P[IX_P + i, IX_P + i] = pos_var
+        P[IX_V + i, IX_V + i] = vel_var
+        P[IX_B + i, IX_B + i] = abias_var
+    P[IX_OFF, IX_OFF] = hoff_var
+
+
+def math_isfinite3(v) -> bool:
+    return math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])
