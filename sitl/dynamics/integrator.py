@@ -1,0 +1,139 @@
+"""One physics step as a recipe of named kernels, and n steps in one call.
+
+    check inputs -> rotor wrench at the RK4 stage times -> RK4 of the rigid body
+    -> exact motor lag and servo slew -> ground contact -> renormalise q -> outputs
+
+Everything runs in numba on flat float64 arrays (layout.py) with caller-owned scratch, so a
+step allocates nothing. The state is restored if a step would produce a non-finite value.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .contact import ground_is_near, resolve_ground_contact
+from .layout import (B_GROUND_ON, B_GYRO_ON, B_INV_MASS, ERR_BAD_DT, ERR_NONFINITE_INPUT,
+                     ERR_NONFINITE_STATE, ERR_SHAPE_SERVO_CMD, ERR_SHAPE_W_CMD, ERR_SHAPE_WIND,
+                     N_RIGID, N_STAGES, O_CONTACT_IMPULSE, O_ON_GROUND, O_SPECIFIC_FORCE, OK,
+                     S_QUAT, S_VEL, W_FORCE)
+from .rigid_body import JIT, body_drag_force, normalize_quaternion, rigid_body_derivative, \
+    rotation_from_quat
+from .rotors import advance_actuators, stage_rotor_wrenches
+
+MAX_DT_S = 0.02  # s: largest accepted step (RK4 and the contact projection are tuned for ~1 ms)
+
+# rows of the RK4 scratch array
+K1, K2, K3, K4, X_TMP = 0, 1, 2, 3, 4
+N_RK_ROWS = 5
+
+
+@njit(**JIT)
+def check_inputs(state, rotors, servos, w_cmd, servo_cmd, wind_ned, dt):
+    if w_cmd.shape[0] != rotors.shape[0]:
+        return ERR_SHAPE_W_CMD
+    if servo_cmd.shape[0] != servos.shape[0]:
+        return ERR_SHAPE_SERVO_CMD
+    if wind_ned.shape[0] != 3:
+        return ERR_SHAPE_WIND
+    if not (dt > 0.0 and dt <= MAX_DT_S):
+        return ERR_BAD_DT
+    for i in range(w_cmd.shape[0]):
+        if not math.isfinite(w_cmd[i]):
+            return ERR_NONFINITE_INPUT
+    for j in range(servo_cmd.shape[0]):
+        if not math.isfinite(servo_cmd[j]):
+            return ERR_NONFINITE_INPUT
+    for a in range(3):
+        if not math.isfinite(wind_ned[a]):
+            return ERR_NONFINITE_INPUT
+    return OK
+
+
+@njit(**JIT)
+def rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag):
+    """Classic fourth-order Runge-Kutta over the 13 rigid-body states, in place."""
+    half = 0.5 * dt
+    rigid_body_derivative(state, body, wrench[0], wind_ned, rot, drag, rk[K1])
+    for k in range(N_RIGID):
+        rk[X_TMP, k] = state[k] + half * rk[K1, k]
+    rigid_body_derivative(rk[X_TMP], body, wrench[1], wind_ned, rot, drag, rk[K2])
+    for k in range(N_RIGID):
+        rk[X_TMP, k] = state[k] + half * rk[K2, k]
+    rigid_body_derivative(rk[X_TMP], body, wrench[1], wind_ned, rot, drag, rk[K3])
+    for k in range(N_RIGID):
+        rk[X_TMP, k] = state[k] + dt * rk[K3, k]
+    rigid_body_derivative(rk[X_TMP], body, wrench[2], wind_ned, rot, drag, rk[K4])
+    sixth = dt / 6.0
+    for k in range(N_RIGID):
+        state[k] += sixth * (rk[K1, k] + 2.0 * rk[K2, k] + 2.0 * rk[K3, k] + rk[K4, k])
+
+
+@njit(**JIT)
+def write_outputs(state, body, wrench_end, wind_ned, impulse, loaded, dt, rot, drag, out):
+    """Specific force (FRD) = (rotor + drag + ground impulse / dt) / m at the end of the step."""
+    rotation_from_quat(state[S_QUAT], state[S_QUAT + 1], state[S_QUAT + 2], state[S_QUAT + 3],
+                       rot)
+    body_drag_force(body, rot, state[S_VEL], state[S_VEL + 1], state[S_VEL + 2], wind_ned, drag)
+    inv_m = body[B_INV_MASS]
+    for a in range(3):
+        ground_frd = (rot[0, a] * impulse[0] + rot[1, a] * impulse[1]
+                      + rot[2, a] * impulse[2]) / dt
+        out[O_SPECIFIC_FORCE + a] = (wrench_end[W_FORCE + a] + drag[a] + ground_frd) * inv_m
+        out[O_CONTACT_IMPULSE + a] = impulse[a]
+    out[O_ON_GROUND] = 1.0 if loaded else 0.0
+
+
+@njit(**JIT)
+def step_vehicle(state, body, rotors, servos, contacts, lam, w_cmd, servo_cmd, wind_ned, dt,
+                 n_steps, wrench, rk, geom, mat3, vec3, backup, out):
+    """Advance the state by n_steps steps of dt seconds with held commands; returns a status.
+
+    Scratch: wrench (3, 9), rk (5, 13), geom (k, 6), mat3 (2, 3, 3), vec3 (6, 3),
+    backup (len(state) + 3 k). On a non-finite result the state and contact memory are restored
+    to their values before the failing step and ERR_NONFINITE_STATE is returned.
+    """
+    status = check_inputs(state, rotors, servos, w_cmd, servo_cmd, wind_ned, dt)
+    if status != OK:
+        return status
+    n_state = state.shape[0]
+    n_points = lam.shape[0]
+    gyro_on = body[B_GYRO_ON]
+    ground_on = body[B_GROUND_ON] != 0.0
+    rot = mat3[0]
+    inv_iw = mat3[1]
+    drag = vec3[0]
+    impulse = vec3[1]
+    vel4 = vec3[2:6]
+    for _ in range(n_steps):
+        for k in range(n_state):
+            backup[k] = state[k]
+        for i in range(n_points):
+            for c in range(3):
+                backup[n_state + 3 * i + c] = lam[i, c]
+        stage_rotor_wrenches(state, rotors, servos, w_cmd, servo_cmd, dt, gyro_on, wrench)
+        rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag)
+        advance_actuators(state, rotors, servos, w_cmd, servo_cmd, dt)
+        normalize_quaternion(state)
+        loaded = False
+        impulse[0] = 0.0
+        impulse[1] = 0.0
+        impulse[2] = 0.0
+        if ground_on and ground_is_near(state, body):
+            loaded = resolve_ground_contact(state, body, contacts, lam, geom, dt, rot, inv_iw,
+                                            vel4, impulse)
+        finite = True
+        for k in range(n_state):
+            if not math.isfinite(state[k]):
+                finite = False
+        if not finite:
+            for k in range(n_state):
+                state[k] = backup[k]
+            for i in range(n_points):
+                for c in range(3):
+                    lam[i, c] = backup[n_state + 3 * i + c]
+            return ERR_NONFINITE_STATE
+        write_outputs(state, body, wrench[N_STAGES - 1], wind_ned, impulse, loaded, dt, rot,
+                      drag, out)
+    return OK

@@ -1,0 +1,119 @@
+"""Newton-Euler rigid-body equations in the body frame (numba kernels).
+
+    m (dV/dt + omega x V) = F            V: velocity of the centre of mass, body FRD
+    I domega/dt + omega x (I omega + h) = M   h: angular momentum of the spinning rotors
+    dp/dt = R(q) V,  dq/dt = 1/2 q (x) [0, omega]
+
+F holds the rotor forces, body drag on the air-relative velocity and gravity; M the rotor
+moments. All vectors are handled as scalars so that the kernels never allocate.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .layout import (B_DRAG_LIN, B_DRAG_ON, B_DRAG_QUAD, B_GRAVITY, B_INERTIA, B_INV_INERTIA,
+                     B_INV_MASS, S_OMEGA, S_POS, S_QUAT, S_VEL, W_FORCE, W_MOMENT, W_MOMENTUM)
+
+JIT = dict(cache=True, fastmath=False, error_model="numpy")
+
+
+@njit(inline="always", **JIT)
+def rotation_from_quat(qw, qx, qy, qz, rot):
+    """Fill rot (3x3) with R(q): body FRD -> NED, for a unit quaternion [w, x, y, z]."""
+    rot[0, 0] = 1.0 - 2.0 * (qy * qy + qz * qz)
+    rot[0, 1] = 2.0 * (qx * qy - qw * qz)
+    rot[0, 2] = 2.0 * (qx * qz + qw * qy)
+    rot[1, 0] = 2.0 * (qx * qy + qw * qz)
+    rot[1, 1] = 1.0 - 2.0 * (qx * qx + qz * qz)
+    rot[1, 2] = 2.0 * (qy * qz - qw * qx)
+    rot[2, 0] = 2.0 * (qx * qz - qw * qy)
+    rot[2, 1] = 2.0 * (qy * qz + qw * qx)
+    rot[2, 2] = 1.0 - 2.0 * (qx * qx + qy * qy)
+
+
+@njit(**JIT)
+def normalize_quaternion(state):
+    """Renormalise q in place (done once per step, after RK4)."""
+    qw = state[S_QUAT]
+    qx = state[S_QUAT + 1]
+    qy = state[S_QUAT + 2]
+    qz = state[S_QUAT + 3]
+    inv_norm = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    state[S_QUAT] = qw * inv_norm
+    state[S_QUAT + 1] = qx * inv_norm
+    state[S_QUAT + 2] = qy * inv_norm
+    state[S_QUAT + 3] = qz * inv_norm
+
+
+@njit(**JIT)
+def body_drag_force(body, rot, vx, vy, vz, wind_ned, force):
+    """Drag on the air-relative body velocity: F = -D_lin va - |va| D_quad va (FRD, N)."""
+    if body[B_DRAG_ON] == 0.0:
+        force[0] = 0.0
+        force[1] = 0.0
+        force[2] = 0.0
+        return
+    # air-relative velocity in FRD: va = V - R^T wind_ned
+    ax = vx - (rot[0, 0] * wind_ned[0] + rot[1, 0] * wind_ned[1] + rot[2, 0] * wind_ned[2])
+    ay = vy - (rot[0, 1] * wind_ned[0] + rot[1, 1] * wind_ned[1] + rot[2, 1] * wind_ned[2])
+    az = vz - (rot[0, 2] * wind_ned[0] + rot[1, 2] * wind_ned[1] + rot[2, 2] * wind_ned[2])
+    speed = math.sqrt(ax * ax + ay * ay + az * az)
+    force[0] = -(body[B_DRAG_LIN] + speed * body[B_DRAG_QUAD]) * ax
+    force[1] = -(body[B_DRAG_LIN + 1] + speed * body[B_DRAG_QUAD + 1]) * ay
+    force[2] = -(body[B_DRAG_LIN + 2] + speed * body[B_DRAG_QUAD + 2]) * az
+
+
+@njit(**JIT)
+def rigid_body_derivative(x, body, wrench, wind_ned, rot, drag, dxdt):
+    """dxdt = f(x) for the 13 rigid-body states; wrench is the rotor row for this stage time.
+
+    rot (3x3) and drag (3,) are scratch arrays.
+    """
+    qw = x[S_QUAT]
+    qx = x[S_QUAT + 1]
+    qy = x[S_QUAT + 2]
+    qz = x[S_QUAT + 3]
+    vx = x[S_VEL]
+    vy = x[S_VEL + 1]
+    vz = x[S_VEL + 2]
+    wx = x[S_OMEGA]
+    wy = x[S_OMEGA + 1]
+    wz = x[S_OMEGA + 2]
+    rotation_from_quat(qw, qx, qy, qz, rot)
+
+    # position: dp/dt = R V (NED)
+    dxdt[S_POS] = rot[0, 0] * vx + rot[0, 1] * vy + rot[0, 2] * vz
+    dxdt[S_POS + 1] = rot[1, 0] * vx + rot[1, 1] * vy + rot[1, 2] * vz
+    dxdt[S_POS + 2] = rot[2, 0] * vx + rot[2, 1] * vy + rot[2, 2] * vz
+
+    # velocity: dV/dt = F/m + R^T g_ned - omega x V
+    body_drag_force(body, rot, vx, vy, vz, wind_ned, drag)
+    inv_m = body[B_INV_MASS]
+    g = body[B_GRAVITY]
+    dxdt[S_VEL] = (wrench[W_FORCE] + drag[0]) * inv_m + g * rot[2, 0] - (wy * vz - wz * vy)
+    dxdt[S_VEL + 1] = (wrench[W_FORCE + 1] + drag[1]) * inv_m + g * rot[2, 1] - (wz * vx - wx * vz)
+    dxdt[S_VEL + 2] = (wrench[W_FORCE + 2] + drag[2]) * inv_m + g * rot[2, 2] - (wx * vy - wy * vx)
+
+    # attitude: dq/dt = 1/2 q (x) [0, omega]
+    dxdt[S_QUAT] = -0.5 * (qx * wx + qy * wy + qz * wz)
+    dxdt[S_QUAT + 1] = 0.5 * (qw * wx + qy * wz - qz * wy)
+    dxdt[S_QUAT + 2] = 0.5 * (qw * wy + qz * wx - qx * wz)
+    dxdt[S_QUAT + 3] = 0.5 * (qw * wz + qx * wy - qy * wx)
+
+    # rates: I domega/dt = M - omega x (I omega + h)
+    inertia = B_INERTIA
+    lx = body[inertia] * wx + body[inertia + 1] * wy + body[inertia + 2] * wz + wrench[W_MOMENTUM]
+    ly = body[inertia + 3] * wx + body[inertia + 4] * wy + body[inertia + 5] * wz \
+        + wrench[W_MOMENTUM + 1]
+    lz = body[inertia + 6] * wx + body[inertia + 7] * wy + body[inertia + 8] * wz \
+        + wrench[W_MOMENTUM + 2]
+    tx = wrench[W_MOMENT] - (wy * lz - wz * ly)
+    ty = wrench[W_MOMENT + 1] - (wz * lx - wx * lz)
+    tz = wrench[W_MOMENT + 2] - (wx * ly - wy * lx)
+    inv = B_INV_INERTIA
+    dxdt[S_OMEGA] = body[inv] * tx + body[inv + 1] * ty + body[inv + 2] * tz
+    dxdt[S_OMEGA + 1] = body[inv + 3] * tx + body[inv + 4] * ty + body[inv + 5] * tz
+    dxdt[S_OMEGA + 2] = body[inv + 6] * tx + body[inv + 7] * ty + body[inv + 8] * tz
