@@ -122,14 +122,14 @@ class Battery:
         return p
 
     def update(self, t_us: int, controls16: Sequence[float], armed: bool) -> None:
-        """Integrate the charge drawn since the last update, then set voltage and current."""
-        power_w = self.load_power_w(controls16, armed)
-        self.voltage_v, self.current_a = self._terminal(power_w)
+        """Draw the charge of the interval since the last update (at the current held over it),
+        then set voltage and current for the load given now."""
         if self._last_t_us is not None and t_us > self._last_t_us:
             dt_s = (t_us - self._last_t_us) * 1e-6
             self.consumed_mah += self.current_a * dt_s / 3.6   # A s -> mAh
             self.energy_consumed_j += self.voltage_v * self.current_a * dt_s
         self._last_t_us = t_us
+        self.voltage_v, self.current_a = self._terminal(self.load_power_w(controls16, armed))
 
     def _open_circuit_v(self) -> float:
         cell = self._v_empty_cell + (self._v_full_cell - self._v_empty_cell) * self.remaining

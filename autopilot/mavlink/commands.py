@@ -1,0 +1,229 @@
+"""COMMAND_LONG / COMMAND_INT dispatch.
+
+Every command gets exactly one COMMAND_ACK: ACCEPTED, DENIED with a STATUSTEXT giving the
+reason (bad or out-of-range parameters, a mode PX4 does not have, a refusal by the
+commander), TEMPORARILY_REJECTED for data not available yet, or UNSUPPORTED. Commands that
+change the vehicle's state call the Commander contract (request_arm, request_mode, ...).
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, NamedTuple
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.events import WARNING
+from autopilot.mavlink import messages as m
+from autopilot.mavlink.identity import CAPABILITIES, flight_sw_version, vehicle_uid
+from autopilot.mavlink.px4_modes import FLAG_CUSTOM_MODE_ENABLED, mode_name, normalize_requested_mode
+
+ARM_FORCE_MAGIC = 21196        # MAV_CMD_COMPONENT_ARM_DISARM param2: force (MAVLink common.xml)
+TAKEOFF_ALT_MIN_AMSL_M = -500.0   # below the Dead Sea shore (-430 m): no real place to take off from
+TAKEOFF_ALT_MAX_AMSL_M = 10000.0  # above any airfield (highest ~4400 m) plus a multirotor's ceiling
+
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+DENIED = mavlink.MAV_RESULT_DENIED
+UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED
+FAILED = mavlink.MAV_RESULT_FAILED
+TEMPORARILY_REJECTED = mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+
+FRAMES_AMSL = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
+FRAMES_ABOVE_HOME = (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+
+
+class CommandRequest(NamedTuple):
+    command: int
+    params: tuple          # param1..param7; for COMMAND_INT, params[4:6] are the ints x, y and params[6] is z
+    frame: int             # MAV_FRAME of a COMMAND_INT, -1 for COMMAND_LONG
+    source_system: int
+    source_component: int
+
+    @classmethod
+    def from_command_long(cls, msg) -> "CommandRequest":
+        p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+        return cls(msg.command, p, -1, msg.get_srcSystem(), msg.get_srcComponent())
+
+    @classmethod
+    def from_command_int(cls, msg) -> "CommandRequest":
+        p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
+        return cls(msg.command, p, msg.frame, msg.get_srcSystem(), msg.get_srcComponent())
+
+    @property
+    def is_int(self) -> bool:
+        return self.frame >= 0
+
+
+class CommandOutcome(NamedTuple):
+    result: int
+    replies: tuple = ()    # messages sent after the ACK (e.g. the one REQUEST_MESSAGE asked for)
+
+
+def _whole(x: float, lo: int, hi: int) -> int | None:
+    """x as an int if it is a finite whole number in [lo, hi], else None."""
+    if not math.isfinite(x) or not float(x).is_integer():
+        return None
+    i = int(x)
+    return i if lo <= i <= hi else None
+
+
+class CommandDispatcher:
+    """Handles one command for one link (the link supplies its stream scheduler)."""
+
+    def __init__(self, app, vehicle_messages, encoder, system_id: int) -> None:
+        self._app = app
+        self._vm = vehicle_messages
+        self._enc = encoder
+        self._system_id = system_id
+        self._handlers: dict[int, Callable] = {
+            mavlink.MAV_CMD_COMPONENT_ARM_DISARM: self._arm_disarm,
+            mavlink.MAV_CMD_NAV_TAKEOFF: self._takeoff,
+            mavlink.MAV_CMD_NAV_LAND: self._land,
+            mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: self._rtl,
+            mavlink.MAV_CMD_DO_SET_MODE: self._set_mode_command,
+            mavlink.MAV_CMD_REQUEST_MESSAGE: self._request_message,
+            mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_message_interval,
+            mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_message_interval,
+            mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._request_capabilities,
+            mavlink.MAV_CMD_REQUEST_PROTOCOL_VERSION: self._request_protocol_version,
+        }
+
+    def supports(self, command: int) -> bool:
+        return command in self._handlers
+
+    def handle(self, req: CommandRequest, link, now_us: int) -> CommandOutcome:
+        handler = self._handlers.get(req.command)
+        if handler is None:
+            return CommandOutcome(UNSUPPORTED)
+        return handler(req, link, now_us)
+
+    # ----- refusals ----------------------------------------------------------------------
+    def refuse(self, reason: str, result: int = DENIED) -> CommandOutcome:
+        self._app.events.emit(WARNING, reason, "refusal")
+        return CommandOutcome(result)
+
+    def _commander_result(self, call: Callable, what: str) -> CommandOutcome:
+        """Run a Commander request; on refusal make sure a STATUSTEXT says why."""
+        events = self._app.events
+        before = events.emitted_count
+        result = call()
+        if result.ok:
+            return CommandOutcome(ACCEPTED)
+        if events.emitted_count == before:   # the commander did not announce it itself
+            events.emit(WARNING, f"{what} refused: {result.reason}" if result.reason else f"{what} refused",
+                        "refusal")
+        return CommandOutcome(DENIED)
+
+    # ----- vehicle commands --------------------------------------------------------------
+    def _arm_disarm(self, req, link, now_us):
+        arm = _whole(req.params[0], 0, 1)
+        if arm is None:
+            return self.refuse(f"arm/disarm: param1 must be 1 (arm) or 0 (disarm), got {req.params[0]}")
+        force = req.params[1] == ARM_FORCE_MAGIC
+        cmd = self._app.commander
+        if arm:
+            return self._commander_result(lambda: cmd.request_arm(force=force), "arming")
+        return self._commander_result(lambda: cmd.request_disarm(force=force), "disarming")
+
+    def _takeoff(self, req, link, now_us):
+        alt = req.params[6]
+        if alt != alt:
+            alt_amsl_m = math.nan        # PX4: no altitude given, use MIS_TAKEOFF_ALT above home
+        elif not math.isfinite(alt):
+            return self.refuse(f"takeoff: altitude {alt} is not finite")
+        elif not req.is_int or req.frame in FRAMES_AMSL:
+            alt_amsl_m = float(alt)      # COMMAND_LONG param7 is AMSL, as PX4 reads it
+        elif req.frame in FRAMES_ABOVE_HOME:
+            home = self._app.commander.status.home
+            if home is None:
+                return self.refuse("takeoff: altitude above home given, but there is no home position yet")
+            alt_amsl_m = home.alt_m + float(alt)
+        else:
+            return self.refuse(f"takeoff: COMMAND_INT frame {req.frame} not supported (use a global frame)")
+        if alt_amsl_m == alt_amsl_m and not TAKEOFF_ALT_MIN_AMSL_M <= alt_amsl_m <= TAKEOFF_ALT_MAX_AMSL_M:
+            return self.refuse(
+                f"takeoff: altitude {alt_amsl_m:.1f} m AMSL outside "
+                f"[{TAKEOFF_ALT_MIN_AMSL_M:.0f}, {TAKEOFF_ALT_MAX_AMSL_M:.0f}] m"
+            )
+        cmd = self._app.commander
+        return self._commander_result(lambda: cmd.request_takeoff(alt_m=alt_amsl_m), "takeoff")
+
+    def _land(self, req, link, now_us):
+        cmd = self._app.commander
+        return self._commander_result(cmd.request_land, "land")
+
+    def _rtl(self, req, link, now_us):
+        cmd = self._app.commander
+        return self._commander_result(cmd.request_rtl, "return to launch")
+
+    def _set_mode_command(self, req, link, now_us):
+        sub = 0.0 if req.params[2] != req.params[2] else req.params[2]
+        return self.set_mode(req.params[0], req.params[1], sub)
+
+    def set_mode(self, base_mode: float, main_mode: float, sub_mode: float) -> CommandOutcome:
+        """DO_SET_MODE (and the SET_MODE message): PX4 custom main/sub mode."""
+        base = _whole(base_mode, 0, 255)
+        main = _whole(main_mode, 0, 255)
+        sub = _whole(sub_mode, 0, 255)
+        if base is None or main is None or sub is None:
+            return self.refuse(f"set mode: base/main/sub mode must be whole numbers 0..255, "
+                               f"got {base_mode}/{main_mode}/{sub_mode}")
+        if not base & FLAG_CUSTOM_MODE_ENABLED:
+            return self.refuse("set mode: only PX4 custom modes are supported "
+                               "(set MAV_MODE_FLAG_CUSTOM_MODE_ENABLED in base_mode)")
+        mode = normalize_requested_mode(main, sub)
+        if mode is None:
+            return self.refuse(f"set mode: PX4 has no mode {mode_name(main, sub)}")
+        cmd = self._app.commander
+        return self._commander_result(lambda: cmd.request_mode(mode.main_mode, mode.sub_mode),
+                                      f"mode {mode_name(*mode)}")
+
+    # ----- message requests and rates ----------------------------------------------------
+    def _message_id(self, x: float) -> int | None:
+        return _whole(x, 0, 0xFFFFFF)
+
+    def _request_message(self, req, link, now_us):
+        msg_id = self._message_id(req.params[0])
+        if msg_id is None:
+            return self.refuse(f"request message: param1 {req.params[0]} is not a message id")
+        if msg_id == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            return CommandOutcome(ACCEPTED, (self.autopilot_version(),))
+        if msg_id == m.ProtocolVersionMessage.MSG_ID:
+            return CommandOutcome(ACCEPTED, (m.protocol_version(self._enc),))
+        if not self._vm.can_build(msg_id):
+            return CommandOutcome(UNSUPPORTED)
+        msg = self._vm.build(msg_id, now_us)
+        if msg is None:   # e.g. HOME_POSITION before home is set: ask again later
+            return CommandOutcome(TEMPORARILY_REJECTED)
+        return CommandOutcome(ACCEPTED, (msg,))
+
+    def _set_message_interval(self, req, link, now_us):
+        msg_id = self._message_id(req.params[0])
+        if msg_id is None:
+            return self.refuse(f"set message interval: param1 {req.params[0]} is not a message id")
+        if not link.scheduler.has_stream(msg_id):
+            return CommandOutcome(UNSUPPORTED)
+        interval = req.params[1]
+        if not math.isfinite(interval) or interval < -1:
+            return self.refuse(f"set message interval: interval {interval} us must be -1 (off), 0 (default) "
+                               "or positive")
+        interval_us = -1 if interval < 0 else int(round(interval))
+        link.scheduler.set_interval(msg_id, interval_us, now_us)
+        return CommandOutcome(ACCEPTED)
+
+    def _get_message_interval(self, req, link, now_us):
+        msg_id = self._message_id(req.params[0])
+        if msg_id is None:
+            return self.refuse(f"get message interval: param1 {req.params[0]} is not a message id")
+        if not link.scheduler.has_stream(msg_id):
+            return CommandOutcome(ACCEPTED, (m.message_interval(self._enc, msg_id, 0),))   # 0: not available
+        interval_us = link.scheduler.interval_us(msg_id)
+        return CommandOutcome(ACCEPTED, (m.message_interval(self._enc, msg_id, interval_us or -1),))
+
+    def _request_capabilities(self, req, link, now_us):
+        return CommandOutcome(ACCEPTED, (self.autopilot_version(),))
+
+    def _request_protocol_version(self, req, link, now_us):
+        return CommandOutcome(ACCEPTED, (m.protocol_version(self._enc),))
+
+    def autopilot_version(self):
+        return m.autopilot_version(self._enc, CAPABILITIES, flight_sw_version(), vehicle_uid(self._system_id))

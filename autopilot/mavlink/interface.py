@@ -1,0 +1,237 @@
+"""MavlinkInterface: the autopilot as ground stations and APIs see it (PX4-compatible).
+
+The app calls poll(t_us) once per HIL_SENSOR iteration. A poll reads every endpoint
+(non-blocking; at most MAX_DATAGRAMS_PER_POLL each), handles what arrived, sends the streams
+that are due in sim time, continues any parameter list in progress, turns pending events into
+STATUSTEXT and saves changed parameters. With nothing to do it costs one recv per socket
+and a few integer comparisons.
+"""
+from __future__ import annotations
+
+import logging
+from typing import Callable, Sequence
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.events import ERROR, Event
+from autopilot.mavlink import messages as m
+from autopilot.mavlink.commands import CommandDispatcher, CommandRequest
+from autopilot.mavlink.endpoints import EndpointConfig, UdpEndpoint
+from autopilot.mavlink.framing import RxCounters, decode_datagram
+from autopilot.mavlink.missions import HANDLED as MISSION_MESSAGES, MissionProtocol
+from autopilot.mavlink.param_protocol import ParamProtocol
+from autopilot.mavlink.px4_modes import decode_custom_mode
+from autopilot.mavlink.streams import StreamScheduler
+from autopilot.mavlink.vehicle_messages import VehicleMessages
+
+MAX_DATAGRAMS_PER_POLL = 64      # per endpoint: a flood cannot stall the control loop
+COMPONENT_ID = mavlink.MAV_COMP_ID_AUTOPILOT1
+
+_log = logging.getLogger(__name__)
+
+
+class Link:
+    """One endpoint with its own sequence numbers, stream schedule and parameter cursor."""
+
+    def __init__(self, endpoint: UdpEndpoint, system_id: int, component_id: int) -> None:
+        self.endpoint = endpoint
+        self.name = endpoint.name
+        self.encoder = mavlink.MAVLink(None, system_id, component_id)
+        self.scheduler = StreamScheduler()
+        self.param_cursor: int | None = None
+        self.sent_messages = 0
+
+    def send(self, msg) -> None:
+        enc = self.encoder
+        buf = msg.pack(enc)
+        enc.seq = (enc.seq + 1) & 0xFF
+        self.endpoint.send(buf)
+        self.sent_messages += 1
+
+
+class MavlinkInterface:
+    def __init__(
+        self,
+        app,
+        endpoints: Sequence[EndpointConfig],
+        system_id: int,
+        component_id: int = COMPONENT_ID,
+        unix_time_us: Callable[[], int] | None = None,
+    ) -> None:
+        if not 1 <= system_id <= 255:
+            raise ValueError(f"MAVLink system id must be 1..255, got {system_id}")
+        self._app = app
+        self.system_id = system_id
+        self.component_id = component_id
+        opened: list[UdpEndpoint] = []
+        try:
+            for cfg in endpoints:
+                opened.append(UdpEndpoint(cfg))
+        except Exception:
+            for ep in opened:
+                ep.close()
+            raise
+        self.links = tuple(Link(ep, system_id, component_id) for ep in opened)
+        self._decoder = mavlink.MAVLink(None, 0, 0)
+        self.rx = RxCounters()
+        self.ignored: dict[str, int] = {}
+        self.handler_errors = 0
+        enc = self.links[0].encoder if self.links else mavlink.MAVLink(None, system_id, component_id)
+        self._vm = VehicleMessages(app, enc, self.rx, unix_time_us)
+        self._commands = CommandDispatcher(app, self._vm, enc, system_id)
+        self._param_protocol = ParamProtocol(app.params, app.events)
+        self._missions = MissionProtocol(app.events)
+        self._pending_events: list[Event] = []
+        self._statustext_id = 0
+        self._now_us = 0
+        self._handlers = {
+            "HEARTBEAT": self._on_heartbeat,
+            "COMMAND_LONG": self._on_command_long,
+            "COMMAND_INT": self._on_command_int,
+            "SET_MODE": self._on_set_mode,
+            "PARAM_REQUEST_LIST": self._on_param_request_list,
+            "PARAM_REQUEST_READ": self._on_param_request_read,
+            "PARAM_SET": self._on_param_set,
+        }
+        for name in MISSION_MESSAGES:
+            self._handlers[name] = self._on_mission
+        self._event_subscriber = self._pending_events.append
+        app.events.subscribe(self._event_subscriber)
+
+    # ----- the loop ----------------------------------------------------------------------
+    def poll(self, t_us: int) -> None:
+        if t_us < self._now_us:               # simulation restarted: restart the stream schedules
+            for link in self.links:
+                link.scheduler.restart(t_us)
+        self._now_us = t_us
+        for link in self.links:
+            self._receive(link)
+        for link in self.links:
+            sched = link.scheduler
+            if t_us >= sched.next_due_us:
+                self._send_streams(link, sched.due(t_us), t_us)
+            if link.param_cursor is not None:
+                self._param_protocol.pump(link)
+        if self._pending_events:
+            self._send_statustexts()
+        params = self._app.params
+        if params.dirty:
+            problem = params.save_if_dirty()
+            if problem:
+                self._app.events.emit(ERROR, f"parameters not saved: {problem}", "info")
+
+    def close(self) -> None:
+        self._app.events.unsubscribe(self._event_subscriber)
+        for link in self.links:
+            link.endpoint.close()
+
+    def stats(self) -> dict[str, object]:
+        """Counters for logs and tests: received frames, problems, ignored traffic."""
+        return {
+            "rx": self.rx.as_dict(),
+            "ignored": dict(self.ignored),
+            "handler_errors": self.handler_errors,
+            "param_sets_refused": self._param_protocol.refused_sets,
+            "param_reads_unknown": self._param_protocol.unknown_requests,
+            "mission_uploads_refused": self._missions.refused_uploads,
+            "mission_messages_ignored": self._missions.ignored,
+            "links": {l.name: {"sent": l.sent_messages, "rx_datagrams": l.endpoint.rx_datagrams,
+                               "tx_errors": l.endpoint.tx_errors} for l in self.links},
+        }
+
+    # ----- receive -----------------------------------------------------------------------
+    def _receive(self, link: Link) -> None:
+        recv = link.endpoint.recv
+        for _ in range(MAX_DATAGRAMS_PER_POLL):
+            got = recv()
+            if got is None:
+                return
+            data, addr = got
+            msgs = decode_datagram(self._decoder, data, self.rx)
+            if not msgs:
+                continue
+            link.endpoint.note_peer(addr)
+            for msg in msgs:
+                self._dispatch(msg, link)
+
+    def _ignore(self, why: str) -> None:
+        self.ignored[why] = self.ignored.get(why, 0) + 1
+
+    def _dispatch(self, msg, link: Link) -> None:
+        if msg.get_srcSystem() == self.system_id and msg.get_srcComponent() == self.component_id:
+            self._ignore("own_echo")
+            return
+        handler = self._handlers.get(msg.get_type())
+        if handler is None:
+            self._ignore(f"unhandled:{msg.get_type()}")
+            return
+        if not self._addressed_to_us(msg):
+            return
+        try:
+            handler(msg, link)
+        except Exception:   # a bug reached by odd input must not stop the flight loop
+            self.handler_errors += 1
+            _log.exception("MAVLink %s handler failed on %s", msg.get_type(), msg)
+
+    def _addressed_to_us(self, msg) -> bool:
+        target_system = getattr(msg, "target_system", 0)
+        if target_system not in (0, self.system_id):
+            self._ignore("other_system")
+            return False
+        target_component = getattr(msg, "target_component", 0)
+        if target_component not in (0, self.component_id):
+            self._ignore("other_component")
+            return False
+        return True
+
+    # ----- handlers ----------------------------------------------------------------------
+    def _on_heartbeat(self, msg, link: Link) -> None:
+        if msg.type == mavlink.MAV_TYPE_GCS:
+            self._app.commander.note_gcs_heartbeat(self._now_us)
+
+    def _on_command_long(self, msg, link: Link) -> None:
+        self._run_command(CommandRequest.from_command_long(msg), link)
+
+    def _on_command_int(self, msg, link: Link) -> None:
+        self._run_command(CommandRequest.from_command_int(msg), link)
+
+    def _run_command(self, req: CommandRequest, link: Link) -> None:
+        outcome = self._commands.handle(req, link, self._now_us)
+        link.send(m.command_ack(link.encoder, req.command, outcome.result, req.source_system, req.source_component))
+        for reply in outcome.replies:
+            link.send(reply)
+
+    def _on_set_mode(self, msg, link: Link) -> None:
+        mode = decode_custom_mode(msg.custom_mode)
+        outcome = self._commands.set_mode(msg.base_mode, mode.main_mode, mode.sub_mode)
+        link.send(m.command_ack(link.encoder, mavlink.MAV_CMD_DO_SET_MODE, outcome.result,
+                                msg.get_srcSystem(), msg.get_srcComponent()))
+
+    def _on_param_request_list(self, msg, link: Link) -> None:
+        self._param_protocol.start_list(link)
+
+    def _on_param_request_read(self, msg, link: Link) -> None:
+        self._param_protocol.read(msg, link)
+
+    def _on_param_set(self, msg, link: Link) -> None:
+        self._param_protocol.set(msg, self.links)
+
+    def _on_mission(self, msg, link: Link) -> None:
+        self._missions.handle(msg, link)
+
+    # ----- send --------------------------------------------------------------------------
+    def _send_streams(self, link: Link, due_ids: list[int], t_us: int) -> None:
+        vm = self._vm
+        for msg_id in due_ids:
+            msg = vm.build(msg_id, t_us)
+            if msg is not None:
+                link.send(msg)
+
+    def _send_statustexts(self) -> None:
+        events = list(self._pending_events)
+        self._pending_events.clear()      # same list object: it is the bus subscription
+        for event in events:
+            self._statustext_id = (self._statustext_id + 1) & 0xFFFF or 1
+            for link in self.links:
+                for chunk in m.statustext_chunks(link.encoder, event.severity, event.text, self._statustext_id):
+                    link.send(chunk)

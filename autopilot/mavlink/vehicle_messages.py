@@ -1,0 +1,199 @@
+"""The app's state as MAVLink messages: the one place that reads the app for telemetry.
+
+What is read (the contract, see docs/architecture.md "What the MAVLink interface reads"):
+  app.airframe.mav_type
+  app.core.estimate (Estimate): q_ned_frd, roll_rad, pitch_rad, yaw_rad, omega_frd_rad_s,
+      pos_ned_m, vel_ned_m_s, lat_deg, lon_deg, alt_m (AMSL), flags.attitude_ok,
+      flags.position_xy_ok, flags.position_z_ok, flags.position_ok
+  app.core.outputs (ControlOutputs): collective_thrust (0..1)
+  app.gps: the last HIL_GPS fix or None, with time_us, fix_type, lat_deg, lon_deg, alt_m,
+      vel_ned_m_s, eph_m, epv_m, satellites
+  app.commander.status (VehicleStatus): armed, main_mode, sub_mode, landed_state, checks, home
+  app.battery (Battery): voltage_v, current_a, remaining, consumed_mah, energy_consumed_j,
+      charge_state
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.mavlink import messages as m
+from autopilot.mavlink.px4_modes import base_mode_flags, encode_custom_mode
+
+S = mavlink
+SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | S.MAV_SYS_STATUS_SENSOR_3D_MAG
+           | S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | S.MAV_SYS_STATUS_SENSOR_GPS | S.MAV_SYS_STATUS_AHRS
+           | S.MAV_SYS_STATUS_SENSOR_BATTERY)
+CONTROLS = (S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | S.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+            | S.MAV_SYS_STATUS_SENSOR_YAW_POSITION | S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+            | S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
+PREARM = S.MAV_SYS_STATUS_PREARM_CHECK
+
+# Commander check name (autopilot/commander_checks.py) -> the SYS_STATUS health bit its
+# failure clears; the other checks (position estimate, estimator, home) only clear PREARM_CHECK.
+CHECK_SENSOR_BITS = {
+    "gyro": S.MAV_SYS_STATUS_SENSOR_3D_GYRO,
+    "accel": S.MAV_SYS_STATUS_SENSOR_3D_ACCEL,
+    "mag": S.MAV_SYS_STATUS_SENSOR_3D_MAG,
+    "baro": S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE,
+    "GPS fix": S.MAV_SYS_STATUS_SENSOR_GPS,
+    "GPS quality": S.MAV_SYS_STATUS_SENSOR_GPS,
+    "attitude estimate": S.MAV_SYS_STATUS_AHRS,
+}
+GPS_FIX_3D = 3   # GPS_FIX_TYPE_3D_FIX
+
+
+def _global_valid(est) -> bool:
+    return est.flags.position_ok and est.lat_deg == est.lat_deg and est.alt_m == est.alt_m
+
+
+class VehicleMessages:
+    """Builds each telemetry message from the app's current state (None: nothing to send)."""
+
+    def __init__(self, app, encoder, rx_counters=None, unix_time_us: Callable[[], int] | None = None) -> None:
+        self._app = app
+        self._rx = rx_counters
+        self._enc = encoder
+        self._unix_time_us = unix_time_us or (lambda: time.time_ns() // 1000)
+        self.mav_type = m.MAV_TYPES[app.airframe.mav_type]
+        self._cpu_mark = (time.process_time(), time.monotonic())
+        self._builders: dict[int, Callable[[int], object]] = {
+            S.MAVLINK_MSG_ID_HEARTBEAT: self.heartbeat,
+            S.MAVLINK_MSG_ID_SYS_STATUS: self.sys_status,
+            S.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: self.extended_sys_state,
+            S.MAVLINK_MSG_ID_ATTITUDE: self.attitude,
+            S.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: self.attitude_quaternion,
+            S.MAVLINK_MSG_ID_LOCAL_POSITION_NED: self.local_position_ned,
+            S.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: self.global_position_int,
+            S.MAVLINK_MSG_ID_GPS_RAW_INT: self.gps_raw_int,
+            S.MAVLINK_MSG_ID_HOME_POSITION: self.home_position,
+            S.MAVLINK_MSG_ID_VFR_HUD: self.vfr_hud,
+            S.MAVLINK_MSG_ID_SYSTEM_TIME: self.system_time,
+            S.MAVLINK_MSG_ID_BATTERY_STATUS: self.battery_status,
+            S.MAVLINK_MSG_ID_ALTITUDE: self.altitude,
+        }
+
+    def can_build(self, msg_id: int) -> bool:
+        return msg_id in self._builders
+
+    def build(self, msg_id: int, t_us: int):
+        return self._builders[msg_id](t_us)
+
+    # ----- messages ----------------------------------------------------------------------
+    def heartbeat(self, t_us: int):
+        st = self._app.commander.status
+        base = base_mode_flags(st.main_mode, st.sub_mode, st.armed)
+        state = S.MAV_STATE_ACTIVE if st.armed else S.MAV_STATE_STANDBY
+        return m.heartbeat(self._enc, self.mav_type, base, encode_custom_mode(st.main_mode, st.sub_mode), state)
+
+    def sensor_bits(self) -> tuple[int, int, int]:
+        """SYS_STATUS (present, enabled, health)."""
+        app = self._app
+        st = app.commander.status
+        est = app.core.estimate
+        present = SENSORS | CONTROLS | PREARM
+        enabled = SENSORS | PREARM | (CONTROLS if st.armed else 0)
+        health = present
+        all_ok = True
+        for check in st.checks:
+            if not check.ok:
+                all_ok = False
+                health &= ~CHECK_SENSOR_BITS.get(check.name, 0)
+        gps = app.gps
+        if gps is None or gps.fix_type < GPS_FIX_3D:
+            health &= ~S.MAV_SYS_STATUS_SENSOR_GPS
+        if not est.flags.attitude_ok:
+            health &= ~S.MAV_SYS_STATUS_AHRS
+        if not all_ok:
+            health &= ~PREARM
+        return present, enabled, health
+
+    def sys_status(self, t_us: int):
+        present, enabled, health = self.sensor_bits()
+        bat = self._app.battery
+        remaining_pct = int(math.ceil(100.0 * bat.remaining - 1e-9))
+        return m.sys_status(self._enc, present, enabled, health, self._cpu_load_permille(), bat.voltage_v,
+                            bat.current_a, remaining_pct, self._errors_comm())
+
+    def extended_sys_state(self, t_us: int):
+        return m.extended_sys_state(self._enc, self._app.commander.status.landed_state)
+
+    def attitude(self, t_us: int):
+        est = self._app.core.estimate
+        return m.attitude(self._enc, t_us, est.roll_rad, est.pitch_rad, est.yaw_rad, est.omega_frd_rad_s)
+
+    def attitude_quaternion(self, t_us: int):
+        est = self._app.core.estimate
+        return m.attitude_quaternion(self._enc, t_us, est.q_ned_frd, est.omega_frd_rad_s)
+
+    def local_position_ned(self, t_us: int):
+        est = self._app.core.estimate
+        if not (est.flags.position_xy_ok or est.flags.position_z_ok):
+            return None
+        return m.local_position_ned(self._enc, t_us, est.pos_ned_m, est.vel_ned_m_s)
+
+    def global_position_int(self, t_us: int):
+        est = self._app.core.estimate
+        if not _global_valid(est):
+            return None
+        home = self._app.commander.status.home
+        above_home_m = est.alt_m - home.alt_m if home is not None else -est.pos_ned_m[2]
+        return m.global_position_int(self._enc, t_us, est.lat_deg, est.lon_deg, est.alt_m, above_home_m,
+                                     est.vel_ned_m_s, est.yaw_rad)
+
+    def gps_raw_int(self, t_us: int):
+        gps = self._app.gps
+        if gps is None:
+            return m.gps_raw_int(self._enc, t_us, S.GPS_FIX_TYPE_NO_GPS, 0.0, 0.0, 0.0, (0.0, 0.0, 0.0),
+                                 math.nan, math.nan, 0)
+        return m.gps_raw_int(self._enc, gps.time_us, gps.fix_type, gps.lat_deg, gps.lon_deg, gps.alt_m,
+                             gps.vel_ned_m_s, gps.eph_m, gps.epv_m, gps.satellites)
+
+    def home_position(self, t_us: int):
+        home = self._app.commander.status.home
+        if home is None:
+            return None
+        return m.home_position(self._enc, t_us, home.lat_deg, home.lon_deg, home.alt_m, home.pos_ned_m)
+
+    def vfr_hud(self, t_us: int):
+        est = self._app.core.estimate
+        alt_m = est.alt_m if _global_valid(est) else -est.pos_ned_m[2]
+        return m.vfr_hud(self._enc, est.vel_ned_m_s, est.yaw_rad, self._throttle(), alt_m)
+
+    def system_time(self, t_us: int):
+        return m.system_time(self._enc, self._unix_time_us(), t_us)
+
+    def battery_status(self, t_us: int):
+        b = self._app.battery
+        return m.battery_status(self._enc, b.voltage_v, b.current_a, b.consumed_mah, b.energy_consumed_j,
+                                b.remaining, b.charge_state)
+
+    def altitude(self, t_us: int):
+        est = self._app.core.estimate
+        home = self._app.commander.status.home
+        amsl = est.alt_m if _global_valid(est) else math.nan
+        above_home = -(est.pos_ned_m[2] - home.pos_ned_m[2]) if home is not None else math.nan
+        return m.altitude(self._enc, t_us, amsl, -est.pos_ned_m[2], above_home)
+
+    # ----- helpers -----------------------------------------------------------------------
+    def _throttle(self) -> float:
+        """Collective thrust demand, 0..1 (VFR_HUD.throttle, as PX4 reports it); 0 disarmed."""
+        if not self._app.commander.status.armed:
+            return 0.0
+        return self._app.core.outputs.collective_thrust
+
+    def _errors_comm(self) -> int:
+        """Broken frames received on all links (SYS_STATUS.errors_comm)."""
+        rx = self._rx
+        return 0 if rx is None else rx.bad_frames + rx.truncated_frames
+
+    def _cpu_load_permille(self) -> int:
+        """This process's CPU time over wall time since the previous SYS_STATUS, in 0.1 %."""
+        cpu_now, wall_now = time.process_time(), time.monotonic()
+        cpu_then, wall_then = self._cpu_mark
+        self._cpu_mark = (cpu_now, wall_now)
+        wall = wall_now - wall_then
+        return 0 if wall <= 0.0 else int(min(1000.0, 1000.0 * (cpu_now - cpu_then) / wall))
