@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from sitl.dynamics import Truth
 from sitl.geo import DEFAULT_HOME
 from sitl.sensors import SensorSuite
 
@@ -15,21 +16,6 @@ PERIOD_US = 4000  # 250 Hz
 
 def moving_truths(n: int):
     """n distinct Truth-like states (cycled), so that nothing is cached by accident."""
-    try:
-        from sitl.dynamics import Truth
-    except ImportError:  # sitl.dynamics not there yet
-        from typing import NamedTuple
-
-        class Truth(NamedTuple):
-            pos_ned_m: np.ndarray
-            vel_ned_m_s: np.ndarray
-            q_ned_frd: np.ndarray
-            omega_frd_rad_s: np.ndarray
-            specific_force_frd_m_s2: np.ndarray
-            rotor_w_rad_s: np.ndarray
-            servo_angle_rad: np.ndarray
-            on_ground: bool
-
     out = []
     for k in range(n):
         yaw = 0.01 * k

@@ -5,14 +5,16 @@ import math
 import numpy as np
 import pytest
 
+from sitl.airframe import load_airframe
+from sitl.dynamics import Truth, Vehicle
 from sitl.environment import GRAVITY_M_S2, isa, magnetic_field_ned_gauss
 from sitl.geo import DEFAULT_HOME, geodetic_to_ned
 from sitl.sensors import (
     GpsParams,
     HilSensorSample,
     SensorParams,
-    SensorSuite,
     BarometerParams,
+    SensorSuite,
 )
 from sitl.sensors.samples import (
     HIL_SENSOR_FIELDS_UPDATED,
@@ -22,22 +24,6 @@ from sitl.sensors.samples import (
     HIL_SENSOR_UPDATED_TEMPERATURE,
     HIL_SENSOR_UPDATED_XACC,
 )
-
-try:
-    from sitl.dynamics import Truth
-except ImportError:  # until sitl.dynamics lands: the same fields, per docs/architecture.md
-    from typing import NamedTuple
-
-    class Truth(NamedTuple):
-        pos_ned_m: np.ndarray
-        vel_ned_m_s: np.ndarray
-        q_ned_frd: np.ndarray
-        omega_frd_rad_s: np.ndarray
-        specific_force_frd_m_s2: np.ndarray
-        rotor_w_rad_s: np.ndarray
-        servo_angle_rad: np.ndarray
-        on_ground: bool
-
 
 PERIOD_US = 4000  # 250 Hz
 
@@ -406,3 +392,19 @@ def test_malformed_truth_arrays_raise_value_error():
     with pytest.raises(ValueError, match="vel_ned_m_s must have 3"):
         suite.sample_gps(0, truth(vel=(0.0,)))
     assert suite.sample_hil_sensor(0, REST).fields_updated == HIL_SENSOR_FIELDS_UPDATED
+
+
+def test_sensors_on_a_vehicle_resting_on_the_ground():
+    vehicle = Vehicle(load_airframe("quad_x"))
+    stopped = np.zeros(len(vehicle.truth().rotor_w_rad_s))
+    suite = SensorSuite(DEFAULT_HOME, seed=0, noise=False)
+    for k in range(250):  # 1 s at 250 Hz, 4 physics steps of 1 ms each
+        vehicle.step_n(4, 0.001, stopped)
+        s = suite.sample_hil_sensor(k * PERIOD_US, vehicle.truth())
+    state = vehicle.truth()
+    assert np.allclose(s.accel_frd_m_s2, (0.0, 0.0, -GRAVITY_M_S2), atol=1e-3), s
+    assert np.allclose(s.gyro_frd_rad_s, 0.0, atol=1e-6), s
+    assert np.allclose(s.mag_frd_gauss, HOME_FIELD, atol=1e-6), (s, HOME_FIELD)
+    assert s.pressure_alt == pytest.approx(DEFAULT_HOME.alt_m - state.pos_ned_m[2], abs=1e-9), (s, state)
+    fix = suite.sample_gps(250 * PERIOD_US, state)
+    assert abs(fix.lat_deg - DEFAULT_HOME.lat_deg) < 1e-9 and abs(fix.lon_deg - DEFAULT_HOME.lon_deg) < 1e-9, fix
