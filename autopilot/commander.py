@@ -4,7 +4,8 @@
     cmd.update(t_us)              # once per HIL_SENSOR, after core.on_sensor
     cmd.setpoint                  # what core.control flies this iteration
     cmd.request_arm(force) / request_disarm(force) / request_mode(main, sub) /
-    request_takeoff(alt_m) / request_land() / request_rtl() / request_hold() -> Result
+    request_takeoff(alt_amsl_m) / request_takeoff_above_home(height_m) / request_land() /
+    request_rtl() / request_hold() -> Result
     cmd.note_gcs_heartbeat(t_us); cmd.note_gps_fix(t_us, fix_type); cmd.status
 
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
@@ -50,6 +51,9 @@ MODES_PREVENTING_ARMING = frozenset({(MAIN_AUTO, SUB_AUTO_RTL), (MAIN_AUTO, SUB_
 MODES_LEFT_AFTER_LANDING = MODES_PREVENTING_ARMING
 INITIAL_MODE = (MAIN_AUTO, SUB_AUTO_LOITER)   # Hold: an RC-less vehicle boots into it
 CHECKS_REFRESH_US = 100_000                    # status checks recomputed at most at 10 Hz (sim time)
+# The commander, land detector and navigator step at 50 Hz of sim time, as PX4's land detector
+# (LAND_DETECTOR_UPDATE_RATE 50 Hz); between steps the setpoint stays what the last step set.
+UPDATE_PERIOD_US = 20_000
 GRAVITY_M_S2 = 9.80665                         # standard gravity (CGPM 1901)
 _LANDED_SINCE_NONE = -1
 
@@ -69,6 +73,7 @@ class Commander:
         self._thrust_model = self._read_thrust_model()
 
         self._t_us = 0
+        self._next_step_us = 0
         self.armed = False
         self.main_mode, self.sub_mode = INITIAL_MODE
         self._armed_at_us = 0
@@ -86,9 +91,14 @@ class Commander:
         self._nav.start_hold((math.nan,) * 3, (0.0,) * 3, math.nan)
 
     # ------------------------------------------------------------------ inputs
-    def note_gcs_heartbeat(self, t_us: int) -> None:
-        """A heartbeat from a ground station or API client (simulation time)."""
-        self._gcs_last_us = int(t_us)
+    def note_gcs_heartbeat(self, t_us: int | None = None) -> None:
+        """A heartbeat from a ground station or API client.
+
+        Stamped with the commander's own time (the last update's simulation time), not t_us:
+        heartbeats also arrive while the simulation is paused, and the GCS-loss timeout counts
+        simulation time only. t_us is accepted for the interface contract and ignored.
+        """
+        self._gcs_last_us = self._t_us
         if self._gcs_lost:
             self._gcs_lost = False
             self._failsafe = None
@@ -154,8 +164,15 @@ class Commander:
 
     # ------------------------------------------------------------------ the iteration
     def update(self, t_us: int) -> None:
-        """One commander step at simulation time t_us (after core.on_sensor)."""
-        self._t_us = t_us = int(t_us)
+        """Call once per HIL_SENSOR at simulation time t_us (after core.on_sensor); the
+        commander steps when UPDATE_PERIOD_US has passed since its last step."""
+        t_us = int(t_us)
+        if self._next_step_us <= t_us or t_us < self._t_us:
+            self._next_step_us = t_us + UPDATE_PERIOD_US
+            self._step(t_us)
+
+    def _step(self, t_us: int) -> None:
+        self._t_us = t_us
         self._status = None
         if self._config_dirty:
             self.apply_params()
@@ -228,20 +245,27 @@ class Commander:
         return self.request_mode(MAIN_AUTO, SUB_AUTO_LOITER)
 
     def request_takeoff(self, alt_m: float = math.nan) -> Result:
-        """AUTO.TAKEOFF to alt_m above home (MIS_TAKEOFF_ALT when NaN); holds when done."""
+        """AUTO.TAKEOFF to alt_m AMSL (MAV_CMD_NAV_TAKEOFF param7); NaN: MIS_TAKEOFF_ALT above home."""
         alt_m = float(alt_m)
         if math.isnan(alt_m):
-            alt_m = self._config.mis_takeoff_alt
-        if not math.isfinite(alt_m) or alt_m <= 0.0:
-            return self._refuse(f"Takeoff denied: altitude {alt_m:g} m is not above home", ev.WARNING)
+            return self.request_takeoff_above_home(self._config.mis_takeoff_alt)
+        if self._home is None:
+            return self._refuse("Mode AUTO.TAKEOFF denied: no home position", ev.WARNING)
+        return self.request_takeoff_above_home(alt_m - self._home.alt_m)
+
+    def request_takeoff_above_home(self, height_m: float) -> Result:
+        """AUTO.TAKEOFF to height_m above home; holds there when done (PX4 COM_TAKEOFF_ACT 0)."""
+        height_m = float(height_m)
+        if not math.isfinite(height_m) or height_m <= 0.0:
+            return self._refuse(f"Takeoff denied: altitude {height_m:g} m is not above home", ev.WARNING)
         refusal = self._position_refusal("AUTO.TAKEOFF", need_home=True)
         if refusal is not None:
             return refusal
         est = self._core.estimate
-        current_alt_m = self._home.pos_ned_m[2] - est.pos_ned_m[2]
-        target_m = alt_m if self._land.landed else max(alt_m, current_alt_m)
+        current_m = self._home.pos_ned_m[2] - est.pos_ned_m[2]
+        target_m = height_m if self._land.landed else max(height_m, current_m)
         self._nav.start_takeoff(target_m)
-        self._set_mode(MAIN_AUTO, SUB_AUTO_TAKEOFF, f" to {target_m:.1f} m")
+        self._set_mode(MAIN_AUTO, SUB_AUTO_TAKEOFF, f" to {target_m:.1f} m above home")
         return Result(True, f"takeoff to {target_m:.1f} m above home")
 
     def request_land(self) -> Result:
@@ -401,7 +425,8 @@ class Commander:
 
     def _refresh_checks(self) -> None:
         est = self._core.estimate
-        age_us = self._t_us - self._gps_fix_t_us if self._gps_fix_t_us >= 0 else -1
+        # a fix noted after the last step (the commander steps at 50 Hz) counts as age 0
+        age_us = max(0, self._t_us - self._gps_fix_t_us) if self._gps_fix_t_us >= 0 else -1
         self._checks = preflight_checks(est.flags, self._gps_fix_type, age_us, self._home is not None)
         self._checks_t_us = self._t_us
 

@@ -57,7 +57,7 @@ def test_force_arm_bypasses_checks_and_force_disarm_works_in_air():
     rig = Rig(flags=healthy_flags(mag_ok=False)).ready()
     assert not rig.cmd.request_arm().ok
     assert rig.cmd.request_arm(force=True).ok and rig.cmd.armed
-    assert rig.cmd.request_takeoff(5.0).ok
+    assert rig.cmd.request_takeoff_above_home(5.0).ok
     rig.run_until(lambda: rig.altitude_m > 2.0, 10.0)
     refused = rig.cmd.request_disarm()
     assert not refused.ok and refused.reason == "Disarming denied: not landed" and rig.cmd.armed, refused

@@ -3,7 +3,10 @@ from __future__ import annotations
 
 import pytest
 
+from autopilot.commander import UPDATE_PERIOD_US
 from commander_fakes import DT_US, Rig
+
+STEP_S = UPDATE_PERIOD_US / 1e6   # the commander steps at 50 Hz of sim time
 
 
 def test_auto_disarm_if_no_takeoff_after_com_disarm_prflt():
@@ -12,7 +15,7 @@ def test_auto_disarm_if_no_takeoff_after_com_disarm_prflt():
     armed_at = rig.t_us
     rig.run_until(lambda: not rig.cmd.armed, 10.0)
     waited_s = (rig.t_us - armed_at) / 1e6
-    assert abs(waited_s - 4.0) <= 2 * DT_US / 1e6, f"disarmed {waited_s:.3f} s after arming, want 4 s"
+    assert 4.0 - STEP_S <= waited_s <= 4.0 + STEP_S, f"disarmed {waited_s:.3f} s after arming, want 4 s"
     assert "Disarmed (auto: no takeoff)" in rig.recorder.texts("arming")
 
 
@@ -26,21 +29,21 @@ def test_no_preflight_auto_disarm_when_disabled():
 def test_auto_disarm_com_disarm_land_after_landing():
     rig = Rig({"COM_DISARM_LAND": 3.0}).ready()
     rig.cmd.request_arm()
-    rig.cmd.request_takeoff(3.0)
+    rig.cmd.request_takeoff_above_home(3.0)
     rig.run_until(lambda: rig.cmd.mode_name == "AUTO.LOITER", 15.0)
     rig.cmd.request_land()
     rig.run_until(lambda: rig.cmd.landed, 20.0)
     landed_at = rig.t_us
     rig.run_until(lambda: not rig.cmd.armed, 5.0)
     waited_s = (rig.t_us - landed_at) / 1e6
-    assert abs(waited_s - 3.0) <= 2 * DT_US / 1e6, f"disarmed {waited_s:.3f} s after landing, want 3 s"
+    assert 3.0 - STEP_S <= waited_s <= 3.0 + 2 * STEP_S, f"disarmed {waited_s:.3f} s after landing, want 3 s"
 
 
 def _flying_rig(overrides):
     rig = Rig({"COM_DL_LOSS_T": 5, **overrides}).ready()
     rig.cmd.note_gcs_heartbeat(rig.t_us)
     rig.cmd.request_arm()
-    rig.cmd.request_takeoff(6.0)
+    rig.cmd.request_takeoff_above_home(6.0)
     for _ in range(100):            # a GCS heartbeat each second while climbing
         rig.run_s(1.0)
         rig.cmd.note_gcs_heartbeat(rig.t_us)
@@ -54,12 +57,13 @@ def _flying_rig(overrides):
 @pytest.mark.parametrize("action, mode", [(2, "AUTO.RTL"), (3, "AUTO.LAND"), (1, "AUTO.LOITER")])
 def test_gcs_loss_failsafe_after_timeout_and_not_before(action, mode):
     rig = _flying_rig({"NAV_DLL_ACT": action})
-    last_hb = rig.t_us
-    rig.step(int(5.0e6 / DT_US) - 1)          # just before COM_DL_LOSS_T
+    # the last heartbeat was just noted: COM_DL_LOSS_T 5 s from here (sim time)
+    rig.step(int((5.0 - 2 * STEP_S) * 1e6 / DT_US))
     assert not rig.cmd.status.gcs_link_lost and rig.cmd.status.failsafe is None, rig.cmd.status
     assert rig.cmd.mode_name == "AUTO.LOITER"
-    rig.step(2)
-    assert rig.cmd.status.gcs_link_lost, f"no loss {(rig.t_us - last_hb) / 1e6:.3f} s after the last heartbeat"
+    waited_s = rig.run_until(lambda: rig.cmd.status.gcs_link_lost, 1.0) + (5.0 - 2 * STEP_S)
+    # heartbeats are stamped at the commander's last step, detection happens at a step: +-1 step each
+    assert 5.0 - STEP_S <= waited_s <= 5.0 + 2 * STEP_S, f"loss detected {waited_s:.3f} s after the last heartbeat"
     assert rig.cmd.status.failsafe == "GCS link lost"
     assert rig.cmd.mode_name == mode, rig.recorder.texts("failsafe")
     assert any(t.startswith("Failsafe: GCS link lost") for t in rig.recorder.texts("failsafe"))
@@ -82,7 +86,7 @@ def test_gcs_loss_disabled_by_default_and_never_before_a_gcs_was_seen():
     assert rig.cmd.mode_name == "AUTO.LOITER"
     quiet = Rig({"COM_DL_LOSS_T": 5, "NAV_DLL_ACT": 2}).ready()
     quiet.cmd.request_arm()
-    quiet.cmd.request_takeoff(4.0)
+    quiet.cmd.request_takeoff_above_home(4.0)
     quiet.run_s(20.0)
     assert not quiet.cmd.status.gcs_link_lost and quiet.cmd.mode_name == "AUTO.LOITER", \
         "a vehicle that never saw a GCS has no GCS link to lose"

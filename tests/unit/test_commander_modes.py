@@ -59,7 +59,7 @@ def test_mode_changes_go_to_the_event_bus():
 def test_takeoff_climbs_then_holds_as_px4():
     rig = Rig().ready()
     assert rig.cmd.request_arm().ok
-    result = rig.cmd.request_takeoff(10.0)
+    result = rig.cmd.request_takeoff_above_home(10.0)
     assert result.ok and rig.cmd.mode_name == "AUTO.TAKEOFF", result
     rig.run_s(1.0)
     assert rig.cmd.landed_state == LANDED_STATE_TAKEOFF, rig.cmd.status
@@ -75,7 +75,7 @@ def test_takeoff_climbs_then_holds_as_px4():
 
 def test_takeoff_default_altitude_is_mis_takeoff_alt_and_bad_altitude_refused():
     rig = Rig({"MIS_TAKEOFF_ALT": 4.0}).ready()
-    assert not rig.cmd.request_takeoff(-3.0).ok
+    assert not rig.cmd.request_takeoff_above_home(-3.0).ok
     assert rig.cmd.request_arm().ok and rig.cmd.request_takeoff().ok
     rig.run_until(lambda: rig.cmd.mode_name == "AUTO.LOITER", 20.0)
     rig.run_s(3.0)
@@ -85,7 +85,7 @@ def test_takeoff_default_altitude_is_mis_takeoff_alt_and_bad_altitude_refused():
 def test_land_descends_lands_disarms_and_returns_to_hold():
     rig = Rig().ready()
     rig.cmd.request_arm()
-    rig.cmd.request_takeoff(8.0)
+    rig.cmd.request_takeoff_above_home(8.0)
     rig.run_until(lambda: rig.cmd.mode_name == "AUTO.LOITER", 20.0)
     assert rig.cmd.request_land().ok
     rig.run_s(0.5)
@@ -101,7 +101,7 @@ def test_land_descends_lands_disarms_and_returns_to_hold():
 def test_rtl_climbs_returns_descends_and_lands_at_home():
     rig = Rig({"RTL_RETURN_ALT": 15.0, "RTL_DESCEND_ALT": 8.0, "RTL_LAND_DELAY": 1.0}).ready()
     rig.cmd.request_arm()
-    rig.cmd.request_takeoff(5.0)
+    rig.cmd.request_takeoff_above_home(5.0)
     rig.run_until(lambda: rig.cmd.mode_name == "AUTO.LOITER", 20.0)
     rig.core.vehicle.pos_ned_m[:2] = (40.0, -30.0)      # as if flown 50 m away
     assert rig.cmd.request_mode(MAIN_POSCTL, 0).ok       # holds there
@@ -125,7 +125,7 @@ def test_rtl_climbs_returns_descends_and_lands_at_home():
 def test_rtl_near_home_does_not_climb():
     rig = Rig().ready()
     rig.cmd.request_arm()
-    rig.cmd.request_takeoff(5.0)
+    rig.cmd.request_takeoff_above_home(5.0)
     rig.run_until(lambda: rig.cmd.mode_name == "AUTO.LOITER", 20.0)
     assert rig.cmd.request_rtl().ok
     rig.run_s(0.1)
@@ -136,3 +136,13 @@ def test_rtl_near_home_does_not_climb():
         peak = max(peak, rig.altitude_m)
     assert peak < 5.5, f"RTL within RTL_MIN_DIST climbed to {peak:.2f} m"
     assert not rig.cmd.armed
+
+
+def test_takeoff_altitude_amsl_as_mav_cmd_nav_takeoff_param7():
+    rig = Rig().ready()
+    rig.cmd.request_arm()
+    home_alt_m = rig.cmd.home.alt_m
+    result = rig.cmd.request_takeoff(home_alt_m + 6.0)
+    assert result.ok and result.reason == "takeoff to 6.0 m above home", result
+    refused = rig.cmd.request_takeoff(home_alt_m - 1.0)
+    assert not refused.ok and "not above home" in refused.reason, refused

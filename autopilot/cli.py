@@ -1,0 +1,206 @@
+"""`autopilot`: the flight stack's command line (`autopilot run`).
+
+Exit status: 0 on a clean stop (Ctrl-C, SIGTERM); 2 for a usage error or a bad input the user
+can fix (unknown airframe, bad --hil address, port in use): one line on stderr, no traceback;
+1 when the loop stopped on an internal error.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import signal
+import sys
+import threading
+from pathlib import Path
+
+log = logging.getLogger("autopilot.run")
+
+LOG_LEVELS = ("debug", "info", "warning", "error")
+LOG_FORMAT = "%(asctime)s.%(msecs)03d %(name)s %(levelname)s: %(message)s"
+LOG_DATE_FORMAT = "%H:%M:%S"
+EXIT_USAGE = 2
+EXIT_INTERNAL_ERROR = 1
+MAX_INSTANCE = 1000        # keeps every per-instance port (4560+i, 14540+i, 18570+i) valid
+DEFAULT_HIL_PORT = 4560    # PX4 simulator port of instance 0
+
+
+class CliError(Exception):
+    """A problem the user can fix; main() prints it as one line and exits 2."""
+
+
+def _instance(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 0 <= value <= MAX_INSTANCE:
+        raise argparse.ArgumentTypeError(f"instance must be within 0..{MAX_INSTANCE}, got {value}")
+    return value
+
+
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
+    if not 0 < value < 65536:
+        raise argparse.ArgumentTypeError(f"port must be within 1..65535, got {value}")
+    return value
+
+
+def _positive_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"expected a finite number of seconds > 0, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="autopilot",
+        description="A small PX4-compatible multirotor flight stack that flies a simulator over "
+                    "PX4's HIL protocol in lockstep and looks like PX4 to ground stations.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    run = sub.add_parser(
+        "run", help="run one autopilot instance",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        description="Fly one vehicle: HIL link toward the simulator (HEARTBEAT first, then one "
+                    "HIL_ACTUATOR_CONTROLS per HIL_SENSOR, lockstep), MAVLink GCS and API links as "
+                    "PX4 SITL (14550 and 14540+i), status and estimate over Zenoh. Stop with Ctrl-C "
+                    "or SIGTERM. Behaviour: docs/commander.md.")
+    run.add_argument("--airframe", default="quad_x", help="airframe name or path to a .toml file")
+    run.add_argument("--instance", type=_instance, default=0,
+                     help="instance i: MAVLink system id 1+i, HIL port 4560+i, API port 14540+i")
+    run.add_argument("--hil", default=None, metavar="udp:HOST:PORT|tcp:HOST:PORT",
+                     help="the simulator (default udp:127.0.0.1:4560+i); tcp connects as a client, "
+                          "as PX4 does toward jMAVSim and Gazebo")
+    run.add_argument("--gcs-remote-port", type=_port, default=14550, help="GCS link: send to this port")
+    run.add_argument("--gcs-bind-port", type=_port, default=None, help="GCS link: local port (default 18570+i)")
+    run.add_argument("--api-remote-port", type=_port, default=None, help="API link: send to this port (default 14540+i)")
+    run.add_argument("--api-bind-port", type=_port, default=None, help="API link: local port (default 14580+i)")
+    run.add_argument("--mavlink-remote-host", default="127.0.0.1", help="host the GCS and API links send to")
+    run.add_argument("--mavlink-bind-host", default="127.0.0.1", help="address the GCS and API links bind")
+    run.add_argument("--state-dir", type=Path, default=None,
+                     help="directory for persisted parameters (params_instanceI.json); default: none kept")
+    run.add_argument("--use-ground-truth", action="store_true",
+                     help="ask the simulator for HIL_STATE_QUATERNION and fly on it instead of the estimator")
+    run.add_argument("--hil-timeout", type=_positive_seconds, default=1.0, metavar="S",
+                     help="wall seconds without HIL_SENSOR after which the HIL link counts as lost")
+    run.add_argument("--zenoh-connect", default=None, metavar="ENDPOINT",
+                     help="Zenoh endpoint to join, e.g. tcp/127.0.0.1:7447 (without it: a "
+                          "loopback-only peer with multicast scouting off)")
+    run.add_argument("--no-zenoh", action="store_true", help="publish nothing over Zenoh")
+    run.add_argument("--stats", type=float, default=0.0, metavar="S", nargs="?", const=5.0,
+                     help="log the loop cost every S wall seconds (always printed on exit)")
+    run.add_argument("--log-level", choices=LOG_LEVELS, default="info", help="log verbosity on stderr")
+    run.set_defaults(handler=cmd_run)
+    return parser
+
+
+class StopRequest:
+    """Set by SIGINT / SIGTERM; the loop checks it at least every RECEIVE_WAIT_S."""
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+        self.signal_name = ""
+
+    def install(self) -> None:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, self._on_signal)
+
+    def _on_signal(self, signum, _frame) -> None:
+        self.signal_name = signal.Signals(signum).name
+        self._event.set()
+
+    def is_set(self) -> bool:
+        return self._event.is_set()
+
+
+def build_app(args):
+    """AutopilotApp from the parsed arguments; CliError for anything the user can fix."""
+    from autopilot.airframe import AirframeConfigError
+    from autopilot.app import AppConfig, AutopilotApp
+    from autopilot.hil_link import HilAddressError, parse_hil_address
+    from autopilot.mavlink.endpoints import EndpointError, default_endpoints
+
+    hil_text = args.hil or f"udp:127.0.0.1:{DEFAULT_HIL_PORT + args.instance}"
+    try:
+        hil = parse_hil_address(hil_text)
+    except HilAddressError as exc:
+        raise CliError(f"--hil: {exc}") from None
+    try:
+        endpoints = default_endpoints(
+            args.instance, bind_host=args.mavlink_bind_host, gcs_bind_port=args.gcs_bind_port,
+            gcs_remote_port=args.gcs_remote_port, api_bind_port=args.api_bind_port,
+            api_remote_port=args.api_remote_port, remote_host=args.mavlink_remote_host)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    if args.stats is not None and not (math.isfinite(args.stats) and args.stats >= 0):
+        raise CliError(f"--stats: expected seconds >= 0, got {args.stats}")
+    config = AppConfig(
+        airframe=args.airframe, instance=args.instance, hil=hil, endpoints=tuple(endpoints),
+        state_dir=args.state_dir, use_ground_truth=args.use_ground_truth, zenoh=not args.no_zenoh,
+        zenoh_connect=args.zenoh_connect, hil_timeout_s=args.hil_timeout, stats_period_s=args.stats or 0.0)
+    try:
+        return AutopilotApp(config)
+    except AirframeConfigError as exc:
+        raise CliError(f"--airframe {args.airframe}: {exc}") from None
+    except (EndpointError, HilAddressError) as exc:
+        raise CliError(str(exc)) from None
+    except RuntimeError as exc:      # e.g. --use-ground-truth without a ground-truth input
+        raise CliError(str(exc)) from None
+
+
+def cmd_run(args) -> int:
+    stop = StopRequest()
+    stop.install()
+    app = build_app(args)
+    log.info("autopilot ready: instance %d, airframe %s, system id %d, HIL %s, GCS %s:%d -> %s:%d, "
+             "API %s:%d -> %s:%d, zenoh %s, %s", args.instance, app.airframe.name, app.system_id,
+             app.config.hil, *_link_ports(app), "off" if app.telemetry is None else (args.zenoh_connect or "peer"),
+             "ground truth" if args.use_ground_truth else "estimator")
+    status = 0
+    try:
+        app.run(stop.is_set)
+    except Exception as exc:
+        log.error("autopilot stopped by an internal error at t=%.6f s: %s: %s",
+                  app.time_us() / 1e6, type(exc).__name__, exc)
+        log.debug("internal error", exc_info=True)
+        status = EXIT_INTERNAL_ERROR
+    finally:
+        log.info("autopilot stopped: %s%s", app.summary(), f" (on {stop.signal_name})" if stop.signal_name else "")
+    return status
+
+
+def _link_ports(app) -> tuple:
+    out = []
+    for name in ("gcs", "api"):
+        cfg = next(e for e in app.config.endpoints if e.name == name)
+        out += [cfg.bind_host, cfg.bind_port, cfg.remote_host, cfg.remote_port]
+    return tuple(out)
+
+
+def configure_logging(level: str) -> None:
+    logging.basicConfig(level=getattr(logging, level.upper()), format=LOG_FORMAT,
+                        datefmt=LOG_DATE_FORMAT, stream=sys.stderr, force=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    configure_logging(getattr(args, "log_level", "info"))
+    try:
+        return int(args.handler(args) or 0)
+    except CliError as exc:
+        print(f"autopilot {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
