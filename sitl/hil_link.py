@@ -20,11 +20,11 @@ logged at most once per category every `LOG_INTERVAL_S`.
 
 from __future__ import annotations
 
-import errno
 import logging
 import math
 import select
 import socket
+import struct
 import time
 from typing import Callable
 
@@ -48,6 +48,27 @@ _ID_COMMAND_LONG = mavlink.MAVLINK_MSG_ID_COMMAND_LONG
 _ID_BAD_DATA = mavlink.MAVLINK_MSG_ID_BAD_DATA
 _ID_UNKNOWN = mavlink.MAVLINK_MSG_ID_UNKNOWN
 _HEADER_LEN_V1 = 6
+
+# Fast path for the one message that arrives every step: a datagram holding exactly one unsigned
+# MAVLink 2 HIL_ACTUATOR_CONTROLS frame is checked and unpacked here directly (about 2 us instead
+# of pymavlink's ~7 us generic decode); anything else goes through pymavlink.
+_V2_MARKER = 0xFD
+_V2_HEADER_LEN = 10                    # magic, len, incompat, compat, seq, sysid, compid, msgid x3
+_V2_FRAME_OVERHEAD = _V2_HEADER_LEN + 2    # + CRC
+_ACTUATORS_MSG = mavlink.MAVLink_hil_actuator_controls_message
+_ACTUATORS_PAYLOAD = struct.Struct("<QQ16fB")   # wire order: time_usec, flags, controls[16], mode
+_ACTUATORS_CRC_EXTRA = bytes([_ACTUATORS_MSG.crc_extra])
+_mcrf4xx = getattr(mavlink, "mcrf4xx", None)   # pymavlink's fastcrc binding, when installed
+
+
+def _frame_crc(frame: bytes, crc_extra: bytes) -> int:
+    """MAVLink's CRC-16/MCRF4XX over a frame's header and payload plus the CRC extra byte."""
+    if _mcrf4xx is not None:
+        return _mcrf4xx(crc_extra, _mcrf4xx(memoryview(frame)[1:-2], 0xFFFF))
+    crc = mavlink.x25crc(frame[1:-2])
+    crc.accumulate(crc_extra)
+    return crc.crc
+assert _ACTUATORS_PAYLOAD.size == _ACTUATORS_MSG.unpacker.size == 81
 
 
 class LinkError(Exception):
@@ -443,6 +464,8 @@ class HilLink:
                                   "to the autopilot at %s", transport.describe(source),
                                   self.peer_description())
             return
+        if not transport.is_stream and self._take_actuators_fast(data, source):
+            return
         if transport.is_stream:
             parser = self._stream_parsers.get(source)
             if parser is None:
@@ -466,6 +489,28 @@ class HilLink:
         if messages:
             for msg in messages:
                 self._dispatch(msg, source)
+
+    def _take_actuators_fast(self, data: bytes, source) -> bool:
+        """True if `data` was one valid HIL_ACTUATOR_CONTROLS frame from the peer, now applied."""
+        size = len(data)
+        if (size < _V2_FRAME_OVERHEAD or data[0] != _V2_MARKER or data[2] != 0
+                or size != data[1] + _V2_FRAME_OVERHEAD
+                or data[7] != _ID_ACTUATORS or data[8] != 0 or data[9] != 0
+                or source != self._transport.peer):
+            return False
+        if _frame_crc(data, _ACTUATORS_CRC_EXTRA) != data[-2] | (data[-1] << 8):
+            return False                   # let the generic parser count it as a bad frame
+        payload = data[_V2_HEADER_LEN:-2]
+        if len(payload) < _ACTUATORS_PAYLOAD.size:   # MAVLink 2 trims trailing zero bytes
+            payload += bytes(_ACTUATORS_PAYLOAD.size - len(payload))
+        values = _ACTUATORS_PAYLOAD.unpack_from(payload)
+        self.controls[:] = values[2:18]
+        self.actuator_time_usec = values[0]
+        self.actuator_flags = values[1]
+        self.actuator_mode = values[18]
+        self.actuator_count += 1
+        self.last_peer_rx_s = self._clock()
+        return True
 
     def _dispatch(self, msg, source) -> None:
         msg_id = msg.get_msgId()

@@ -18,6 +18,7 @@ import json
 import math
 import select
 import socket
+import struct
 import sys
 import time
 from collections import defaultdict
@@ -35,6 +36,27 @@ _MODE_BASE = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_H
 _ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 _LOCKSTEP = mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
 _N_CONTROLS = 16
+# Fast path of the benchmark (keep_messages=False): a datagram holding exactly one unsigned
+# MAVLink 2 HIL_SENSOR frame is checked and its time_usec read directly, without decoding.
+_SENSOR_ID = mavlink.MAVLINK_MSG_ID_HIL_SENSOR
+_SENSOR_CRC_EXTRA = bytes([mavlink.MAVLink_hil_sensor_message.crc_extra])
+_SENSOR_PAYLOAD = mavlink.MAVLink_hil_sensor_message.unpacker   # wire order, time_usec first
+_SENSOR_ID_OFFSET = _SENSOR_PAYLOAD.size - 1                     # `id` is the last wire byte
+
+
+def fast_sensor_time_us(data: bytes) -> int | None:
+    """time_usec of a datagram that is exactly one valid HIL_SENSOR frame of IMU id 0, else None."""
+    if (len(data) < 12 or data[0] != 0xFD or data[2] != 0 or len(data) != data[1] + 12
+            or data[7] != _SENSOR_ID or data[8] or data[9]):
+        return None
+    crc = mavlink.x25crc(data[1:-2])
+    crc.accumulate(_SENSOR_CRC_EXTRA)
+    if crc.crc != struct.unpack_from("<H", data, len(data) - 2)[0]:
+        return None
+    payload = data[10:-2] + bytes(max(0, _SENSOR_PAYLOAD.size - (len(data) - 12)))
+    if payload[_SENSOR_ID_OFFSET] != 0:
+        return None
+    return struct.unpack_from("<Q", payload, 0)[0]
 
 
 def idle_script(t_us: int) -> tuple[Sequence[float], bool]:
@@ -90,6 +112,7 @@ class ScriptedAutopilot:
         self._actuators = mavlink.MAVLink_hil_actuator_controls_message(
             0, [0.0] * _N_CONTROLS, 0, self.flags)
         self._last_heartbeat_s = -1e9
+        self._reply_before_us = -math.inf    # fast path: answer HIL_SENSOR stamped before this
 
     def _open_socket(self, connect_timeout_s: float) -> socket.socket:
         if not self.tcp:
@@ -173,6 +196,12 @@ class ScriptedAutopilot:
                 return []
             if not data:
                 raise ConnectionError("the simulator closed the TCP connection")
+            if not self.keep_messages and not self.tcp:
+                t_us = fast_sensor_time_us(data)
+                if t_us is not None:
+                    self.counts["HIL_SENSOR"] += 1
+                    self._sensor_seen(t_us, self._reply_before_us)
+                    return []
             return self.parser.parse_buffer(data) or []
 
     def _reply(self, t_us: int) -> None:
@@ -194,10 +223,13 @@ class ScriptedAutopilot:
         if self.keep_messages:
             self.messages[kind].append(msg)
         if kind == "HIL_SENSOR" and msg.id == 0:
-            self.last_sensor_us = msg.time_usec
-            self.pending_us = msg.time_usec
-            if msg.time_usec < reply_before_us:
-                self._reply(msg.time_usec)
+            self._sensor_seen(msg.time_usec, reply_before_us)
+
+    def _sensor_seen(self, t_us: int, reply_before_us: float) -> None:
+        self.last_sensor_us = t_us
+        self.pending_us = t_us
+        if t_us < reply_before_us:
+            self._reply(t_us)
 
     def _heartbeat_if_due(self) -> None:
         if time.monotonic() - self._last_heartbeat_s >= HEARTBEAT_PERIOD_S:
@@ -222,6 +254,7 @@ class ScriptedAutopilot:
                                    f"{dict(self.counts)}")
             if now - self._last_heartbeat_s >= HEARTBEAT_PERIOD_S:
                 self.send_heartbeat()
+            self._reply_before_us = sim_time_us
             for msg in self._read_available(min(0.05, deadline - now)):
                 self._handle(msg, sim_time_us)
         return self.last_sensor_us
@@ -233,9 +266,10 @@ class ScriptedAutopilot:
         while (now := time.monotonic()) < end:
             if heartbeat:
                 self._heartbeat_if_due()
+            self._reply_before_us = math.inf if reply else -math.inf
             for msg in self._read_available(min(0.05, end - now)):
                 got.append(msg)
-                self._handle(msg, math.inf if reply else -math.inf)
+                self._handle(msg, self._reply_before_us)
         return got
 
     def wait_for(self, kind: str, wall_timeout_s: float, reply: bool = True,
@@ -245,8 +279,9 @@ class ScriptedAutopilot:
         while (now := time.monotonic()) < end:
             if heartbeat:
                 self._heartbeat_if_due()
+            self._reply_before_us = math.inf if reply else -math.inf
             for msg in self._read_available(min(0.05, end - now)):
-                self._handle(msg, math.inf if reply else -math.inf)
+                self._handle(msg, self._reply_before_us)
                 if msg.get_type() == kind:
                     return msg
         raise TimeoutError(f"no {kind} within {wall_timeout_s} s; received {dict(self.counts)}")
