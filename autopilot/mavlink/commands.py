@@ -80,6 +80,7 @@ class CommandDispatcher:
             mavlink.MAV_CMD_NAV_LAND: self._land,
             mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: self._rtl,
             mavlink.MAV_CMD_DO_SET_MODE: self._set_mode_command,
+            mavlink.MAV_CMD_DO_SET_HOME: self._set_home,
             mavlink.MAV_CMD_REQUEST_MESSAGE: self._request_message,
             mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_message_interval,
             mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_message_interval,
@@ -154,6 +155,22 @@ class CommandDispatcher:
     def _rtl(self, req, link, now_us):
         cmd = self._app.commander
         return self._commander_result(cmd.request_rtl, "return to launch")
+
+    def _set_home(self, req, link, now_us):
+        """DO_SET_HOME: param1 1 = here (the current estimate), else lat/lon/alt AMSL in param5-7."""
+        if req.params[0] == 1:
+            est = self._app.core.estimate
+            lat, lon, alt = est.lat_deg, est.lon_deg, est.alt_m
+        elif req.is_int:
+            if req.frame not in FRAMES_AMSL:
+                return self.refuse(f"set home: COMMAND_INT frame {req.frame} not supported (use GLOBAL_INT)")
+            lat, lon, alt = req.params[4] * 1e-7, req.params[5] * 1e-7, req.params[6]   # degE7, degE7, m
+        else:
+            lat, lon, alt = req.params[4], req.params[5], req.params[6]
+        if not all(math.isfinite(v) for v in (lat, lon, alt)) or abs(lat) > 90.0 or abs(lon) > 180.0:
+            return self.refuse(f"set home: location {lat}, {lon}, {alt} m is not valid")
+        cmd = self._app.commander
+        return self._commander_result(lambda: cmd.set_home(lat, lon, alt), "set home")
 
     def _set_mode_command(self, req, link, now_us):
         sub = 0.0 if req.params[2] != req.params[2] else req.params[2]

@@ -92,6 +92,7 @@ class MavlinkInterface:
             "PARAM_REQUEST_LIST": self._on_param_request_list,
             "PARAM_REQUEST_READ": self._on_param_request_read,
             "PARAM_SET": self._on_param_set,
+            "TIMESYNC": self._on_timesync,
         }
         for name in MISSION_MESSAGES:
             self._handlers[name] = self._on_mission
@@ -215,6 +216,11 @@ class MavlinkInterface:
 
     def _on_param_set(self, msg, link: Link) -> None:
         self._param_protocol.set(msg, self.links)
+
+    def _on_timesync(self, msg, link: Link) -> None:
+        """Answer a TIMESYNC request (tc1 == 0) with our clock, sim time in ns, as PX4 does."""
+        if msg.tc1 == 0:
+            link.send(link.encoder.timesync_encode(self._now_us * 1000, msg.ts1))
 
     def _on_mission(self, msg, link: Link) -> None:
         self._missions.handle(msg, link)

@@ -148,6 +148,12 @@ class FakeCommander:
     def request_rtl(self):
         return self._answer("rtl")
 
+    def set_home(self, lat_deg, lon_deg, alt_m):
+        r = self._answer("set_home", lat_deg, lon_deg, alt_m)
+        if r.ok:
+            self.status = replace(self.status, home=Home(lat_deg, lon_deg, alt_m, (0.0, 0.0, 0.0)))
+        return r
+
     def note_gcs_heartbeat(self, t_us):
         self.gcs_heartbeats.append(t_us)
 

@@ -215,3 +215,22 @@ def test_set_and_get_message_interval(bench):
     assert single_ack(acks, M.MAV_CMD_SET_MESSAGE_INTERVAL) == M.MAV_RESULT_DENIED and texts
     acks, _, _ = command(bench, M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_HIGHRES_IMU, 10_000)
     assert single_ack(acks, M.MAV_CMD_SET_MESSAGE_INTERVAL) == M.MAV_RESULT_UNSUPPORTED
+
+
+def test_set_home_here_or_at_a_location(bench):
+    acks, _, _ = command(bench, M.MAV_CMD_DO_SET_HOME, 1)
+    assert single_ack(acks, M.MAV_CMD_DO_SET_HOME) == M.MAV_RESULT_ACCEPTED
+    est = bench.app.core.estimate
+    assert bench.app.commander.calls[-1] == ("set_home", est.lat_deg, est.lon_deg, est.alt_m)
+    acks, _, _ = command(bench, M.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, 473977000, 85456000, 500.0, as_int=True)
+    assert single_ack(acks, M.MAV_CMD_DO_SET_HOME) == M.MAV_RESULT_ACCEPTED
+    assert bench.app.commander.calls[-1] == ("set_home", pytest.approx(47.3977), pytest.approx(8.5456), 500.0)
+    acks, texts, _ = command(bench, M.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, 91.0, 0.0, 10.0)
+    assert single_ack(acks, M.MAV_CMD_DO_SET_HOME) == M.MAV_RESULT_DENIED and texts
+
+
+def test_timesync_request_is_answered_with_sim_time(bench):
+    msgs = bench.exchange(lambda mav: mav.timesync_send(0, 123456789), n=1)
+    ts = of_type(msgs, "TIMESYNC")
+    assert len(ts) == 1 and ts[0].ts1 == 123456789 and ts[0].tc1 == bench.app.t_us * 1000, ts
+    assert not of_type(bench.exchange(lambda mav: mav.timesync_send(5, 1), n=1), "TIMESYNC")
