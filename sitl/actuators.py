@@ -73,7 +73,7 @@ class ActuatorMap:
 
     def new_outputs(self) -> tuple[np.ndarray, np.ndarray]:
         """Zeroed (w_cmd_rad_s, servo_cmd_rad) arrays of the right sizes, to reuse."""
-        return np.zeros(self.n_rotors), np.full(self.n_servos, 0.0)
+        return np.zeros(self.n_rotors), np.zeros(self.n_servos)
 
     def apply(self, controls16, armed: bool, out_w_cmd: np.ndarray,
               out_servo_cmd: np.ndarray) -> int:

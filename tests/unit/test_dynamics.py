@@ -328,3 +328,35 @@ def test_list_commands_are_accepted(quad):
     vehicle = Vehicle(quad)
     vehicle.step(DT, [100.0, 100.0, 100.0, 100.0], None, (0.0, 0.0, 0.0))
     assert np.allclose(vehicle.truth().rotor_w_rad_s, 100.0 * (1 - math.exp(-DT / 0.0125)))
+
+
+def test_servo_slews_at_its_rate_and_stops_at_its_limit():
+    tri = load_airframe("tri")
+    servo = tri.servos[0]
+    vehicle = Vehicle(tri, PhysicsParams(ground=False, gravity_m_s2=0.0))
+    vehicle.reset(pos_ned_m=(0.0, 0.0, -10.0))
+    w = np.zeros(3)
+    command = np.array([2.0 * servo.max_rad])  # beyond the travel: clamped to max_rad
+    steps_to_limit = servo.max_rad / (servo.rate_rad_s * DT)
+    vehicle.step_n(10, DT, w, command)
+    angle = vehicle.truth().servo_angle_rad[0]
+    assert abs(angle - 10 * DT * servo.rate_rad_s) < 1e-12, f"servo at {angle} rad after 10 steps"
+    vehicle.step_n(int(steps_to_limit) + 5, DT, w, command)
+    angle = vehicle.truth().servo_angle_rad[0]
+    assert angle == servo.max_rad, f"servo at {angle} rad, limit {servo.max_rad}"
+
+
+def test_tilted_tail_thrust_points_along_the_rotated_axis():
+    """tri tail at servo angle mu: its thrust lies along R_x(mu) [0, 0, -1] = [0, sin, -cos]."""
+    tri = load_airframe("tri")
+    mu = 0.3
+    vehicle = Vehicle(tri, PhysicsParams(ground=False, gravity_m_s2=0.0, drag=False))
+    w_tail = 700.0
+    vehicle.reset(pos_ned_m=(0.0, 0.0, -10.0), rotor_w_rad_s=(0.0, 0.0, w_tail),
+                  servo_angle_rad=(mu,))
+    vehicle.step(DT, np.array([0.0, 0.0, w_tail]), np.array([mu]))
+    thrust = tri.rotors[2].kf_n_s2 * w_tail ** 2
+    expected = thrust / tri.mass_kg * np.array([0.0, math.sin(mu), -math.cos(mu)])
+    measured = vehicle.truth().specific_force_frd_m_s2
+    # the body turns slightly within the step (the tail thrust has a moment): compare loosely
+    assert np.allclose(measured, expected, rtol=1e-3, atol=1e-4), f"{measured} vs {expected}"
