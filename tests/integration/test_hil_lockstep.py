@@ -82,3 +82,41 @@ def test_restarted_autopilot_on_a_new_port_takes_over(sitl_process, free_udp_por
     sim.stop()
     counters = sim.summary_counters()
     assert counters["peer_takeover"] == 1 and counters["pause"] == 1, counters
+
+
+def test_speed_factor_paces_lockstep(sitl_process, free_udp_port):
+    port = free_udp_port()
+    sitl_process("--hil-port", str(port), "--speed", "4", "--no-zenoh")
+    ap = ScriptedAutopilot(port)
+    try:
+        start_us = ap.run_until(200_000, wall_timeout_s=30.0)
+        t0 = time.monotonic()
+        ap.run_until(start_us + 1_000_000, wall_timeout_s=30.0)
+        wall_s = time.monotonic() - t0
+    finally:
+        ap.close()
+    # 1 s of sim time at 4x real time: 0.25 s of wall time (later, never earlier)
+    assert 0.24 <= wall_s <= 0.6, f"1 sim s at --speed 4 took {wall_s:.3f} s of wall time"
+
+
+def test_no_lockstep_runs_free_with_the_latest_actuators(sitl_process, free_udp_port):
+    port = free_udp_port()
+    sim = sitl_process("--hil-port", str(port), "--speed", "2", "--no-zenoh", "--no-lockstep")
+    ap = ScriptedAutopilot(port, lockstep_flag=False)
+    try:
+        ap.send_heartbeat()
+        got = ap.listen(1.0, reply=False)                  # never replying: it must not wait
+        ap.send_actuators(0, [1.0] * 4 + [0.0] * 12, armed=True)   # once: held from then on
+        ap.listen(1.0, reply=False)
+    finally:
+        ap.close()
+    sensors = [m.time_usec for m in got if m.get_type() == "HIL_SENSOR"]
+    steps = {b - a for a, b in zip(sensors, sensors[1:])}
+    # --speed 2: 500 sensor steps per wall second, give or take start-up and scheduling
+    assert 400 <= len(sensors) <= 520 and steps == {SENSOR_PERIOD_US}, \
+        f"{len(sensors)} HIL_SENSOR in 1 s wall at 2x, steps {steps}"
+    states = ap.messages["HIL_STATE_QUATERNION"]
+    climb_m = (states[-1].alt - states[0].alt) / 1000.0
+    assert climb_m > 2.0, f"one armed full-throttle message, then {climb_m:.2f} m climbed in ~2 sim s"
+    sim.wait_for_line("first actuator message at sim t=.*free running", timeout_s=1.0)
+    assert sim.find_line("simulation paused") is None, sim.text()

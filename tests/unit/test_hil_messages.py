@@ -116,3 +116,51 @@ def test_command_ack_targets_the_sender():
     msg = parse_one(HilPacker().pack_command_ack(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
                                                  mavlink.MAV_RESULT_ACCEPTED, 1, 1))
     assert (msg.command, msg.result, msg.target_system, msg.target_component) == (511, 0, 1, 1)
+
+
+class _PeerTransport:
+    """Stands in for a UDP transport whose peer is ("127.0.0.1", 1)."""
+    is_stream = False
+    peer = ("127.0.0.1", 1)
+    on_closed = None
+
+    def describe(self, source):
+        return str(source)
+
+    def send(self, data):
+        return True
+
+
+def actuator_frame(controls, mode, flags, t_us=123_456_789) -> bytes:
+    return mavlink.MAVLink_hil_actuator_controls_message(t_us, controls, mode, flags).pack(
+        mavlink.MAVLink(None, 1, 1))
+
+
+@pytest.mark.parametrize("controls, mode, flags", [
+    ([0.5] * 16, 128, 1),                         # full 81-byte payload
+    ([0.25, 0.5, 0.75, 1.0] + [0.0] * 12, 0, 0),   # trailing zeros trimmed from the wire
+    ([0.0] * 16, 0, 0),                           # everything trimmed but time_usec
+])
+def test_actuator_fast_decode_equals_pymavlink(controls, mode, flags):
+    from sitl.hil_link import HilLink, LinkCounters
+
+    link = HilLink(_PeerTransport(), LinkCounters(), HilPacker())
+    frame = actuator_frame(controls, mode, flags)
+    link._on_chunk(frame, _PeerTransport.peer)
+    reference = mavlink.MAVLink(None).parse_char(frame)
+    assert link.actuator_count == 1
+    assert list(link.controls) == list(np.float32(reference.controls)), (link.controls, reference.controls)
+    assert (link.actuator_mode, link.actuator_flags, link.actuator_time_usec) == \
+        (reference.mode, reference.flags, reference.time_usec)
+
+
+def test_actuator_frame_with_bad_crc_or_from_a_stranger_is_not_applied():
+    from sitl.hil_link import HilLink, LinkCounters
+
+    counters = LinkCounters()
+    link = HilLink(_PeerTransport(), counters, HilPacker())
+    frame = actuator_frame([1.0] * 16, 128, 1)
+    link._on_chunk(frame[:-1] + bytes([frame[-1] ^ 1]), _PeerTransport.peer)
+    link._on_chunk(frame, ("127.0.0.1", 2))
+    assert link.actuator_count == 0 and not link.controls.any(), link.controls
+    assert (counters.bad_frame, counters.foreign_peer) == (1, 1), counters.as_dict()
