@@ -7,11 +7,13 @@ key by hand. Instance `i` is the same number as `sitl run --instance i` (HIL por
 |---|---|---|
 | `sitl/{i}/truth`  | published at 50 Hz of sim time | ground truth, JSON (see docs/hil.md) |
 | `sitl/{i}/status` | published at 1 Hz of sim time  | link state and bad-input counters, JSON |
+| `sitl/{i}/reset`  | subscribed                     | any put: vehicle back to rest at home, HIL_SENSOR bit 31 |
 """
 
 ROOT = "sitl"
 TRUTH = "truth"
 STATUS = "status"
+RESET = "reset"
 
 
 def instance_prefix(instance: int) -> str:
@@ -27,6 +29,11 @@ def truth_key(instance: int) -> str:
 def status_key(instance: int) -> str:
     """Link status and counters of one instance, `sitl/{instance}/status`."""
     return f"{instance_prefix(instance)}/{STATUS}"
+
+
+def reset_key(instance: int) -> str:
+    """Put anything here to reset one instance's vehicle, `sitl/{instance}/reset`."""
+    return f"{instance_prefix(instance)}/{RESET}"
 
 
 ALL_TRUTH = f"{ROOT}/*/{TRUTH}"    # subscribe to the ground truth of every instance

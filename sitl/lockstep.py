@@ -3,7 +3,8 @@
 One iteration is one sensor period (4000 us of sim time, 250 Hz) at sim time `t_us`:
 
 1. drain the link (late or extra messages), apply the newest actuator message if any;
-2. sample the sensors for `t_us` and send HIL_SENSOR, HIL_GPS when the GPS has a fix due, and
+2. reset the vehicle if asked (Zenoh `sitl/{i}/reset`); sample the sensors for `t_us` and send
+   HIL_SENSOR (bit 31 of fields_updated on the first one after a reset), HIL_GPS when the GPS has a fix due, and
    HIL_STATE_QUATERNION at the interval the autopilot asked for (default 50 Hz);
 3. publish ground truth over Zenoh at 50 Hz of sim time;
 4. get the actuator input for this step (see the phases below);
@@ -129,6 +130,7 @@ class Simulation:
         self._pending_sensor = b""       # the last HIL_SENSOR sent, re-sent while paused
         self.t_us = START_TIME_US
         self.steps = 0
+        self.resets = 0
         self.phase = Phase.WAITING_FOR_PEER
         self.state_interval_us = DEFAULT_STATE_INTERVAL_US
         self._next_state_us = START_TIME_US
@@ -148,11 +150,14 @@ class Simulation:
         try:
             if not self._wait_for_peer(should_stop):
                 return
+            start_s = self._clock()        # the real-time factor counts from the link's start
             self.phase = Phase.FREEWHEEL
             log.info("simulation starting at sim t=%.6f s: %s", self.t_us / 1e6, self.phase.value)
             self._pace_reset()
             while not should_stop():
                 self._drain_link()
+                if self._telemetry is not None and self._telemetry.take_reset_request():
+                    self._reset_vehicle()
                 self._send_step_messages()
                 self._publish()
                 if self.phase is Phase.LOCKSTEP:
@@ -180,6 +185,13 @@ class Simulation:
         self._link.service(0.0)
         if self._link.actuator_count != self._applied_count:
             self._apply_actuators()
+
+    def _reset_vehicle(self) -> None:
+        """Back to rest at home; sim time runs on; the next HIL_SENSOR carries the reset bit."""
+        self._vehicle.reset()
+        self._sensors.reset()
+        self.resets += 1
+        log.warning("simulation reset at sim t=%.6f s: vehicle at rest at home", self.t_us / 1e6)
 
     def _send_step_messages(self) -> None:
         clock = self._clock
@@ -370,6 +382,7 @@ class Simulation:
         return {
             "time_usec": self.t_us,
             "steps": self.steps,
+            "resets": self.resets,
             "phase": self.phase.name.lower(),
             "peer": self._link.peer_description(),
             "armed": self._armed,
@@ -382,7 +395,7 @@ class Simulation:
         factor = sim_s / wall_s if wall_s > 0 else 0.0
         per_step = " ".join(f"{k}={v:.1f}" for k, v in self.times.per_step_us(self.steps).items())
         return (f"sim t={self.t_us / 1e6:.6f} s steps={self.steps} wall={wall_s:.2f} s "
-                f"real_time_factor={factor:.2f} phase={self.phase.name.lower()} "
+                f"real_time_factor={factor:.2f} phase={self.phase.name.lower()} resets={self.resets} "
                 f"counters: {self._link.counters.summary()} per_step_us: {per_step}")
 
 

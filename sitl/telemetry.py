@@ -10,7 +10,8 @@ The session is opened on a background thread; until it is open, and after any fa
 once, then telemetry is off for the rest of the run), publishing is a no-op. Puts use Zenoh's
 default congestion control for put, DROP, so a slow subscriber can never stall the loop.
 
-Payloads are JSON objects (UTF-8); the fields are documented in docs/hil.md.
+Payloads are JSON objects (UTF-8); the fields are documented in docs/hil.md. The session also
+subscribes to `sitl/{i}/reset`: a put there raises a flag the loop reads between steps.
 """
 
 from __future__ import annotations
@@ -80,6 +81,8 @@ class ZenohTelemetry:
         self._disabled = False
         self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._open, name="zenoh-open", daemon=True)
+        self._reset_subscriber = None
+        self._reset_requested = threading.Event()
         self.published = 0
 
     def start(self) -> None:
@@ -97,6 +100,8 @@ class ZenohTelemetry:
             session = zenoh.open(zenoh_config(self.connect_endpoint))
             truth_pub = session.declare_publisher(keys.truth_key(self.instance))
             status_pub = session.declare_publisher(keys.status_key(self.instance))
+            reset_subscriber = session.declare_subscriber(keys.reset_key(self.instance),
+                                                          self._on_reset)
         except Exception as exc:  # zenoh raises its own error types; any failure disables
             self._disable(f"cannot open the Zenoh session: {exc}")
             return
@@ -105,10 +110,21 @@ class ZenohTelemetry:
                 session.close()
                 return
             self._session = session
+            self._reset_subscriber = reset_subscriber
             self._status_pub = status_pub
             self._truth_pub = truth_pub
         where = f"connecting to {self.connect_endpoint}" if self.connect_endpoint else "peer, loopback only"
         log.info("zenoh telemetry on %s (%s)", keys.truth_key(self.instance), where)
+
+    def _on_reset(self, _sample) -> None:     # on a Zenoh thread: only raise the flag
+        self._reset_requested.set()
+
+    def take_reset_request(self) -> bool:
+        """True once per reset put received since the last call."""
+        if not self._reset_requested.is_set():
+            return False
+        self._reset_requested.clear()
+        return True
 
     def _disable(self, reason: str) -> None:
         with self._lock:

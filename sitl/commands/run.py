@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import logging
 import math
 import signal
@@ -130,6 +131,7 @@ def run(args) -> int:
                  "unthrottled" if args.speed == 0 else f"{args.speed:g}x",
                  "no lockstep" if args.no_lockstep else "lockstep", args.seed,
                  "off" if telemetry is None else (args.zenoh_connect or "peer"))
+        gc.freeze()     # start-up objects live for the whole run: keep them out of GC passes
         sim.run(stop.is_set)
     except Exception as exc:
         log.error("simulation stopped by an internal error at sim t=%.6f s: %s: %s",

@@ -44,3 +44,22 @@ def test_tcp_handshake(sitl_process, free_tcp_port):
     finally:
         ap.close()
     sim.wait_for_line(r"autopilot at 127\.0\.0\.1:\d+ disconnected", timeout_s=5.0)
+
+
+def test_tcp_reconnect_takes_over_the_pending_step(sitl_process, free_tcp_port):
+    port = free_tcp_port()
+    sim = sitl_process("--hil-port", str(port), "--speed", "0", "--no-zenoh", "--tcp")
+    first = ScriptedAutopilot(port, tcp=True)
+    try:
+        pending = first.run_until(400_000, wall_timeout_s=20.0)
+    finally:
+        first.close()                                     # the autopilot restarts
+    sim.wait_for_line("disconnected", timeout_s=5.0)
+    second = ScriptedAutopilot(port, tcp=True)
+    try:
+        second.send_heartbeat()
+        msg = second.wait_for("HIL_SENSOR", wall_timeout_s=0.4, reply=False, heartbeat=False)
+        assert msg.time_usec == pending, f"reconnected autopilot got {msg.time_usec}, pending {pending}"
+        assert second.run_until(pending + 200_000, wall_timeout_s=20.0) == pending + 200_000
+    finally:
+        second.close()

@@ -93,3 +93,36 @@ def test_failing_zenoh_session_disables_telemetry_only(sitl_process, free_udp_po
         ap.close()
     assert sim.stop() == 0
     assert len([l for l in sim.lines if "zenoh" in l.lower() and "ERROR" in l]) == 1, sim.text()
+
+
+def test_reset_over_zenoh_sets_bit_31_once_and_rests_the_vehicle(sitl_process, free_udp_port):
+    zenoh_port = free_tcp_port_number()
+    router = open_router(zenoh_port)
+    try:
+        port = free_udp_port()
+        sim = sitl_process("--hil-port", str(port), "--speed", "0", "--instance", "2",
+                           "--zenoh-connect", f"tcp/127.0.0.1:{zenoh_port}")
+        sim.wait_for_line("zenoh telemetry on sitl/2/truth", timeout_s=10.0)
+        time.sleep(0.5)                      # let the reset subscription reach the router
+        ap = ScriptedAutopilot(port, throttle_script(1.0, armed=True))
+        try:
+            ap.send_heartbeat()
+            ap.send_set_message_interval(115, 4000)       # HIL_STATE_QUATERNION every step
+            reset_at_us = ap.run_until(1_500_000, wall_timeout_s=30.0)   # climbing, step pending
+            router.put("sitl/2/reset", b"")
+            time.sleep(0.3)                  # delivered while the sim waits for the reply
+            ap.run_until(reset_at_us + 200_000, wall_timeout_s=30.0)
+        finally:
+            ap.close()
+    finally:
+        router.close()
+    sim.wait_for_line(f"simulation reset at sim t={(reset_at_us + 4000) / 1e6:.6f} s", timeout_s=2.0)
+    flagged = [m.time_usec for m in ap.messages["HIL_SENSOR"] if m.fields_updated & (1 << 31)]
+    assert flagged == [reset_at_us + 4000], f"bit 31 on HIL_SENSOR at {flagged}, reset after {reset_at_us}"
+    times = [m.time_usec for m in ap.messages["HIL_SENSOR"]]
+    assert all(b - a == 4000 for a, b in zip(times, times[1:])), "sim time must run on through a reset"
+    states = {m.time_usec: m for m in ap.messages["HIL_STATE_QUATERNION"]}
+    before, after = states[reset_at_us], states[reset_at_us + 4000]
+    assert before.alt / 1000.0 - HOME_ALT_M > 3.0, f"not climbing before the reset: {before.alt} mm"
+    assert abs(after.alt / 1000.0 - HOME_ALT_M) < 0.06 and after.vz == 0, \
+        f"after the reset: alt {after.alt} mm, vz {after.vz} cm/s"
