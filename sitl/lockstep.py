@@ -128,6 +128,7 @@ class Simulation:
         self._armed = False
         self._applied_count = 0          # link.actuator_count already applied to the commands
         self._pending_sensor = b""       # the last HIL_SENSOR sent, re-sent while paused
+        self._truth = None               # the Truth the current step's messages were made from
         self.t_us = START_TIME_US
         self.steps = 0
         self.resets = 0

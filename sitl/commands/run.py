@@ -200,11 +200,14 @@ def build(args):
 
 
 def _warm_up(airframe, physics_hz: int) -> None:
-    """Step a scratch vehicle once so the physics kernels are compiled before the link opens."""
+    """Run the numba kernels once on scratch objects (compiling them, or loading them from the
+    cache) so that the first lockstep steps do not stall on a compiler."""
     import numpy as np
 
+    from sitl.actuators import ActuatorMap
     from sitl.dynamics.vehicle import Vehicle
 
     scratch = Vehicle(airframe)
-    scratch.step_n(1, 1.0 / physics_hz, np.zeros(scratch.n_rotors),
-                   np.zeros(scratch.n_servos), np.zeros(3))
+    w_cmd_rad_s, servo_cmd_rad = np.zeros(scratch.n_rotors), np.zeros(scratch.n_servos)
+    ActuatorMap(airframe).apply(np.zeros(16), False, w_cmd_rad_s, servo_cmd_rad)
+    scratch.step_n(1, 1.0 / physics_hz, w_cmd_rad_s, servo_cmd_rad, np.zeros(3))
