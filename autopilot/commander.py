@@ -202,7 +202,7 @@ class Commander:
                 return self._refuse(refusal_text(failing), ev.CRITICAL)
         est = self._core.estimate
         if est.flags.position_ok and math.isfinite(est.lat_deg) and math.isfinite(est.alt_m):
-            self._set_home_from(est)   # PX4 sets home at arming
+            self._set_home_from(est, announce=False)   # PX4 sets home at arming
         self.armed = True
         self._status = None
         self._armed_at_us = self._t_us
@@ -334,12 +334,16 @@ class Commander:
         if est.flags.position_ok and math.isfinite(est.lat_deg) and math.isfinite(est.alt_m):
             self._set_home_from(est)
 
-    def _set_home_from(self, est) -> None:
+    def _set_home_from(self, est, announce: bool = True) -> None:
         p = est.pos_ned_m
         self._home = Home(float(est.lat_deg), float(est.lon_deg), float(est.alt_m),
                           (float(p[0]), float(p[1]), float(p[2])))
         self._status = None
-        self._emit(ev.INFO, f"Home set to {est.lat_deg:.7f}, {est.lon_deg:.7f}, {est.alt_m:.1f} m", "info")
+        text = f"Home set to {est.lat_deg:.7f}, {est.lon_deg:.7f}, {est.alt_m:.1f} m"
+        if announce:
+            self._emit(ev.INFO, text, "info")
+        else:
+            _log.debug("%s (at arming)", text)
 
     def _check_auto_disarm(self, t_us: int) -> None:
         if not self.armed or not self._land.landed:
