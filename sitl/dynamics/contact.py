@@ -10,7 +10,9 @@ solved for impulses by projected Gauss-Seidel with warm starting from the previo
 impulses (so a vehicle at rest carries its weight from the first iteration). Restitution is
 zero: a landing never bounces. Any remaining penetration is then removed by lifting the body
 (position projection), so no point ever ends a step below the ground. The summed impulse is the
-ground reaction, reported so the specific force includes it (at rest: (0, 0, -g) FRD).
+ground reaction, reported so the specific force includes it (at rest: (0, 0, -g) FRD; exactly
+with body drag off, within ~3e-6 m/s^2 with it on, since RK4 sees the body start to fall and
+feel drag within the step before the contact stops it).
 
 This avoids a stiff penalty spring, which at a 1 ms step would either sink, chatter or bounce.
 Since RK4 moved the body with the unconstrained velocity, position and attitude are then

@@ -176,3 +176,25 @@ def test_bad_files_name_the_file(tmp_path):
     renamed = tmp_path / "renamed.toml"
     renamed.write_text((AIRFRAME_DIR / "quad_x.toml").read_text())
     assert load_airframe(str(renamed)).name == "quad_x"  # a path may hold any name
+
+
+# PX4 motor order: (sign of x, sign of y, spin) per motor, FRD, spin +1 = CCW from above
+PX4_ORDER = {
+    # 4001 quad X / CA_ROTORn: 1 front-right CCW, 2 rear-left CCW, 3 front-left CW, 4 rear-right CW
+    "quad_x": [(1, 1, 1), (-1, -1, 1), (1, -1, -1), (-1, 1, -1)],
+    # quad +: 1 right CCW, 2 left CCW, 3 front CW, 4 rear CW
+    "quad_plus": [(0, 1, 1), (0, -1, 1), (1, 0, -1), (-1, 0, -1)],
+    # hexa X: 1 mid-right CW, 2 mid-left CCW, 3 front-left CW, 4 rear-right CCW,
+    # 5 front-right CCW, 6 rear-left CW
+    "hex_x": [(0, 1, -1), (0, -1, 1), (1, -1, -1), (-1, 1, 1), (1, 1, 1), (-1, -1, -1)],
+}
+
+
+@pytest.mark.parametrize("name", sorted(PX4_ORDER))
+def test_px4_motor_order(name):
+    airframe = load_airframe(name)
+    got = [(int(np.sign(round(r.position_frd_m[0], 6))), int(np.sign(round(r.position_frd_m[1], 6))),
+            r.spin) for r in airframe.rotors]
+    assert got == PX4_ORDER[name], f"{name}: (x sign, y sign, spin) {got}, PX4 {PX4_ORDER[name]}"
+    channel_of = {c.target: c.index for c in airframe.channels if c.kind == "motor"}
+    assert [channel_of[i] for i in range(len(airframe.rotors))] == list(range(len(airframe.rotors)))
