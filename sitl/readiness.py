@@ -25,12 +25,16 @@ def instance_of_key(key: str) -> int | None:
 
 def status_summary(status: dict[str, Any]) -> tuple[bool, str]:
     """(ready, what it is waiting for) from one autopilot status payload."""
-    failing = [c.get("name", "?") for c in status.get("checks", ()) if isinstance(c, dict) and not c.get("ok", False)]
-    ready = bool(status.get("ready", False))
+    checks = [c for c in status.get("checks", ()) if isinstance(c, dict)]
+    failing = [c.get("name", "?") for c in checks if not c.get("ok", False)]
+    # checks_ok: every preflight check of the commander passes (autopilot/telemetry.py)
+    ready = bool(status.get("checks_ok", False)) and bool(checks) and not failing
     if ready:
         return True, "ready"
     if failing:
         return False, "waiting for " + ", ".join(failing)
+    if not checks:
+        return False, "no preflight checks reported yet"
     return False, "not ready"
 
 

@@ -20,7 +20,7 @@ from sitl.launcher import Child, Supervisor
 from sitl.readiness import ReadinessMonitor
 from sitl.zenoh_router import DEFAULT_LISTEN, open_client, open_router
 
-MAX_VEHICLES = 16  # instance numbers map to ports base+i; 16 keeps every default range disjoint
+MAX_VEHICLES = 10  # ports are base+i: API 14540+i must stay below the GCS port 14550
 READY_TIMEOUT_S = 120.0  # wall seconds for every autopilot to report ready (numba compiles first)
 PROGRESS_PERIOD_S = 5.0  # wall seconds between two progress lines while waiting
 POLL_S = 0.2  # wall seconds between two checks of the children
@@ -68,7 +68,7 @@ class StackConfig:
     ports: StackPorts = field(default_factory=StackPorts)
     sim_args: tuple[str, ...] = ()  # extra `sitl run` arguments, e.g. ("--wind", "5")
     autopilot_args: tuple[str, ...] = ()  # extra `autopilot run` arguments
-    state_dir: Path | None = None  # autopilot parameter storage root (instance i under it)
+    state_dir: Path | None = None  # autopilot parameter storage (params_instance<i>.json in it)
     log_dir: Path | None = None  # where children's logs go (a fresh temp dir when None)
     ready_timeout_s: float = READY_TIMEOUT_S
 
@@ -89,11 +89,6 @@ class StackConfig:
         return self.zenoh_connect or self.zenoh_listen
 
 
-def python_entry(module: str) -> list[str]:
-    """Command prefix running `module.main()` with this interpreter (no PATH lookup needed)."""
-    return [sys.executable, "-c", f"import sys; from {module} import main; sys.exit(main())"]
-
-
 def sim_argv(config: StackConfig, i: int) -> list[str]:
     ports = config.ports.for_instance(i)
     return [
@@ -111,16 +106,16 @@ def sim_argv(config: StackConfig, i: int) -> list[str]:
 def autopilot_argv(config: StackConfig, i: int, state_root: Path) -> list[str]:
     ports = config.ports.for_instance(i)
     return [
-        *python_entry("autopilot.cli"), "run",
+        sys.executable, "-m", "autopilot", "run",
         "--instance", str(i),
         "--airframe", config.airframe,
         "--hil", f"udp:127.0.0.1:{ports['hil']}",
-        "--gcs-port", str(ports["gcs"]),
-        "--api-port", str(ports["api"]),
+        "--gcs-remote-port", str(ports["gcs"]),
         "--gcs-bind-port", str(ports["gcs_bind"]),
+        "--api-remote-port", str(ports["api"]),
         "--api-bind-port", str(ports["api_bind"]),
         "--zenoh-connect", config.zenoh_endpoint,
-        "--state-dir", str(state_root / f"autopilot{i}"),
+        "--state-dir", str(state_root),  # the autopilot keeps params_instance<i>.json there
         *config.autopilot_args,
     ]
 

@@ -1,4 +1,8 @@
-"""Records one simulator's ground truth (`sitl/{i}/truth`, JSON, docs/hil.md) from a Zenoh session."""
+"""Records timed positions from Zenoh: a simulator's ground truth, an autopilot's estimate.
+
+Both `sitl/{i}/truth` (docs/hil.md) and `autopilot/{i}/estimate` (docs/commander.md) are JSON
+objects with `time_usec` (simulation time) and `pos_ned_m`; the truth also has `on_ground`.
+"""
 
 from __future__ import annotations
 
@@ -11,11 +15,14 @@ import numpy as np
 from sitl import keys
 
 
-class TruthRecorder:
-    """Subscribes to sitl/{instance}/truth and keeps (time_usec, pos_ned_m, on_ground) samples."""
+AUTOPILOT_ESTIMATE_KEY = "autopilot/{instance}/estimate"  # autopilot/keys.py estimate_key()
 
-    def __init__(self, session: Any, instance: int):
-        self.key = keys.truth_key(instance)
+
+class PositionRecorder:
+    """Subscribes to `key` and keeps (time_usec, pos_ned_m, on_ground) samples."""
+
+    def __init__(self, session: Any, key: str):
+        self.key = key
         self._lock = threading.Lock()
         self._t_us: list[int] = []
         self._pos_ned_m: list[list[float]] = []
@@ -63,3 +70,17 @@ class TruthRecorder:
             self._subscriber.undeclare()
         except Exception:  # session already closed: nothing left to release
             pass
+
+
+class TruthRecorder(PositionRecorder):
+    """Ground truth of simulator `instance` (sitl/{instance}/truth)."""
+
+    def __init__(self, session: Any, instance: int):
+        super().__init__(session, keys.truth_key(instance))
+
+
+class EstimateRecorder(PositionRecorder):
+    """Position estimate of autopilot `instance` (autopilot/{instance}/estimate)."""
+
+    def __init__(self, session: Any, instance: int):
+        super().__init__(session, AUTOPILOT_ESTIMATE_KEY.format(instance=int(instance)))

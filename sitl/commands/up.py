@@ -29,7 +29,7 @@ def add_stack_arguments(parser, default_speed: float) -> None:
                              "by this much, to run two stacks side by side")
     parser.add_argument("--log-dir", type=Path, default=None, help="children's logs (default: a new temp dir)")
     parser.add_argument("--state-dir", type=Path, default=None,
-                        help="autopilot parameter storage, instance i in DIR/autopilot<i> (default: under --log-dir)")
+                        help="autopilot parameter storage, params_instance<i>.json (default: DIR/state under --log-dir)")
     parser.add_argument("--ready-timeout", type=float, default=READY_TIMEOUT_S,
                         help="wall seconds to wait for every autopilot to be ready (default %(default)g)")
     parser.add_argument("--sim-arg", action="append", default=None, metavar="ARG",
