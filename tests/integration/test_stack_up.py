@@ -1,0 +1,143 @@
+"""`sitl up` as a user runs it: one ready line, clean stop on SIGTERM / SIGINT / launcher death."""
+
+import os
+import select
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from stack_support import alive, command_line, descendants, port_offset
+from sitl.zenoh_router import free_tcp_endpoint
+
+REPO = Path(__file__).resolve().parents[2]
+READY_WALL_S = 90.0  # first start compiles the physics with numba (cached afterwards)
+STOP_WALL_S = 15.0  # SIGTERM to every child, SIGKILL after 5 s, then the router closes
+
+
+def start_up(slot: int, tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, str]:
+    zenoh = free_tcp_endpoint()
+    argv = [sys.executable, "-m", "sitl", "up", "--speed", "0", "--port-offset", str(port_offset(slot)),
+            "--zenoh-listen", zenoh, "--log-dir", str(tmp_path / "logs"), *extra]
+    proc = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return proc, zenoh
+
+
+def read_until_ready(proc: subprocess.Popen, timeout_s: float) -> tuple[str | None, list[str]]:
+    """(the ready line or None, every stdout line seen), bounded by timeout_s."""
+    lines: list[str] = []
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        readable, _, _ = select.select([proc.stdout], [], [], 0.5)
+        if readable:
+            line = proc.stdout.readline()
+            if not line:
+                return None, lines
+            lines.append(line.rstrip("\n"))
+            if line.startswith("ready:"):
+                return line.rstrip("\n"), lines
+        elif proc.poll() is not None:
+            return None, lines
+    return None, lines
+
+
+def finish(proc: subprocess.Popen) -> tuple[str, str]:
+    try:
+        out, err = proc.communicate(timeout=STOP_WALL_S)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate(timeout=5)
+    return out, err
+
+
+def wait_all_gone(pids: list[int], timeout_s: float) -> list[int]:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if not any(alive(p) for p in pids):
+            return []
+        time.sleep(0.1)
+    return [p for p in pids if alive(p)]
+
+
+@pytest.mark.parametrize("stop_signal", [signal.SIGTERM, signal.SIGINT], ids=["sigterm", "sigint"])
+def test_two_vehicles_ready_line_and_clean_stop(tmp_path, stop_signal):
+    slot = 0 if stop_signal == signal.SIGTERM else 1
+    proc, zenoh = start_up(slot, tmp_path, "--vehicles", "2")
+    try:
+        t0 = time.monotonic()
+        ready, lines = read_until_ready(proc, READY_WALL_S)
+        took_s = time.monotonic() - t0
+        if ready is None:
+            proc.kill()
+            out, err = finish(proc)
+            pytest.fail(f"no ready line within {READY_WALL_S} s; stdout {lines + out.splitlines()}; stderr {err}")
+        off = port_offset(slot)
+        expected = (f"ready: 2 vehicles; GCS udp 127.0.0.1:{14550 + off} (sysid 1, 2); "
+                    f"API udp 127.0.0.1:{14540 + off}, {14541 + off}; zenoh {zenoh}")
+        assert ready == expected, f"ready line {ready!r}, expected {expected!r}"
+        print(f"ready after {took_s:.1f} s wall: {ready}")
+        tree = descendants(proc.pid)
+        names = [command_line(p) for p in tree]
+        assert sum(" run " in n and "sitl" in n for n in names) == 2, names
+        assert sum(" run " in n and "autopilot" in n for n in names) == 2, names
+        proc.send_signal(stop_signal)
+        out, err = finish(proc)
+        assert proc.returncode == 0, f"exit code {proc.returncode} after {stop_signal.name}; stderr {err}"
+        left = wait_all_gone(tree, 5.0)
+        assert not left, f"processes left after {stop_signal.name}: {[command_line(p) for p in left]}"
+        assert "ready:" not in out, "exactly one ready line"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=5)
+
+
+def test_children_die_with_a_killed_launcher(tmp_path):
+    proc, _ = start_up(2, tmp_path)
+    try:
+        ready, lines = read_until_ready(proc, READY_WALL_S)
+        assert ready is not None, f"no ready line: {lines}"
+        tree = descendants(proc.pid)
+        assert len(tree) >= 2, [command_line(p) for p in tree]
+        proc.kill()  # SIGKILL: the launcher runs no cleanup, PR_SET_PDEATHSIG must do it
+        proc.wait(timeout=5)
+        left = wait_all_gone(tree, 5.0)
+        assert not left, f"orphans after SIGKILL of the launcher: {[command_line(p) for p in left]}"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=5)
+
+
+def test_a_child_failing_at_start_is_reported_and_everything_stops(tmp_path):
+    proc, _ = start_up(3, tmp_path, "--airframe", "no_such_airframe")
+    out, err = finish(proc)
+    assert proc.returncode == 1, f"exit code {proc.returncode}; stdout {out}; stderr {err}"
+    assert "stopped unexpectedly" in err and "no_such_airframe" in err, err
+    assert "ready:" not in out, out
+    assert not descendants(proc.pid)
+
+
+def test_router_port_in_use_is_a_clear_error(tmp_path):
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        endpoint = f"tcp/127.0.0.1:{busy.getsockname()[1]}"
+        argv = [sys.executable, "-m", "sitl", "up", "--port-offset", str(port_offset(4)), "--zenoh-listen", endpoint,
+                "--log-dir", str(tmp_path / "logs")]
+        done = subprocess.run(argv, cwd=REPO, capture_output=True, text=True, timeout=30)
+    assert done.returncode == 2, (done.returncode, done.stderr)
+    assert f"cannot listen on {endpoint}" in done.stderr and "Traceback" not in done.stderr, done.stderr
+
+
+def test_bad_arguments_are_refused_without_traceback(tmp_path):
+    for bad, message in ((["--vehicles", "0"], "--vehicles 0"), (["--speed", "-1"], "--speed -1"),
+                         (["--zenoh-listen", "udp7447"], "not of the form")):
+        done = subprocess.run([sys.executable, "-m", "sitl", "up", *bad, "--log-dir", str(tmp_path)],
+                              cwd=REPO, capture_output=True, text=True, timeout=30)
+        assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr, (bad, done.stderr)
