@@ -1,0 +1,112 @@
+"""The gcs_scripts as a user runs them (subprocesses) against one --speed 0 stack."""
+
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from stack_support import fast_stack_config
+from sitl.stack import Stack
+
+REPO = Path(__file__).resolve().parents[2]
+SCRIPT_WALL_S = 60.0  # wall bound on one script run at --speed 0
+
+
+@pytest.fixture(scope="module")
+def stack(tmp_path_factory):
+    config = fast_stack_config(10, tmp_path_factory.mktemp("gcs_scripts"))
+    with Stack(config, progress=print) as running:
+        yield running
+
+
+def gcs_url(stack: Stack) -> str:
+    return f"udpin:127.0.0.1:{stack.config.ports.gcs}"
+
+
+def run_script(module: str, *args: str, timeout_s: float = SCRIPT_WALL_S) -> subprocess.CompletedProcess:
+    t0 = time.monotonic()
+    done = subprocess.run([sys.executable, "-m", f"gcs_scripts.{module}", *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=timeout_s)
+    print(f"--- gcs_scripts.{module} {' '.join(args)}: exit {done.returncode} in {time.monotonic() - t0:.1f} s")
+    print(done.stdout)
+    print(done.stderr, file=sys.stderr)
+    return done
+
+
+def test_arm_then_disarm(stack):
+    done = run_script("arm", "--url", gcs_url(stack), "--hold", "2")
+    assert done.returncode == 0, done.stderr
+    out = done.stdout
+    assert out.index("] armed") < out.index("staying armed 2 s") < out.index("] disarmed"), out
+
+
+def printed_value(done: subprocess.CompletedProcess, name: str) -> float:
+    """The value of the script's last line, `NAME = VALUE`."""
+    last = done.stdout.strip().splitlines()[-1]
+    assert last.startswith(f"{name} = "), done.stdout
+    return float(last.split("=", 1)[1])
+
+
+def test_param_get_and_set_round_trip(stack):
+    url, name = gcs_url(stack), "MPC_XY_VEL_MAX"
+    got = run_script("param", "--url", url, "get", name)
+    assert got.returncode == 0, got.stderr
+    original = printed_value(got, name)
+    new_value = original - 1.0 if original > 2.0 else original + 1.0
+    put = run_script("param", "--url", url, "set", name, f"{new_value:g}")
+    assert put.returncode == 0, put.stderr
+    assert abs(printed_value(put, name) - new_value) < 1e-5, put.stdout
+    again = run_script("param", "--url", url, "get", name)
+    assert abs(printed_value(again, name) - new_value) < 1e-5, (new_value, again.stdout)
+    restore = run_script("param", "--url", url, "set", name, f"{original:g}")
+    assert restore.returncode == 0, restore.stderr
+
+
+def test_param_errors_are_clear(stack):
+    url = gcs_url(stack)
+    unknown = run_script("param", "--url", url, "get", "NO_SUCH_PARAM")
+    assert unknown.returncode == 1 and "PARAM_VALUE for NO_SUCH_PARAM" in unknown.stderr, unknown.stderr
+    not_a_number = run_script("param", "--url", url, "set", "MPC_XY_VEL_MAX", "fast")
+    assert not_a_number.returncode == 1 and "is not a number" in not_a_number.stderr, not_a_number.stderr
+    too_long = run_script("param", "--url", url, "get", "A_NAME_LONGER_THAN_16")
+    assert too_long.returncode == 1 and "1..16 ASCII characters" in too_long.stderr, too_long.stderr
+    for result in (unknown, not_a_number, too_long):
+        assert "Traceback" not in result.stderr
+
+
+def test_set_mode_posctl_then_hold(stack):
+    url = gcs_url(stack)
+    for mode in ("POSCTL", "HOLD"):
+        done = run_script("set_mode", "--url", url, "--mode", mode)
+        assert done.returncode == 0, done.stderr
+        assert f"] mode is {mode}" in done.stdout, done.stdout
+
+
+def test_set_mode_rejects_an_unknown_mode(stack):
+    done = run_script("set_mode", "--url", gcs_url(stack), "--mode", "WARP")
+    assert done.returncode == 2 and "invalid choice" in done.stderr, done.stderr
+
+
+def test_takeoff_hover_land(stack):
+    done = run_script("takeoff_hover_land", "--url", gcs_url(stack), "--alt", "10", "--hover", "10",
+                      timeout_s=120.0)
+    assert done.returncode == 0, done.stderr
+    out = done.stdout
+    steps = ["] armed", "taking off to 10 m", "reached altitude", "hovering 10 s", "] landing",
+             "on the ground", "] disarmed", "done: flight of"]
+    positions = [out.find(step) for step in steps]
+    assert all(p >= 0 for p in positions) and positions == sorted(positions), (steps, positions, out)
+
+
+def test_no_vehicle_on_the_port_is_a_clear_timeout():
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    t0 = time.monotonic()
+    done = run_script("arm", "--url", f"udpin:127.0.0.1:{port}", "--connect-timeout", "2")
+    took_s = time.monotonic() - t0
+    assert done.returncode == 1 and "no autopilot heartbeat" in done.stderr, done.stderr
+    assert took_s < 15.0, f"a 2 s connect timeout took {took_s:.1f} s"
