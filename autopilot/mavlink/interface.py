@@ -18,6 +18,7 @@ from autopilot.mavlink import messages as m
 from autopilot.mavlink.commands import CommandDispatcher, CommandRequest
 from autopilot.mavlink.endpoints import EndpointConfig, UdpEndpoint
 from autopilot.mavlink.framing import RxCounters, decode_datagram
+from autopilot.mavlink.ftp import nak_payload
 from autopilot.mavlink.missions import HANDLED as MISSION_MESSAGES, MissionProtocol
 from autopilot.mavlink.param_protocol import ParamProtocol
 from autopilot.mavlink.px4_modes import decode_custom_mode
@@ -93,6 +94,7 @@ class MavlinkInterface:
             "PARAM_REQUEST_READ": self._on_param_request_read,
             "PARAM_SET": self._on_param_set,
             "TIMESYNC": self._on_timesync,
+            "FILE_TRANSFER_PROTOCOL": self._on_ftp,
         }
         for name in MISSION_MESSAGES:
             self._handlers[name] = self._on_mission
@@ -221,6 +223,15 @@ class MavlinkInterface:
         """Answer a TIMESYNC request (tc1 == 0) with our clock, sim time in ns, as PX4 does."""
         if msg.tc1 == 0:
             link.send(link.encoder.timesync_encode(self._now_us * 1000, msg.ts1))
+
+    def _on_ftp(self, msg, link: Link) -> None:
+        """MAVLink FTP is not implemented: NAK every request at once (see ftp.py)."""
+        payload = nak_payload(msg.payload)
+        if payload is None:
+            self._ignore("ftp_too_short")
+            return
+        link.send(link.encoder.file_transfer_protocol_encode(0, msg.get_srcSystem(), msg.get_srcComponent(),
+                                                             payload))
 
     def _on_mission(self, msg, link: Link) -> None:
         self._missions.handle(msg, link)

@@ -37,3 +37,14 @@ def test_clear_all_is_accepted_and_stray_items_are_counted(bench):
     msgs = bench.exchange(lambda mav: mav.mission_item_int_send(1, 1, 0, 6, 16, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0))
     stats = bench.iface.stats()
     assert not of_type(msgs, "MISSION_ACK") and stats["mission_messages_ignored"] == 1, stats
+
+
+def test_ftp_requests_get_an_immediate_nak(bench):
+    import struct
+    request = struct.pack("<HBBBBBBI", 41, 0, 4, 15, 0, 0, 0, 0) + b"@PARAM/param.pck"   # OpenFileRO
+    payload = list(request + bytes(251 - len(request)))
+    msgs = bench.exchange(lambda mav: mav.file_transfer_protocol_send(0, 1, 1, payload))
+    naks = of_type(msgs, "FILE_TRANSFER_PROTOCOL")
+    assert len(naks) == 1 and naks[0].target_system == 255, naks
+    seq, session, opcode, size, req_opcode = struct.unpack_from("<HBBBB", bytes(naks[0].payload))
+    assert (seq, opcode, size, req_opcode, naks[0].payload[12]) == (42, 129, 1, 4, 7), naks[0].payload[:13]
