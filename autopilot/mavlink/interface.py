@@ -109,10 +109,13 @@ class MavlinkInterface:
         self._now_us = t_us
         for link in self.links:
             self._receive(link)
+        built: dict[int, object] | None = None     # a message due on several links is built once
         for link in self.links:
             sched = link.scheduler
             if t_us >= sched.next_due_us:
-                self._send_streams(link, sched.due(t_us), t_us)
+                if built is None:
+                    built = {}
+                self._send_streams(link, sched.due(t_us), t_us, built)
             if link.param_cursor is not None:
                 self._param_protocol.pump(link)
         if self._pending_events:
@@ -237,10 +240,13 @@ class MavlinkInterface:
         self._missions.handle(msg, link)
 
     # ----- send --------------------------------------------------------------------------
-    def _send_streams(self, link: Link, due_ids: list[int], t_us: int) -> None:
+    def _send_streams(self, link: Link, due_ids: list[int], t_us: int, built: dict) -> None:
         vm = self._vm
         for msg_id in due_ids:
-            msg = vm.build(msg_id, t_us)
+            if msg_id in built:
+                msg = built[msg_id]
+            else:
+                msg = built[msg_id] = vm.build(msg_id, t_us)
             if msg is not None:
                 link.send(msg)
 
