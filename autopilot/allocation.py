@@ -69,6 +69,7 @@ class Allocator:
         self.B = np.zeros((N_AXES, self.n_act))
         self.M = np.zeros((self.n_act, N_AXES))
         self.achieved = np.zeros(N_AXES)
+        self.force_frd_n = np.zeros(3)               # total rotor force of the last allocation, body FRD
         self.flags = np.zeros(3, dtype=np.bool_)     # roll/pitch reduced, thrust shifted, yaw reduced
         self.motor_u = np.zeros(self.n_rotors)
         self.servo_u = np.zeros(self.n_servos)
@@ -111,6 +112,8 @@ class Allocator:
                          self.eta, self.achieved, self.flags, self.motor_u)
         for j in range(self.n_servos):
             self.servo_u[j] = _command_of_angle(self.tilt_rad[j], self._tilt_min[j], self._tilt_max[j])
+        _rotor_force(self._axis0, self._rotor_servo, self._tilt_axis, self.tilt_rad, self.thrust_max_per_rotor_n,
+                     self.eta, self.force_frd_n)
 
     def write_controls(self, out_controls: np.ndarray, motor_u: np.ndarray, servo_u: np.ndarray) -> None:
         """Fill HIL_ACTUATOR_CONTROLS.controls[16] through the airframe's channel map (unused = 0)."""
@@ -338,6 +341,27 @@ def _allocate_kernel(B, M, demand, n_rot, tilt, tilt_min, tilt_max, eta, achieve
         for k in range(n_act):
             s += B[r, k] * act[k]
         achieved[r] = s
+
+
+@njit(cache=True)
+def _rotor_force(axis0, rotor_servo, tilt_axis, tilt, tmax, eta, out):
+    """Sum of the rotor thrust vectors (N, body FRD) for thrust fractions eta at the tilts."""
+    a = np.empty(3)
+    out[0] = 0.0
+    out[1] = 0.0
+    out[2] = 0.0
+    for i in range(axis0.shape[0]):
+        j = rotor_servo[i]
+        if j >= 0:
+            _rotate_about(axis0[i], tilt_axis[j], tilt[j], a)
+        else:
+            a[0] = axis0[i, 0]
+            a[1] = axis0[i, 1]
+            a[2] = axis0[i, 2]
+        f = tmax[i] * eta[i]
+        out[0] += f * a[0]
+        out[1] += f * a[1]
+        out[2] += f * a[2]
 
 
 @njit(cache=True)

@@ -22,6 +22,7 @@ from autopilot.control import attitude_control as att
 from autopilot.control import position_control as pos
 from autopilot.control import rate_control as rc
 from autopilot.control.outputs import ControlOutputs
+from autopilot.estimator.attitude_filter import quat_to_dcm
 from autopilot.setpoint import Setpoint
 
 CONTROL_RATE_HZ = 250.0      # HIL_SENSOR rate the filter coefficients are designed for
@@ -37,8 +38,10 @@ O_SIZE = 26
 
 @njit(cache=True)
 def cascade_step(q, omega, xc, accel_ned, yaw_now, sp, pg, ag, rg, fc, fstate, vel_int, rate_int, yaw_hold,
-                 unallocated, J, thrust_max_n, dt, out, demand):
-    """One pass of the cascade; writes out[] and demand = [torque (3) N m, thrust N]."""
+                 unallocated, rotor_force_frd, mass_kg, J, thrust_max_n, dt, out, demand):
+    """One pass of the cascade; writes out[] and demand = [torque (3) N m, thrust N].
+    rotor_force_frd: the rotors' force of the previous allocation; its in-plane part (body x, y)
+    is cancelled by an acceleration feed-forward."""
     vel_sp = out[O_VEL_SP:O_VEL_SP + 3]
     acc_sp = out[O_ACC_SP:O_ACC_SP + 3]
     thr_sp = out[O_THR_SP:O_THR_SP + 3]
@@ -47,7 +50,12 @@ def cascade_step(q, omega, xc, accel_ned, yaw_now, sp, pg, ag, rg, fc, fstate, v
     alpha = out[O_ALPHA:O_ALPHA + 3]
     torque = out[O_TORQUE:O_TORQUE + 3]
     pos.velocity_setpoint(xc[0:3], sp, pg, vel_sp)
-    at_min = pos.velocity_control(xc[3:6], accel_ned, vel_sp, pg, vel_int, dt, acc_sp, thr_sp)
+    R = np.empty((3, 3))
+    quat_to_dcm(q, R)
+    acc_ff = np.empty(3)
+    for i in range(3):
+        acc_ff[i] = -(R[i, 0] * rotor_force_frd[0] + R[i, 1] * rotor_force_frd[1]) / mass_kg
+    at_min = pos.velocity_control(xc[3:6], accel_ned, vel_sp, acc_ff, pg, vel_int, dt, acc_sp, thr_sp)
     yaw = sp[pos.SP_YAW]
     if math.isnan(yaw):
         if math.isnan(yaw_hold[0]):
@@ -78,6 +86,7 @@ class ControlCascade:
     def __init__(self, airframe: AutopilotAirframe, allocator: Allocator, params: Mapping[str, float]) -> None:
         self._allocator = allocator
         self._J = np.array(airframe.inertia_frd_kg_m2, dtype=np.float64)
+        self._mass_kg = airframe.mass_kg
         self._pg = np.zeros(pos.G_SIZE)
         self._ag = np.zeros(att.A_SIZE)
         self._rg = np.zeros(rc.R_SIZE)
@@ -160,7 +169,8 @@ class ControlCascade:
         sp[pos.SP_MAX_XY] = setpoint.max_speed_xy_m_s
         cascade_step(estimator.q, estimator.omega_frd, estimator.xc, estimator.accel_ned, estimator.yaw_rad, sp,
                      self._pg, self._ag, self._rg, self._fc, self._fstate, self._vel_int, self._rate_int,
-                     self._yaw_hold, self._unallocated, self._J, alloc.thrust_max_n, dt, self._out, self._demand)
+                     self._yaw_hold, self._unallocated, alloc.force_frd_n, self._mass_kg, self._J,
+                     alloc.thrust_max_n, dt, self._out, self._demand)
         alloc.allocate(self._demand)
         for i in range(3):
             self._unallocated[i] = self._demand[i] - alloc.achieved[i]

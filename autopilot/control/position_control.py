@@ -9,6 +9,8 @@
 - thrust: body z from the acceleration with gravity decoupled, tilt limited to MPC_TILTMAX_AIR;
   collective from MPC_THR_HOVER (normalised thrust per g), clamped to [MPC_THR_MIN, MPC_THR_MAX]
   vertically, the horizontal part limited to what remains of MPC_THR_MAX;
+- feed-forward: the acceleration that cancels the rotors' own in-plane force (the tilted
+  tail rotor of a tricopter), so the trim roll is there without waiting for the integrator;
 - anti-windup: the vertical integrator stops when the collective saturates in the direction of
   the error; the horizontal one is fed the error minus (2 / P) times the acceleration the
   thrust limit took away (PX4's tracking anti-windup).
@@ -84,15 +86,15 @@ def _limit_tilt(bz, tilt_max):
 
 
 @njit(cache=True)
-def velocity_control(vel, accel_est, vel_sp, g, vel_int, dt, acc_sp, thr_sp):
-    """Velocity PID -> acceleration setpoint -> thrust vector (normalised, NED). Returns True
-    when the collective thrust sits at MPC_THR_MIN."""
+def velocity_control(vel, accel_est, vel_sp, acc_ff, g, vel_int, dt, acc_sp, thr_sp):
+    """Velocity PID (+ feed-forward acc_ff, NED m/s^2) -> acceleration setpoint -> thrust vector
+    (normalised, NED). Returns True when the collective thrust sits at MPC_THR_MIN."""
     err = np.empty(3)
     for i in range(3):
         err[i] = vel_sp[i] - vel[i]
-    acc_sp[0] = g[G_XY_VEL_P] * err[0] + vel_int[0] - g[G_XY_VEL_D] * accel_est[0]
-    acc_sp[1] = g[G_XY_VEL_P] * err[1] + vel_int[1] - g[G_XY_VEL_D] * accel_est[1]
-    acc_sp[2] = g[G_Z_VEL_P] * err[2] + vel_int[2] - g[G_Z_VEL_D] * accel_est[2]
+    acc_sp[0] = g[G_XY_VEL_P] * err[0] + vel_int[0] - g[G_XY_VEL_D] * accel_est[0] + acc_ff[0]
+    acc_sp[1] = g[G_XY_VEL_P] * err[1] + vel_int[1] - g[G_XY_VEL_D] * accel_est[1] + acc_ff[1]
+    acc_sp[2] = g[G_Z_VEL_P] * err[2] + vel_int[2] - g[G_Z_VEL_D] * accel_est[2] + acc_ff[2]
     hover = g[G_THR_HOVER]
     # body z (down) direction from the acceleration, gravity decoupled (PX4 MPC_ACC_DECOUPLE)
     bz = np.array([-acc_sp[0], -acc_sp[1], GRAVITY_M_S2])
