@@ -13,7 +13,7 @@ from typing import Callable, Sequence
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.events import ERROR, Event
+from autopilot.events import ERROR, INFO, Event
 from autopilot.mavlink import messages as m
 from autopilot.mavlink.commands import CommandDispatcher, CommandRequest
 from autopilot.mavlink.endpoints import EndpointConfig, UdpEndpoint
@@ -26,6 +26,7 @@ from autopilot.mavlink.streams import StreamScheduler
 from autopilot.mavlink.vehicle_messages import VehicleMessages
 
 MAX_DATAGRAMS_PER_POLL = 64      # per endpoint: a flood cannot stall the control loop
+SAVE_RETRY_US = 5_000_000        # sim time between attempts while the parameter file cannot be written
 COMPONENT_ID = mavlink.MAV_COMP_ID_AUTOPILOT1
 
 _log = logging.getLogger(__name__)
@@ -85,6 +86,8 @@ class MavlinkInterface:
         self._pending_events: list[Event] = []
         self._statustext_id = 0
         self._now_us = 0
+        self._next_save_us = 0
+        self._save_problem: str | None = None
         self._handlers = {
             "HEARTBEAT": self._on_heartbeat,
             "COMMAND_LONG": self._on_command_long,
@@ -121,10 +124,21 @@ class MavlinkInterface:
         if self._pending_events:
             self._send_statustexts()
         params = self._app.params
-        if params.dirty:
-            problem = params.save_if_dirty()
-            if problem:
-                self._app.events.emit(ERROR, f"parameters not saved: {problem}", "info")
+        if params.dirty and t_us >= self._next_save_us:
+            self._save_params(params, t_us)
+
+    def _save_params(self, params, t_us: int) -> None:
+        """Save changed parameters; while that fails, retry every SAVE_RETRY_US and say so once."""
+        problem = params.save_if_dirty()
+        if problem is None:
+            if self._save_problem is not None:
+                self._app.events.emit(INFO, "parameters saved again", "info")
+            self._save_problem = None
+            return
+        self._next_save_us = t_us + SAVE_RETRY_US
+        if problem != self._save_problem:
+            self._app.events.emit(ERROR, f"parameters not saved: {problem}", "info")
+        self._save_problem = problem
 
     def close(self) -> None:
         self._app.events.unsubscribe(self._event_subscriber)

@@ -112,3 +112,21 @@ def test_a_new_list_request_restarts_the_list(bench):
     for _ in range(bench.app.params.count // PARAMS_PER_POLL + 3):
         rest.extend(of_type(bench.step(1), "PARAM_VALUE"))
     assert first and sorted(p.param_index for p in rest) == list(range(bench.app.params.count))
+
+
+def test_unwritable_parameter_file_is_reported_once_and_retried(bench, monkeypatch):
+    from autopilot.mavlink import param_storage
+
+    def no_space(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(param_storage.os, "replace", no_space)
+    msgs = bench.exchange(lambda mav: mav.param_set_send(1, 1, b"MIS_TAKEOFF_ALT", 9.0, M.MAV_PARAM_TYPE_REAL32),
+                          n=500)                                   # two sim seconds
+    texts = [t.text for t in of_type(msgs, "STATUSTEXT")]
+    assert len([t for t in texts if "not saved" in t]) == 1, texts
+    assert bench.app.params.get("MIS_TAKEOFF_ALT") == 9.0 and bench.app.params.dirty
+    monkeypatch.undo()
+    msgs = bench.step(1500)                                        # past the 5 s retry
+    assert "parameters saved again" in [t.text for t in of_type(msgs, "STATUSTEXT")]
+    assert not bench.app.params.dirty and bench.app.params.path.exists()
