@@ -52,7 +52,7 @@ _log = logging.getLogger(__name__)
 class ParamSetResult(NamedTuple):
     ok: bool
     value: float          # the value the parameter holds after the call (unchanged if refused)
-    reason: str           # empty when ok
+    reason: str           # why it was refused; when ok, empty (or "applied but not saved: ...")
 
 
 def float32(value: float) -> float:
@@ -232,7 +232,9 @@ class ParamStore:
                 except Exception:  # a faulty listener must not undo or block the change
                     _log.exception("parameter listener %r failed on %s=%r", fn, name, stored)
         if persist:
-            self.save_if_dirty()
+            problem = self.save_if_dirty()
+            if problem:
+                return ParamSetResult(True, stored, f"applied but not saved: {problem}")
         return ParamSetResult(True, stored, "")
 
     # ----- persistence -------------------------------------------------------------------

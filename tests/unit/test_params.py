@@ -147,3 +147,11 @@ def test_markdown_lists_every_parameter_with_range():
 def test_project_table_builds():
     store = ParamStore(all_param_defs())
     assert "BAT1_CAPACITY" in store and "SYS_AUTOSTART" in store, store.names()
+
+
+def test_set_that_cannot_be_saved_is_applied_and_says_so(tmp_path, monkeypatch):
+    from autopilot.mavlink import param_storage
+    store = ParamStore(DEFS, tmp_path / "p.json")
+    monkeypatch.setattr(param_storage.os, "replace", lambda a, b: (_ for _ in ()).throw(OSError(30, "Read-only")))
+    r = store.set("MIS_TAKEOFF_ALT", 3.0)
+    assert r.ok and r.value == 3.0 and "not saved" in r.reason and store.dirty, r
