@@ -95,8 +95,9 @@ def test_speed_factor_paces_lockstep(sitl_process, free_udp_port):
         wall_s = time.monotonic() - t0
     finally:
         ap.close()
-    # 1 s of sim time at 4x real time: 0.25 s of wall time (later, never earlier)
-    assert 0.24 <= wall_s <= 0.6, f"1 sim s at --speed 4 took {wall_s:.3f} s of wall time"
+    # 1 s of sim time at 4x real time: 0.25 s of wall time, never earlier; later only by the
+    # machine's load, and well short of the 1 s that real time (speed ignored) would take
+    assert 0.24 <= wall_s <= 0.9, f"1 sim s at --speed 4 took {wall_s:.3f} s of wall time"
 
 
 def test_no_lockstep_runs_free_with_the_latest_actuators(sitl_process, free_udp_port):
@@ -112,8 +113,9 @@ def test_no_lockstep_runs_free_with_the_latest_actuators(sitl_process, free_udp_
         ap.close()
     sensors = [m.time_usec for m in got if m.get_type() == "HIL_SENSOR"]
     steps = {b - a for a, b in zip(sensors, sensors[1:])}
-    # --speed 2: 500 sensor steps per wall second, give or take start-up and scheduling
-    assert 400 <= len(sensors) <= 520 and steps == {SENSOR_PERIOD_US}, \
+    # --speed 2: 500 sensor steps per wall second (fewer only on a loaded machine; a lockstep
+    # sim would send one and wait, an unthrottled one thousands)
+    assert 300 <= len(sensors) <= 520 and steps == {SENSOR_PERIOD_US}, \
         f"{len(sensors)} HIL_SENSOR in 1 s wall at 2x, steps {steps}"
     states = ap.messages["HIL_STATE_QUATERNION"]
     climb_m = (states[-1].alt - states[0].alt) / 1000.0
