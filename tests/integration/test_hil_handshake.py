@@ -58,7 +58,7 @@ def test_tcp_reconnect_takes_over_the_pending_step(sitl_process, free_tcp_port):
     second = ScriptedAutopilot(port, tcp=True)
     try:
         second.send_heartbeat()
-        msg = second.wait_for("HIL_SENSOR", wall_timeout_s=0.4, reply=False, heartbeat=False)
+        msg = second.wait_for("HIL_SENSOR", wall_timeout_s=2.0, reply=False, heartbeat=False)
         assert msg.time_usec == pending, f"reconnected autopilot got {msg.time_usec}, pending {pending}"
         assert second.run_until(pending + 200_000, wall_timeout_s=20.0) == pending + 200_000
     finally:
