@@ -14,7 +14,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.events import WARNING
 from autopilot.mavlink import messages as m
-from autopilot.mavlink.identity import CAPABILITIES, flight_sw_version, vehicle_uid
+from autopilot.mavlink.identity import CAPABILITIES, flight_sw_version, middleware_sw_version, vehicle_uid
 from autopilot.mavlink.px4_modes import FLAG_CUSTOM_MODE_ENABLED, mode_name, normalize_requested_mode
 
 ARM_FORCE_MAGIC = 21196        # MAV_CMD_COMPONENT_ARM_DISARM param2: force (MAVLink common.xml)
@@ -243,4 +243,5 @@ class CommandDispatcher:
         return CommandOutcome(ACCEPTED, (m.protocol_version(self._enc),))
 
     def autopilot_version(self):
-        return m.autopilot_version(self._enc, CAPABILITIES, flight_sw_version(), vehicle_uid(self._system_id))
+        return m.autopilot_version(self._enc, CAPABILITIES, flight_sw_version(), middleware_sw_version(),
+                                   vehicle_uid(self._system_id))

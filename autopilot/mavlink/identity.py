@@ -17,6 +17,13 @@ CAPABILITIES = (
 
 FIRMWARE_VERSION_TYPE_DEV = 0  # MAVLink FIRMWARE_VERSION_TYPE_DEV
 
+# The PX4 release whose MAVLink behaviour this interface follows (mode encoding up to
+# AUTO.VTOL_TAKEOFF, parameter protocol, command set): reported as flight_sw_version so ground
+# stations apply their current-PX4 code paths (QGroundControl warns about "unpredictable
+# results" below PX4 1.4.1). Marked as a development build, not a PX4 release; this project's
+# own version goes in middleware_sw_version.
+PX4_INTERFACE_VERSION = (1, 14, 0)
+
 
 def package_version() -> str:
     try:
@@ -25,18 +32,35 @@ def package_version() -> str:
         return "0.0.0"
 
 
-def flight_sw_version(version: str | None = None, release_type: int = FIRMWARE_VERSION_TYPE_DEV) -> int:
-    """PX4's layout: major << 24 | minor << 16 | patch << 8 | FIRMWARE_VERSION_TYPE.
+def version_word(major: int, minor: int, patch: int, release_type: int = FIRMWARE_VERSION_TYPE_DEV) -> int:
+    """PX4's layout: major << 24 | minor << 16 | patch << 8 | FIRMWARE_VERSION_TYPE."""
+    for part in (major, minor, patch):
+        if not 0 <= part <= 255:
+            raise ValueError(f"version parts must be 0..255, got {major}.{minor}.{patch}")
+    return (major << 24) | (minor << 16) | (patch << 8) | (release_type & 0xFF)
 
-    The version is this project's own (a development build), not a PX4 release number.
-    """
-    parts = (version or package_version()).split("+")[0].split(".")
+
+def parse_version(version: str) -> tuple[int, int, int]:
+    """'0.1.0', '1.2.3rc1+local' -> (major, minor, patch); missing or odd parts count as 0."""
+    parts = version.split("+")[0].split(".")
     nums = []
     for p in (parts + ["0", "0", "0"])[:3]:
-        digits = "".join(ch for ch in p if ch.isdigit())
+        digits = ""
+        for ch in p:
+            if not ch.isdigit():
+                break
+            digits += ch
         nums.append(min(255, int(digits)) if digits else 0)
-    major, minor, patch = nums
-    return (major << 24) | (minor << 16) | (patch << 8) | (release_type & 0xFF)
+    return nums[0], nums[1], nums[2]
+
+
+def flight_sw_version() -> int:
+    return version_word(*PX4_INTERFACE_VERSION)
+
+
+def middleware_sw_version() -> int:
+    """This project's own version, in the same layout."""
+    return version_word(*parse_version(package_version()))
 
 
 def vehicle_uid(system_id: int) -> int:

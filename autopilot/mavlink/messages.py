@@ -138,10 +138,10 @@ def command_ack(enc, command: int, result: int, target_system: int, target_compo
     return enc.command_ack_encode(command, result, progress, result_param2, target_system, target_component)
 
 
-def autopilot_version(enc, capabilities: int, flight_sw_version: int, uid: int):
+def autopilot_version(enc, capabilities: int, flight_sw_version: int, middleware_sw_version: int, uid: int):
     zeros8 = [0] * 8
-    return enc.autopilot_version_encode(capabilities, flight_sw_version, 0, 0, 0, zeros8, zeros8, zeros8,
-                                        0, 0, uid, [0] * 18)
+    return enc.autopilot_version_encode(capabilities, flight_sw_version, middleware_sw_version, 0, 0, zeros8,
+                                        zeros8, zeros8, 0, 0, uid, [0] * 18)
 
 
 class ProtocolVersionMessage:

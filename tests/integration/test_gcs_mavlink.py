@@ -281,7 +281,7 @@ def test_mavsdk_on_the_api_link(stack):
         system = sdk.first_autopilot(20.0)
         assert system is not None, "MAVSDK found no autopilot on the API link within 20 s"
         info, telem, action = Info(system), Telemetry(system), Action(system)
-        assert info.get_version().flight_sw_minor == 1
+        assert info.get_version().flight_sw_minor == 14
         deadline = time.monotonic() + PREARM_TIMEOUT_S
         health = telem.health()
         while not (health.is_armable and health.is_home_position_ok) and time.monotonic() < deadline:

@@ -163,7 +163,8 @@ def test_autopilot_version_by_request_message_and_capabilities_command(bench):
         assert caps == CAPABILITIES and caps & M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
         assert caps & M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
         assert not caps & M.MAV_PROTOCOL_CAPABILITY_MISSION_INT, "missions are not supported yet"
-        assert av[0].uid != 0 and av[0].flight_sw_version & 0xFF == 0   # FIRMWARE_VERSION_TYPE_DEV
+        assert av[0].uid != 0 and av[0].flight_sw_version == (1 << 24) | (14 << 16), hex(av[0].flight_sw_version)
+        assert av[0].middleware_sw_version == 1 << 16, hex(av[0].middleware_sw_version)    # mavsitl 0.1.0
 
 
 def test_request_message_for_stream_messages_and_home_before_it_exists(bench):
@@ -234,3 +235,11 @@ def test_timesync_request_is_answered_with_sim_time(bench):
     ts = of_type(msgs, "TIMESYNC")
     assert len(ts) == 1 and ts[0].ts1 == 123456789 and ts[0].tc1 == bench.app.t_us * 1000, ts
     assert not of_type(bench.exchange(lambda mav: mav.timesync_send(5, 1), n=1), "TIMESYNC")
+
+
+def test_version_words_in_px4_layout():
+    from autopilot.mavlink.identity import parse_version, version_word
+    assert version_word(1, 14, 3, 255) == 0x010E03FF
+    assert parse_version("0.1.0") == (0, 1, 0) and parse_version("2.10rc1+g1234") == (2, 10, 0)
+    with pytest.raises(ValueError):
+        version_word(256, 0, 0)

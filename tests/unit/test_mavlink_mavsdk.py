@@ -72,7 +72,7 @@ def test_mavsdk_identity_health_home_and_params(vehicle):
     app, iface, system = vehicle
     info, telem, param = Info(system), Telemetry(system), Param(system)
     version = info.get_version()
-    assert (version.flight_sw_major, version.flight_sw_minor) == (0, 1), version
+    assert (version.flight_sw_major, version.flight_sw_minor) == (1, 14), version
     health = wait_for(lambda: (h := telem.health()).is_home_position_ok and h, what="home position ok")
     assert health.is_armable and health.is_global_position_ok and health.is_gyrometer_calibration_ok, health
     home = telem.home()
