@@ -1,4 +1,4 @@
-"""`autopilot run` + `sitl run --speed 0`, driven over the GCS MAVLink link: arm, takeoff, hold,
+"""`autopilot run` + `sitl run --speed 2`, driven over the GCS MAVLink link: arm, takeoff, hold,
 GCS-link-loss failsafe (the ground station falls silent), land, auto-disarm, back to Hold."""
 from __future__ import annotations
 
@@ -10,6 +10,11 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.mavlink.px4_modes import decode_custom_mode, mode_name
 from autopilot_process import Processes, free_port
+
+# The simulator runs at 2x real time: a wall-clock ground station must look alive in sim time
+# (COM_DL_LOSS_T 5 s of sim time is 2.5 s wall), even when this process is descheduled briefly.
+SIM_SPEED = "2"
+HEARTBEAT_PERIOD_S = 0.1   # wall
 
 
 class Gcs:
@@ -27,7 +32,8 @@ class Gcs:
         self.texts: list[str] = []
         self.heartbeat = None
         self.position = None      # last GLOBAL_POSITION_INT
-        self.sys_time_ms = 0
+        self.sys_time_ms = 0      # time_boot_ms of the last ATTITUDE (the autopilot's sim-time clock)
+        self.text_times_ms: list[int] = []
         self.acks: dict[int, int] = {}
         self.params: dict[str, float] = {}
         self.send_heartbeats = True
@@ -36,7 +42,7 @@ class Gcs:
     def pump(self, duration_s: float) -> None:
         deadline = time.monotonic() + duration_s
         while time.monotonic() < deadline:
-            if self.send_heartbeats and self.vehicle and time.monotonic() - self._last_hb > 0.5:
+            if self.send_heartbeats and self.vehicle and time.monotonic() - self._last_hb > HEARTBEAT_PERIOD_S:
                 self._last_hb = time.monotonic()
                 self._send(self.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0))
             try:
@@ -50,9 +56,10 @@ class Gcs:
                     self.heartbeat = msg
                 elif kind == "STATUSTEXT":
                     self.texts.append(msg.text)
+                    self.text_times_ms.append(self.sys_time_ms)
                 elif kind == "GLOBAL_POSITION_INT":
                     self.position = msg
-                elif kind == "SYSTEM_TIME":
+                elif kind == "ATTITUDE":          # 15 Hz: the vehicle's time, finely
                     self.sys_time_ms = msg.time_boot_ms
                 elif kind == "COMMAND_ACK":
                     self.acks[msg.command] = msg.result
@@ -113,7 +120,7 @@ def test_takeoff_hold_gcs_loss_failsafe_land_and_auto_disarm():
     gcs = Gcs(gcs_port)
     try:
         with Processes() as procs:
-            procs.sitl("--speed", "0", "--no-zenoh", "--hil-port", str(hil))
+            procs.sitl("--speed", SIM_SPEED, "--no-zenoh", "--hil-port", str(hil))
             ap = procs.autopilot("--hil", f"udp:127.0.0.1:{hil}", "--no-zenoh", *ports)
             gcs.wait(lambda: gcs.heartbeat is not None, 30.0, "first heartbeat")
             assert gcs.mode == "AUTO.LOITER", gcs.mode
@@ -130,10 +137,12 @@ def test_takeoff_hold_gcs_loss_failsafe_land_and_auto_disarm():
 
             t_silent_ms = gcs.sys_time_ms
             gcs.send_heartbeats = False                       # the ground station goes quiet
-            gcs.wait(lambda: gcs.mode == "AUTO.LAND", 60.0, "GCS-loss failsafe")
-            elapsed_s = (gcs.sys_time_ms - t_silent_ms) / 1000.0
-            assert 4.0 < elapsed_s < 7.5, f"failsafe after {elapsed_s:.1f} s sim time, COM_DL_LOSS_T 5 s"
-            assert any("Failsafe: GCS link lost, landing" in t for t in gcs.texts), gcs.texts
+            failsafe_text = "Failsafe: GCS link lost, landing"
+            gcs.wait(lambda: failsafe_text in gcs.texts, 60.0, "GCS-loss failsafe")
+            elapsed_s = (gcs.text_times_ms[gcs.texts.index(failsafe_text)] - t_silent_ms) / 1000.0
+            # the last heartbeat left up to one period before the silence; ATTITUDE ticks at 15 Hz
+            assert 4.7 < elapsed_s < 5.5, f"failsafe after {elapsed_s:.2f} s sim time, COM_DL_LOSS_T 5 s"
+            gcs.wait(lambda: gcs.mode == "AUTO.LAND", 5.0, "Land mode in the HEARTBEAT")
 
             gcs.wait(lambda: not gcs.armed, 90.0, "auto-disarm after landing")
             gcs.pump(1.0)
