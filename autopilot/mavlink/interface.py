@@ -106,9 +106,10 @@ class MavlinkInterface:
 
     # ----- the loop ----------------------------------------------------------------------
     def poll(self, t_us: int) -> None:
-        if t_us < self._now_us:               # simulation restarted: restart the stream schedules
+        if t_us < self._now_us:               # simulation restarted: restart the sim-time schedules
             for link in self.links:
                 link.scheduler.restart(t_us)
+            self._next_save_us = t_us
         self._now_us = t_us
         for link in self.links:
             self._receive(link)

@@ -146,3 +146,17 @@ def test_sequence_numbers_increase_per_link(bench):
     msgs = bench.step(100)
     seqs = [m.get_seq() for m in msgs]
     assert all((b - a) % 256 == 1 for a, b in zip(seqs, seqs[1:])), seqs[:20]
+
+
+def test_sensor_bit_map_names_real_commander_checks():
+    from autopilot.commander_checks import preflight_checks
+    from autopilot.mavlink.vehicle_messages import CHECK_SENSOR_BITS
+    names = {c.name for c in preflight_checks(None, -1, -1, False)}
+    assert set(CHECK_SENSOR_BITS) <= names, set(CHECK_SENSOR_BITS) - names
+
+
+def test_time_restart_restarts_streams(bench):
+    bench.step(500)
+    bench.app.t_us = 0                       # the simulator restarted
+    hbs = of_type(bench.step(250), "HEARTBEAT")
+    assert len(hbs) == 1, len(hbs)
