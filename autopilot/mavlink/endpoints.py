@@ -31,6 +31,7 @@ class EndpointConfig:
     bind_port: int
     remote_host: str
     remote_port: int
+    stream_profile: str = "normal"   # default stream rates: "normal" or "onboard" (streams.STREAM_PROFILES)
 
 
 def default_endpoints(
@@ -41,8 +42,11 @@ def default_endpoints(
     api_bind_port: int | None = None,
     api_remote_port: int | None = None,
     remote_host: str = LOOPBACK,
+    api_stream_profile: str = "normal",
 ) -> tuple[EndpointConfig, EndpointConfig]:
-    """The GCS and API endpoints of instance i, PX4 SITL's ports unless overridden."""
+    """The GCS and API endpoints of instance i, PX4 SITL's ports unless overridden.
+
+    api_stream_profile "onboard" gives the API link PX4 SITL's offboard-link rates."""
     if instance < 0:
         raise ValueError(f"instance must be >= 0, got {instance}")
     gcs = EndpointConfig(
@@ -52,6 +56,7 @@ def default_endpoints(
     api = EndpointConfig(
         "api", bind_host, API_BIND_PORT_BASE + instance if api_bind_port is None else api_bind_port,
         remote_host, API_REMOTE_PORT_BASE + instance if api_remote_port is None else api_remote_port,
+        api_stream_profile,
     )
     for cfg in (gcs, api):
         for port in (cfg.bind_port, cfg.remote_port):

@@ -22,7 +22,7 @@ from autopilot.mavlink.ftp import nak_payload
 from autopilot.mavlink.missions import HANDLED as MISSION_MESSAGES, MissionProtocol
 from autopilot.mavlink.param_protocol import ParamProtocol
 from autopilot.mavlink.px4_modes import decode_custom_mode
-from autopilot.mavlink.streams import StreamScheduler
+from autopilot.mavlink.streams import STREAM_PROFILES, StreamScheduler
 from autopilot.mavlink.vehicle_messages import VehicleMessages
 
 MAX_DATAGRAMS_PER_POLL = 64      # per endpoint: a flood cannot stall the control loop
@@ -39,7 +39,7 @@ class Link:
         self.endpoint = endpoint
         self.name = endpoint.name
         self.encoder = mavlink.MAVLink(None, system_id, component_id)
-        self.scheduler = StreamScheduler()
+        self.scheduler = StreamScheduler(STREAM_PROFILES[endpoint.config.stream_profile])
         self.param_cursor: int | None = None
         self.sent_messages = 0
 
@@ -65,6 +65,10 @@ class MavlinkInterface:
         self._app = app
         self.system_id = system_id
         self.component_id = component_id
+        for cfg in endpoints:
+            if cfg.stream_profile not in STREAM_PROFILES:
+                raise ValueError(f"{cfg.name} endpoint: stream profile {cfg.stream_profile!r} is not one of "
+                                 f"{sorted(STREAM_PROFILES)}")
         opened: list[UdpEndpoint] = []
         try:
             for cfg in endpoints:

@@ -18,7 +18,7 @@ NEVER_US = 1 << 62
 # (PX4 src/modules/mavlink/mavlink_main.cpp, configure_streams_to_default). HEARTBEAT is
 # PX4's fixed 1 Hz. SYSTEM_TIME is not in PX4's normal mode (1 Hz in its onboard mode); it
 # is sent at 1 Hz here so every client can learn the vehicle's time.
-DEFAULT_RATES_HZ: Mapping[int, float] = {
+NORMAL_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
@@ -33,6 +33,30 @@ DEFAULT_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 0.5,
     mavlink.MAVLINK_MSG_ID_ALTITUDE: 1.0,
 }
+
+# PX4's MAVLINK_MODE_ONBOARD, the mode of PX4 SITL's API (offboard) link, same source; its
+# "unlimited" GPS_RAW_INT (every fix) is the GPS rate here, 10 Hz.
+ONBOARD_RATES_HZ: Mapping[int, float] = {
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: 5.0,
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 5.0,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: 100.0,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 50.0,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 30.0,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 50.0,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 10.0,
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: 10.0,
+    mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 0.5,
+    mavlink.MAVLINK_MSG_ID_ALTITUDE: 10.0,
+}
+
+# "normal" is the default on both links: PX4's onboard rates cost about 5x more per simulated
+# second, which matters at high speed factors; a client wanting them asks per message with
+# SET_MESSAGE_INTERVAL, or the link is configured with the "onboard" profile.
+STREAM_PROFILES: Mapping[str, Mapping[int, float]] = {"normal": NORMAL_RATES_HZ, "onboard": ONBOARD_RATES_HZ}
+DEFAULT_RATES_HZ = NORMAL_RATES_HZ
 
 STREAM_STAGGER_US = 2000   # first sends of the streams spread over polls, not one burst
 

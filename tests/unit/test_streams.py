@@ -70,3 +70,22 @@ def test_first_sends_are_staggered_not_a_burst():
     s = StreamScheduler()
     first = s.due(4000)
     assert first == [HB], first
+
+
+def test_onboard_profile_has_px4_offboard_link_rates():
+    from autopilot.mavlink.streams import ONBOARD_RATES_HZ
+    counts = run(StreamScheduler(ONBOARD_RATES_HZ), 10.0)
+    assert abs(counts[ATT] - 1000) <= 1 and abs(counts[GPI] - 500) <= 1, (counts[ATT], counts[GPI])
+    assert set(ONBOARD_RATES_HZ) == set(DEFAULT_RATES_HZ)
+
+
+def test_unknown_profile_is_refused():
+    from autopilot.events import EventBus
+    from autopilot.mavlink.endpoints import EndpointConfig
+    from autopilot.mavlink.interface import MavlinkInterface
+    import pytest
+
+    class App:
+        events = EventBus()
+    with pytest.raises(ValueError, match="stream profile"):
+        MavlinkInterface(App(), (EndpointConfig("api", "127.0.0.1", 0, "127.0.0.1", 9, "turbo"),), system_id=1)
