@@ -15,7 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.events import ERROR, INFO, Event
 from autopilot.mavlink import messages as m
-from autopilot.mavlink.commands import CommandDispatcher, CommandRequest
+from autopilot.mavlink.commands import CommandDispatcher, CommandOutcome, CommandRequest
 from autopilot.mavlink.endpoints import EndpointConfig, UdpEndpoint
 from autopilot.mavlink.framing import RxCounters, decode_datagram
 from autopilot.mavlink.ftp import nak_payload
@@ -221,7 +221,14 @@ class MavlinkInterface:
         self._run_command(CommandRequest.from_command_int(msg), link)
 
     def _run_command(self, req: CommandRequest, link: Link) -> None:
-        outcome = self._commands.handle(req, link, self._now_us)
+        try:
+            outcome = self._commands.handle(req, link, self._now_us)
+        except Exception:   # a bug behind the command: answer FAILED rather than leave the client retrying
+            self.handler_errors += 1
+            _log.exception("command %d failed", req.command)
+            self._app.events.emit(ERROR, f"command {req.command} failed: internal error (see the autopilot log)",
+                                  "refusal")
+            outcome = CommandOutcome(mavlink.MAV_RESULT_FAILED)
         link.send(m.command_ack(link.encoder, req.command, outcome.result, req.source_system, req.source_component))
         for reply in outcome.replies:
             link.send(reply)

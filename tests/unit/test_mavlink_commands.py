@@ -243,3 +243,12 @@ def test_version_words_in_px4_layout():
     assert parse_version("0.1.0") == (0, 1, 0) and parse_version("2.10rc1+g1234") == (2, 10, 0)
     with pytest.raises(ValueError):
         version_word(256, 0, 0)
+
+
+def test_a_failing_commander_gets_failed_ack_not_silence(bench):
+    def broken(force=False):
+        raise RuntimeError("bug")
+    bench.app.commander.request_arm = broken
+    acks, texts, _ = command(bench, M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert single_ack(acks, M.MAV_CMD_COMPONENT_ARM_DISARM) == M.MAV_RESULT_FAILED
+    assert texts and "internal error" in "".join(t.text for t in texts) and bench.iface.handler_errors == 1
