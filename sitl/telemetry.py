@@ -7,8 +7,8 @@ retrying the connection in the background, so the simulator starts and runs whet
 router is up yet, and joins it when it appears; a client refuses to open without its router.
 
 The session is opened on a background thread; until it is open, and after any failure (logged
-once, then telemetry is off for the rest of the run), publishing is a no-op. Puts use Zenoh's
-default congestion control for put, DROP, so a slow subscriber can never stall the loop.
+once, then telemetry is off for the rest of the run), publishing is a no-op. The publishers use
+congestion control DROP, so a slow subscriber can never stall the loop.
 
 Payloads are JSON objects (UTF-8); the fields are documented in docs/hil.md. The session also
 subscribes to `sitl/{i}/reset`: a put there raises a flag the loop reads between steps.
@@ -98,8 +98,11 @@ class ZenohTelemetry:
             import zenoh
 
             session = zenoh.open(zenoh_config(self.connect_endpoint))
-            truth_pub = session.declare_publisher(keys.truth_key(self.instance))
-            status_pub = session.declare_publisher(keys.status_key(self.instance))
+            drop = zenoh.CongestionControl.DROP    # never block the loop on a slow subscriber
+            truth_pub = session.declare_publisher(keys.truth_key(self.instance),
+                                                  congestion_control=drop)
+            status_pub = session.declare_publisher(keys.status_key(self.instance),
+                                                   congestion_control=drop)
             reset_subscriber = session.declare_subscriber(keys.reset_key(self.instance),
                                                           self._on_reset)
         except Exception as exc:  # zenoh raises its own error types; any failure disables
