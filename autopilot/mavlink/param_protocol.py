@@ -2,7 +2,8 @@
 
 PARAM_REQUEST_LIST: every parameter as PARAM_VALUE with param_index/param_count, paced
 (PARAMS_PER_POLL per poll and link) so nothing overflows a socket buffer and the loop never
-waits. PARAM_REQUEST_READ by name or by index. PARAM_SET: type and range checked; the
+waits. PARAM_REQUEST_READ by name or by index; unknown ones are counted and get no answer
+(the client times out, as with PX4). PARAM_SET: type and range checked; the
 PARAM_VALUE echo (sent on every link, so all ground stations stay in sync) carries the value
 now held, unchanged if refused, and a refusal also gets a STATUSTEXT.
 
@@ -12,6 +13,7 @@ read from the frame's raw bytes, so no float conversion can alter the bit patter
 """
 from __future__ import annotations
 
+import logging
 import struct
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -23,6 +25,8 @@ TYPE_INT32 = mavlink.MAV_PARAM_TYPE_INT32
 TYPE_REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 _TYPE_NAMES = {TYPE_INT32: "INT32", TYPE_REAL32: "REAL32"}
 _HEADER_V1, _HEADER_V2 = 6, 10
+
+_log = logging.getLogger(__name__)
 
 
 def int32_as_float(value: int) -> float:
@@ -85,9 +89,9 @@ class ParamProtocol:
         else:
             index = self._params.index_of(msg.param_id)
             what = repr(msg.param_id)
-        if index is None:
+        if index is None:      # clients probe names (QGC's _HASH_CHECK cache key): count, no STATUSTEXT
             self.unknown_requests += 1
-            self._events.emit(WARNING, f"param read: no parameter {what}", "refusal")
+            _log.info("param read: no parameter %s", what)
             return
         link.send(self.param_value(link.encoder, index))
 

@@ -51,11 +51,12 @@ def test_read_by_name_and_by_index(bench):
     assert len(pv) == 1 and pv[0].param_id == "MIS_TAKEOFF_ALT" and pv[0].param_index == idx, pv
 
 
-def test_read_unknown_name_or_index_gets_a_statustext_and_no_value(bench):
-    for send in (lambda mav: mav.param_request_read_send(1, 1, b"NOPE_PARAM", -1),
+def test_read_unknown_name_or_index_is_counted_and_unanswered(bench):
+    for send in (lambda mav: mav.param_request_read_send(1, 1, b"_HASH_CHECK", -1),
                  lambda mav: mav.param_request_read_send(1, 1, b"", 9999)):
         msgs = bench.exchange(send)
-        assert not of_type(msgs, "PARAM_VALUE") and of_type(msgs, "STATUSTEXT"), msgs
+        assert not of_type(msgs, "PARAM_VALUE") and not of_type(msgs, "STATUSTEXT"), msgs
+    assert bench.iface.stats()["param_reads_unknown"] == 2
 
 
 def test_set_float_echoes_value_and_persists(bench):
