@@ -12,6 +12,7 @@ use are counted (`counters`) and logged at most once per category every LOG_INTE
 from __future__ import annotations
 
 import logging
+import os
 import select
 import socket
 import time
@@ -238,6 +239,7 @@ class HilLink:
             msgs = self._drain()
             if msgs or self._sock is None:
                 return msgs
+            os.sched_yield()   # on a shared core, let the simulator run instead of spinning against it
         remaining = timeout_s - BUSY_POLL_S
         if remaining > 0.0 and self._sock is not None:
             try:

@@ -112,7 +112,8 @@ class HilPacker:
     def actuator_controls(self, time_usec: int, controls16, armed: bool) -> bytes:
         """HIL_ACTUATOR_CONTROLS answering the HIL_SENSOR of time_usec (lockstep flag set)."""
         mode = MODE_FLAG_CUSTOM | (MODE_FLAG_ARMED if armed else 0)
-        return self._mav.hil_actuator_controls_encode(time_usec, controls16, mode, FLAGS_LOCKSTEP).pack(self._mav)
+        values = controls16.tolist() if hasattr(controls16, "tolist") else controls16   # floats pack faster
+        return self._mav.hil_actuator_controls_encode(time_usec, values, mode, FLAGS_LOCKSTEP).pack(self._mav)
 
     def set_message_interval(self, message_id: int, interval_us: int) -> bytes:
         """COMMAND_LONG MAV_CMD_SET_MESSAGE_INTERVAL (param1 message id, param2 interval in us)."""

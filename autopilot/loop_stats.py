@@ -9,7 +9,8 @@ STAGES = ("on_sensor", "commander", "control", "send", "poll")
 class LoopStats:
     """Sums of the stage durations of each HIL_SENSOR iteration; summary() gives the means."""
 
-    __slots__ = ("count", "sums_s", "max_total_s", "_first_wall_s", "_first_t_us", "_last_wall_s")
+    __slots__ = ("count", "sums_s", "max_total_s", "_first_wall_s", "_first_t_us", "_last_wall_s",
+                 "_first_cpu_s", "_last_cpu_s", "_marks")
 
     def __init__(self) -> None:
         self.count = 0
@@ -18,6 +19,9 @@ class LoopStats:
         self._first_wall_s = 0.0
         self._first_t_us = -1
         self._last_wall_s = 0.0
+        self._first_cpu_s = 0.0
+        self._last_cpu_s = 0.0
+        self._marks = 0
 
     def add(self, on_sensor_s: float, commander_s: float, control_s: float, send_s: float,
             poll_s: float) -> None:
@@ -33,12 +37,23 @@ class LoopStats:
         self.count += 1
 
     def mark(self, t_us: int) -> None:
-        """Note the flight time of an iteration (for the sim-time / wall-time ratio)."""
+        """Note the flight time of an iteration (for the sim/wall ratio and the CPU per iteration)."""
         now = time.perf_counter()
         if self._first_t_us < 0:
             self._first_t_us = t_us
             self._first_wall_s = now
+            self._first_cpu_s = time.process_time()
         self._last_wall_s = now
+        self._marks += 1
+        if self._marks % 256 == 0:          # process_time is a system call: sample it
+            self._last_cpu_s = time.process_time()
+
+    def cpu_us_per_iteration(self) -> float:
+        """Process CPU time (all threads) per iteration between the first and a recent mark."""
+        marks = (self._marks // 256) * 256 - 1
+        if marks <= 0:
+            return 0.0
+        return (self._last_cpu_s - self._first_cpu_s) / marks * 1e6
 
     def mean_us(self) -> dict[str, float]:
         n = max(1, self.count)
@@ -57,4 +72,5 @@ class LoopStats:
         means = self.mean_us()
         parts = " ".join(f"{k}={v:.1f}" for k, v in means.items())
         return (f"iterations={self.count} mean_us: {parts} max_total_us={self.max_total_s * 1e6:.0f} "
+                f"cpu_us_per_iteration={self.cpu_us_per_iteration():.1f} "
                 f"sim/wall={self.real_time_factor(t_us):.1f}x")
