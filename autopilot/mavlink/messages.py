@@ -15,8 +15,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from pymavlink.generator.mavcrc import x25crc
 
 from autopilot.mavlink.units import (
-    UINT16_MAX, ca_i16, cdeg_heading, cm_s_i16, cm_s_u16, deg_e7, heading_deg_i16, mm, mm_s_u32,
-    mm_u32, ms_u32, mv_u16,
+    UINT16_MAX, ca_i16, cdeg_heading, cm_s_i16, cm_s_u16, deg_e7, heading_deg_i16, mm, mm_u32, ms_u32,
+    mv_u16,
 )
 
 STATUSTEXT_CHUNK = 50   # characters per STATUSTEXT.text
@@ -115,7 +115,7 @@ def battery_status(enc, voltage_v: float, current_a: float, consumed_mah: float,
                    remaining_frac: float, charge_state: int):
     """BATTERY_STATUS; cells are not measured one by one, so the pack voltage goes in cell 0."""
     voltages = [UINT16_MAX] * 10
-    voltages[0] = min(mm(voltage_v), UINT16_MAX - 1)   # mV; packs above 65.5 V are not modelled
+    voltages[0] = mv_u16(voltage_v)   # mV; saturates below UINT16_MAX (packs above 65.5 V need voltages_ext)
     remaining_pct = -1 if remaining_frac != remaining_frac else int(math.ceil(100.0 * remaining_frac - 1e-9))
     return enc.battery_status_encode(
         0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 32767, voltages,

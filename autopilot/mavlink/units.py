@@ -49,11 +49,6 @@ def cm_s_u16(speed_m_s: float, unknown: int = UINT16_MAX) -> int:
     return _scaled(speed_m_s, 100.0, 0, UINT16_MAX - 1, unknown)
 
 
-def mm_s_u32(speed_m_s: float, unknown: int = 0) -> int:
-    """m/s -> uint32 mm/s (GPS_RAW_INT.vel_acc)."""
-    return _scaled(speed_m_s, 1e3, 0, 2**32 - 1, unknown)
-
-
 def cdeg_heading(heading_rad: float) -> int:
     """Heading in radians (any range) -> uint16 centidegrees 0..35999, UINT16_MAX if unknown."""
     if heading_rad != heading_rad:

@@ -14,7 +14,7 @@ def test_mm_and_speeds():
     assert u.mm(488.0014) == 488001 and u.mm(-0.0004) == 0
     assert u.cm_s_i16(1.234) == 123 and u.cm_s_i16(-400.0) == u.INT16_MIN and u.cm_s_i16(400.0) == u.INT16_MAX
     assert u.cm_s_u16(math.nan) == u.UINT16_MAX and u.cm_s_u16(-1.0) == 0
-    assert u.mm_u32(0.8) == 800 and u.mm_s_u32(0.25) == 250
+    assert u.mm_u32(0.8) == 800 and u.mm_u32(math.nan, unknown=7) == 7
 
 
 def test_headings_wrap():

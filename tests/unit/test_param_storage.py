@@ -1,6 +1,5 @@
 """Atomic parameter persistence: a crash at any point never leaves a broken file."""
 import json
-import os
 import signal
 import subprocess
 import sys
