@@ -26,6 +26,7 @@ log = logging.getLogger("autopilot.telemetry")
 LOOPBACK_LISTEN = "tcp/127.0.0.1:0"   # Zenoh listen endpoint: loopback only, any free port
 STATUS_INTERVAL_US = 100_000          # 10 Hz of sim time
 ESTIMATE_INTERVAL_US = 20_000         # 50 Hz of sim time
+CLOSE_JOIN_TIMEOUT_S = 5.0            # wall: longest wait for a session still opening at close
 
 
 def zenoh_config(connect_endpoint: str | None):
@@ -131,8 +132,13 @@ class AutopilotTelemetry:
     def close(self) -> None:
         with self._lock:
             self._disabled = True
-            session, self._session = self._session, None
             self._status_pub = self._estimate_pub = None
+        # A daemon thread still inside zenoh.open when the interpreter exits aborts the process
+        # (forced unwinding through native frames): let it finish; it closes what it opened.
+        if self._thread.is_alive():
+            self._thread.join(CLOSE_JOIN_TIMEOUT_S)
+        with self._lock:
+            session, self._session = self._session, None
         if session is not None:
             try:
                 session.close()
