@@ -11,7 +11,9 @@ linearisation point (rad). The effectiveness matrix B (4 x n_act) maps them to
 
 so the tail servo of a tricopter gets a yaw column from the side force F3 sin(mu) linearised
 around the current tilt and tail thrust. Its lateral force is not allocated: the position loop
-holds the trim roll against it.
+holds the trim roll against it. Airframes with fixed rotors thrusting in the body x-y plane (the
+T-copter's counter-torque pair) get extra rows for the in-plane force with a demand of 0, so
+such rotors only make torque (the pair runs at equal speed).
 
 Allocation: u = pinv(B) d, with B's right pseudo-inverse B^T (B B^T)^-1, then desaturation
 in priority order roll/pitch > collective thrust > yaw:
@@ -45,6 +47,10 @@ class Allocator:
         self.n_rotors = len(rotors)
         self.n_servos = len(servos)
         self.n_act = self.n_rotors + self.n_servos
+        fixed = [r for r in rotors if r.servo is None]
+        self._force_rows = np.array([axis for axis in (0, 1)
+                                     if any(abs(r.axis_frd[axis]) > 1e-6 for r in fixed)], dtype=np.int64)
+        self.n_rows = N_AXES + len(self._force_rows)
         self._pos = np.array([r.position_frd_m for r in rotors], dtype=np.float64)
         self._axis0 = np.array([r.axis_frd for r in rotors], dtype=np.float64)
         self._drag_arm = np.array([-r.spin * r.km_nm_s2 / r.kf_n_s2 for r in rotors])  # m
@@ -66,9 +72,9 @@ class Allocator:
         self.tilt_rad = np.zeros(self.n_servos)      # linearisation point = last commanded tilt
         self.eta = np.zeros(self.n_rotors)           # last allocated thrust fractions
         self._eta_floor = np.zeros(self.n_rotors)    # linearisation floor for tilted rotors
-        self.B = np.zeros((N_AXES, self.n_act))
-        self.M = np.zeros((self.n_act, N_AXES))
-        self.achieved = np.zeros(N_AXES)
+        self.B = np.zeros((self.n_rows, self.n_act))
+        self.M = np.zeros((self.n_act, self.n_rows))
+        self.achieved = np.zeros(self.n_rows)        # [torque (3), thrust, in-plane forces] as allocated
         self.force_frd_n = np.zeros(3)               # total rotor force of the last allocation, body FRD
         self.flags = np.zeros(3, dtype=np.bool_)     # roll/pitch reduced, thrust shifted, yaw reduced
         self.motor_u = np.zeros(self.n_rotors)
@@ -86,7 +92,8 @@ class Allocator:
     def _update_matrices(self) -> None:
         np.maximum(self.eta, self._eta_floor, out=self._eta_lin)
         _effectiveness_into(self.B, self._pos, self._axis0, self._drag_arm, self.thrust_max_per_rotor_n,
-                            self._rotor_servo, self._tilt_axis, self.tilt_rad, self._servo_rotor, self._eta_lin)
+                            self._rotor_servo, self._tilt_axis, self.tilt_rad, self._servo_rotor, self._eta_lin,
+                            self._force_rows)
         if not _right_pinv_into(self.B, self.M):
             raise ValueError("effectiveness matrix is rank deficient: the airframe cannot control "
                              "roll, pitch, yaw and thrust independently")
@@ -153,16 +160,19 @@ def _rotate_about(axis, k, angle, out):
 
 
 @njit(cache=True)
-def _column(pos, a, drag_arm, scale, B, col):
-    """B[:, col] = scale * [r x a + drag_arm * a ; -a_z]."""
+def _column(pos, a, drag_arm, scale, force_rows, B, col):
+    """B[:, col] = scale * [r x a + drag_arm * a ; -a_z ; a_x and/or a_y (force_rows)]."""
     B[0, col] = scale * (pos[1] * a[2] - pos[2] * a[1] + drag_arm * a[0])
     B[1, col] = scale * (pos[2] * a[0] - pos[0] * a[2] + drag_arm * a[1])
     B[2, col] = scale * (pos[0] * a[1] - pos[1] * a[0] + drag_arm * a[2])
     B[3, col] = -scale * a[2]
+    for k in range(force_rows.shape[0]):
+        B[4 + k, col] = scale * a[force_rows[k]]
 
 
 @njit(cache=True)
-def _effectiveness_into(B, pos, axis0, drag_arm, tmax, rotor_servo, tilt_axis, tilt, servo_rotor, eta_lin):
+def _effectiveness_into(B, pos, axis0, drag_arm, tmax, rotor_servo, tilt_axis, tilt, servo_rotor, eta_lin,
+                        force_rows):
     n = pos.shape[0]
     a = np.empty(3)
     da = np.empty(3)
@@ -174,7 +184,7 @@ def _effectiveness_into(B, pos, axis0, drag_arm, tmax, rotor_servo, tilt_axis, t
             a[0] = axis0[i, 0]
             a[1] = axis0[i, 1]
             a[2] = axis0[i, 2]
-        _column(pos[i], a, drag_arm[i], tmax[i], B, i)
+        _column(pos[i], a, drag_arm[i], tmax[i], force_rows, B, i)
     for j in range(servo_rotor.shape[0]):
         i = servo_rotor[j]
         _rotate_about(axis0[i], tilt_axis[j], tilt[j], a)
@@ -182,65 +192,65 @@ def _effectiveness_into(B, pos, axis0, drag_arm, tmax, rotor_servo, tilt_axis, t
         da[0] = k[1] * a[2] - k[2] * a[1]
         da[1] = k[2] * a[0] - k[0] * a[2]
         da[2] = k[0] * a[1] - k[1] * a[0]
-        _column(pos[i], da, drag_arm[i], tmax[i] * eta_lin[i], B, n + j)
+        _column(pos[i], da, drag_arm[i], tmax[i] * eta_lin[i], force_rows, B, n + j)
 
 
 @njit(cache=True)
-def _invert4(A, out):
-    """Gauss-Jordan inverse of a 4x4 matrix with partial pivoting; False if singular."""
-    m = np.zeros((4, 8))
-    for r in range(4):
-        for c in range(4):
-            m[r, c] = A[r, c]
-        m[r, 4 + r] = 1.0
+def _invert(A, out):
+    """Gauss-Jordan inverse of a small square matrix with partial pivoting; False if singular."""
+    n = A.shape[0]
+    m = np.zeros((n, 2 * n))
     scale = 0.0
-    for r in range(4):
-        for c in range(4):
+    for r in range(n):
+        for c in range(n):
+            m[r, c] = A[r, c]
             scale = max(scale, abs(A[r, c]))
-    for c in range(4):
+        m[r, n + r] = 1.0
+    for c in range(n):
         p = c
-        for r in range(c + 1, 4):
+        for r in range(c + 1, n):
             if abs(m[r, c]) > abs(m[p, c]):
                 p = r
         if abs(m[p, c]) <= 1e-12 * scale:
             return False
         if p != c:
-            for k in range(8):
+            for k in range(2 * n):
                 tmp = m[c, k]
                 m[c, k] = m[p, k]
                 m[p, k] = tmp
         inv = 1.0 / m[c, c]
-        for k in range(8):
+        for k in range(2 * n):
             m[c, k] *= inv
-        for r in range(4):
+        for r in range(n):
             if r != c and m[r, c] != 0.0:
                 f = m[r, c]
-                for k in range(8):
+                for k in range(2 * n):
                     m[r, k] -= f * m[c, k]
-    for r in range(4):
-        for c in range(4):
-            out[r, c] = m[r, 4 + c]
+    for r in range(n):
+        for c in range(n):
+            out[r, c] = m[r, n + c]
     return True
 
 
 @njit(cache=True)
 def _right_pinv_into(B, M):
-    """M = B^T (B B^T)^-1 for a full-row-rank 4 x n matrix B; False if rank deficient."""
+    """M = B^T (B B^T)^-1 for a full-row-rank B (rows <= columns); False if rank deficient."""
+    rows = B.shape[0]
     n = B.shape[1]
-    BBt = np.zeros((4, 4))
-    for r in range(4):
-        for c in range(4):
+    BBt = np.zeros((rows, rows))
+    for r in range(rows):
+        for c in range(rows):
             s = 0.0
             for k in range(n):
                 s += B[r, k] * B[c, k]
             BBt[r, c] = s
-    inv = np.empty((4, 4))
-    if not _invert4(BBt, inv):
+    inv = np.empty((rows, rows))
+    if not _invert(BBt, inv):
         return False
     for k in range(n):
-        for c in range(4):
+        for c in range(rows):
             s = 0.0
-            for r in range(4):
+            for r in range(rows):
                 s += B[r, k] * inv[r, c]
             M[k, c] = s
     return True
@@ -336,7 +346,7 @@ def _allocate_kernel(B, M, demand, n_rot, tilt, tilt_min, tilt_max, eta, achieve
             flags[2] = True
         act[n_rot + j] = new_tilt - tilt[j]
         tilt[j] = new_tilt
-    for r in range(4):
+    for r in range(B.shape[0]):
         s = 0.0
         for k in range(n_act):
             s += B[r, k] * act[k]

@@ -306,18 +306,20 @@ class Estimator:
         origin_alt = self._h_ref_gps if hgt_ref_gps else self._h_ref_baro
         self.origin = LocalOrigin(lat, lon, origin_alt)
         # the fix describes the horizon: position 0 there, velocity the GPS's
-        tau = (t_us - b["status"][pf.ST_T_HORIZON]) * 1e-6
         for i, v in ((0, vn), (1, ve)):
             x[i] = 0.0
             x[3 + i] = v
-            xc[3 + i] = v
-            xc[i] = v * max(0.0, tau)
             for j in range(pf.N_STATES):
                 P[i, j] = P[j, i] = 0.0
                 P[3 + i, j] = P[j, 3 + i] = 0.0
             P[i, i] = max(eph, self._params["EKF2_GPS_P_NOISE"]) ** 2
             P[3 + i, 3 + i] = self._params["EKF2_GPS_V_NOISE"] ** 2
         b["cfg"][pf.CFG_XY_AIDED] = 1.0
+        self._replay_current()
+
+    def _replay_current(self) -> None:
+        b = self._pf
+        pf.replay_current(b["x"], b["xc"], b["ring_t"], b["ring_a"], b["ring_dt"], b["ring_idx"])
 
     def _check_gps_resets(self) -> None:
         """GPS rejected for longer than RESET_TIMEOUT_US: reset position/height to it."""
@@ -327,11 +329,8 @@ class Estimator:
         meas = b["gps_meas"]
         if st[pf.ST_T_POS_REJECT] >= 0.0 and horizon - st[pf.ST_T_POS_REJECT] > RESET_TIMEOUT_US:
             for i in range(2):
-                d_pos, d_vel = meas[i] - x[i], meas[3 + i] - x[3 + i]
-                x[i] += d_pos
-                x[3 + i] += d_vel
-                xc[i] += d_pos
-                xc[3 + i] += d_vel
+                x[i] = meas[i]
+                x[3 + i] = meas[3 + i]
                 for j in range(pf.N_STATES):
                     P[i, j] = P[j, i] = P[3 + i, j] = P[j, 3 + i] = 0.0
                 P[i, i] = b["gps_var"][i]
@@ -339,14 +338,11 @@ class Estimator:
             st[pf.ST_T_POS_REJECT] = -1.0
         if st[pf.ST_T_HGT_REJECT] >= 0.0 and horizon - st[pf.ST_T_HGT_REJECT] > RESET_TIMEOUT_US:
             if b["cfg"][pf.CFG_HGT_REF_GPS] > 0.5:   # GPS is the reference: move the height to it
-                d = -meas[pf.G_ALT] - x[2]
-                x[2] += d
-                xc[2] += d
+                x[2] = -meas[pf.G_ALT]
             else:                                     # baro is the reference: re-anchor the GPS offset
-                d = meas[pf.G_ALT] + x[2] - x[pf.IX_OFF]
-                x[pf.IX_OFF] += d
-                xc[pf.IX_OFF] += d
+                x[pf.IX_OFF] = meas[pf.G_ALT] + x[2]
             st[pf.ST_T_HGT_REJECT] = -1.0
+        self._replay_current()
 
     # ------------------------------------------------------------------ outputs
     @property

@@ -266,6 +266,22 @@ def _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, ba
 
 
 @njit(cache=True)
+def replay_current(x, xc, ring_t, ring_a, ring_dt, ring_idx):
+    """x_c <- the delayed state propagated through the buffered IMU samples (after a reset of
+    the delayed state, so that the current state agrees with it)."""
+    for i in range(N_STATES):
+        xc[i] = x[i]
+    n = ring_t.shape[0]
+    for m in range(ring_idx[1]):
+        k = (ring_idx[0] + m) % n
+        dt = ring_dt[k]
+        for i in range(3):
+            acc = ring_a[k, i] - xc[IX_B + i]
+            xc[IX_P + i] += xc[IX_V + i] * dt + 0.5 * acc * dt * dt
+            xc[IX_V + i] += acc * dt
+
+
+@njit(cache=True)
 def push_baro(t_us, h_rel, baro_t, baro_h, baro_idx):
     """Queue a baro height (m above h_ref) measured at t_us; drops the oldest when full."""
     n = baro_t.shape[0]
