@@ -1,8 +1,11 @@
 """`autopilot run` + `sitl run --speed 2`, driven over the GCS MAVLink link: arm, takeoff, hold,
-GCS-link-loss failsafe (the ground station falls silent), land, auto-disarm, back to Hold."""
+HIL outage mid-air (simulator frozen, GCS still served, flight continues), GCS-link-loss
+failsafe (the ground station falls silent), land, auto-disarm, back to Hold."""
 from __future__ import annotations
 
 import math
+import os
+import signal
 import struct
 import time
 
@@ -31,6 +34,7 @@ class Gcs:
         self.vehicle = None
         self.texts: list[str] = []
         self.heartbeat = None
+        self.heartbeat_count = 0
         self.position = None      # last GLOBAL_POSITION_INT
         self.sys_time_ms = 0      # time_boot_ms of the last ATTITUDE (the autopilot's sim-time clock)
         self.text_times_ms: list[int] = []
@@ -54,6 +58,7 @@ class Gcs:
                 kind = msg.get_type()
                 if kind == "HEARTBEAT":
                     self.heartbeat = msg
+                    self.heartbeat_count += 1
                 elif kind == "STATUSTEXT":
                     self.texts.append(msg.text)
                     self.text_times_ms.append(self.sys_time_ms)
@@ -113,14 +118,14 @@ class Gcs:
         self.sock.close()
 
 
-def test_takeoff_hold_gcs_loss_failsafe_land_and_auto_disarm():
+def test_takeoff_hold_hil_outage_gcs_loss_failsafe_land_and_auto_disarm():
     hil, gcs_port = free_port(), free_port()
     ports = ["--gcs-remote-port", str(gcs_port), "--gcs-bind-port", str(free_port()),
              "--api-remote-port", str(free_port()), "--api-bind-port", str(free_port())]
     gcs = Gcs(gcs_port)
     try:
         with Processes() as procs:
-            procs.sitl("--speed", SIM_SPEED, "--no-zenoh", "--hil-port", str(hil))
+            sim = procs.sitl("--speed", SIM_SPEED, "--no-zenoh", "--hil-port", str(hil))
             ap = procs.autopilot("--hil", f"udp:127.0.0.1:{hil}", "--no-zenoh", *ports)
             gcs.wait(lambda: gcs.heartbeat is not None, 30.0, "first heartbeat")
             assert gcs.mode == "AUTO.LOITER", gcs.mode
@@ -134,6 +139,21 @@ def test_takeoff_hold_gcs_loss_failsafe_land_and_auto_disarm():
             gcs.wait(lambda: gcs.mode == "AUTO.LOITER" and gcs.rel_alt_m > 4.0, 60.0, "takeoff complete")
             gcs.pump(1.0)
             assert abs(gcs.rel_alt_m - 5.0) < 0.6, f"holding at {gcs.rel_alt_m:.2f} m, want 5 m"
+
+            # the simulator freezes mid-air: the HIL link is lost, the GCS link stays alive
+            mark = ap.line_count
+            os.kill(sim.proc.pid, signal.SIGSTOP)
+            try:
+                ap.wait_for_line(r"HIL link lost: .*\(armed, in the air\)", 10.0, after=mark)
+                beats_before = gcs.heartbeat_count
+                gcs.pump(2.5)
+                assert gcs.heartbeat_count - beats_before >= 2, "no GCS heartbeats while the HIL link was down"
+            finally:
+                os.kill(sim.proc.pid, signal.SIGCONT)
+            ap.wait_for_line(r"HIL link back after .*continuing the flight", 10.0, after=mark)
+            gcs.pump(2.0)
+            assert gcs.armed and gcs.mode == "AUTO.LOITER", (gcs.armed, gcs.mode)
+            assert abs(gcs.rel_alt_m - 5.0) < 0.6, f"after the outage holding at {gcs.rel_alt_m:.2f} m"
 
             t_silent_ms = gcs.sys_time_ms
             gcs.send_heartbeats = False                       # the ground station goes quiet
