@@ -104,19 +104,15 @@ def velocity_control(vel, accel_est, vel_sp, acc_ff, g, vel_int, dt, acc_sp, thr
     _limit_tilt(bz, g[G_TILT_MAX_RAD])
     # collective (negative = upward along NED), projected on the tilted axis
     collective = (acc_sp[2] * hover / GRAVITY_M_S2 - hover) / bz[2]
+    at_min = collective >= -g[G_THR_MIN]          # asked for no more than the minimum
     collective = min(collective, -g[G_THR_MIN])
     for i in range(3):
         thr_sp[i] = bz[i] * collective
     # vertical saturation
-    at_min = False
-    thr_z = thr_sp[2]
-    if thr_z > -g[G_THR_MIN]:
-        thr_z = -g[G_THR_MIN]
-        at_min = True
-    if thr_z < -g[G_THR_MAX]:
-        thr_z = -g[G_THR_MAX]
+    thr_z = min(-g[G_THR_MIN], max(-g[G_THR_MAX], thr_sp[2]))
     sat_z_up = thr_sp[2] <= -g[G_THR_MAX] and err[2] < 0.0
     sat_z_down = thr_sp[2] >= -g[G_THR_MIN] - 1e-9 and err[2] > 0.0
+    at_min = at_min or thr_sp[2] >= -g[G_THR_MIN] - 1e-9
     thr_sp[2] = thr_z
     # horizontal limit: what MPC_THR_MAX leaves
     xy_max = math.sqrt(max(0.0, g[G_THR_MAX] ** 2 - thr_z * thr_z))
