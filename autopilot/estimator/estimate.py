@@ -1,7 +1,8 @@
 """The estimator's output: a snapshot of the vehicle state with health flags.
 
 FlightCore.estimate builds one (at most once per on_sensor call) from the filter arrays; the
-arrays in it are copies, so holding an Estimate never sees later updates.
+arrays in it are read-only views of a private copy, so holding an Estimate never sees later
+updates (copy an array before modifying it).
 """
 from __future__ import annotations
 

@@ -15,7 +15,10 @@ from autopilot.estimator import attitude_filter as af
 from autopilot.estimator import position_filter as pf
 from autopilot.estimator.baro import pressure_altitude_m
 from autopilot.estimator.estimate import Estimate, EstimatorFlags, TestRatios
-from autopilot.estimator.local_frame import LocalOrigin, geodetic_to_local, local_to_geodetic
+from autopilot.estimator.local_frame import LocalOrigin, geodetic_to_local
+from autopilot.estimator.snapshot import (V_ABIAS, V_ACC, V_GBIAS, V_LAT, V_LON, V_OMEGA, V_PITCH, V_POS,
+                                          V_POS_STD, V_Q, V_ROLL, V_SIZE, V_TILT_STD, V_VEL, V_VEL_STD, V_YAW,
+                                          V_YAW_STD, pack_snapshot)
 
 GRAVITY_M_S2 = af.STANDARD_GRAVITY_M_S2
 NOMINAL_IMU_PERIOD_S = 0.004        # 250 Hz HIL_SENSOR (PX4 Gazebo classic lockstep rate)
@@ -53,6 +56,7 @@ class Estimator:
         self._att_cfg = np.zeros(af.CFG_SIZE)
         self._att_status = np.zeros(af.ST_SIZE)
         self._std = np.zeros(2)
+        self._packed = np.zeros(V_SIZE)
         b = pf.new_buffers()
         self._pf = b
         self.xc = b["xc"]                  # current-time [p, v, b_acc, h_off]
@@ -351,12 +355,14 @@ class Estimator:
         return math.atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
 
     def flags(self) -> EstimatorFlags:
+        af.world_attitude_std(self.q, self.P_att, self._std)
+        return self._flags(float(self._std[0]), float(self._std[1]))
+
+    def _flags(self, tilt_std: float, yaw_std: float) -> EstimatorFlags:
         st = self._pf["status"]
         t = self.t_us
         horizon = st[pf.ST_T_HORIZON]
         p = self._params
-        af.world_attitude_std(self.q, self.P_att, self._std)
-        tilt_std, yaw_std = float(self._std[0]), float(self._std[1])
         imu_ok = self._imu_ok and self.aligned
         mag_ok = self.mag_aligned and t - self._t_mag_ok <= SENSOR_TIMEOUT_US
         baro_ok = t - self._t_baro <= SENSOR_TIMEOUT_US and horizon - st[pf.ST_T_BARO_FUSED] <= SENSOR_TIMEOUT_US
@@ -370,40 +376,38 @@ class Estimator:
         pos_xy_ok = xy_aided and horizon - st[pf.ST_T_POS_FUSED] <= noaid
         pos_z_ok = horizon - max(st[pf.ST_T_BARO_FUSED], st[pf.ST_T_GPS_HGT_FUSED]) <= HGT_FUSION_TIMEOUT_US
         P = self._pf["P"]
-        pos_std = math.sqrt(max(P[0, 0], P[1, 1], P[2, 2]))
-        vel_std = math.sqrt(max(P[3, 3], P[4, 4], P[5, 5]))
         converged = (imu_ok and attitude_ok and mag_ok and baro_ok and gps_ok and velocity_ok and pos_xy_ok
-                     and pos_z_ok and pos_std < CONVERGED_POS_STD_M and vel_std < CONVERGED_VEL_STD_M_S)
-        return EstimatorFlags(gyro_ok=imu_ok, accel_ok=imu_ok, mag_ok=mag_ok, baro_ok=baro_ok, gps_ok=gps_ok,
-                              attitude_ok=attitude_ok, velocity_ok=velocity_ok, position_xy_ok=pos_xy_ok,
-                              position_z_ok=pos_z_ok, position_ok=pos_xy_ok and pos_z_ok, converged=converged)
+                     and pos_z_ok and max(P[0, 0], P[1, 1], P[2, 2]) < CONVERGED_POS_STD_M ** 2
+                     and max(P[3, 3], P[4, 4], P[5, 5]) < CONVERGED_VEL_STD_M_S ** 2)
+        return EstimatorFlags(gyro_ok=imu_ok, accel_ok=imu_ok, mag_ok=bool(mag_ok), baro_ok=bool(baro_ok),
+                              gps_ok=bool(gps_ok), attitude_ok=bool(attitude_ok), velocity_ok=bool(velocity_ok),
+                              position_xy_ok=bool(pos_xy_ok), position_z_ok=bool(pos_z_ok),
+                              position_ok=bool(pos_xy_ok and pos_z_ok), converged=bool(converged))
 
     def snapshot(self) -> Estimate:
         b = self._pf
-        xc, P, st = b["xc"], b["P"], b["status"]
-        q = self.q.copy()
-        roll = math.atan2(2.0 * (q[0] * q[1] + q[2] * q[3]), 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]))
-        pitch = math.asin(max(-1.0, min(1.0, 2.0 * (q[0] * q[2] - q[3] * q[1]))))
-        pos = xc[0:3].copy()
-        hgt_ref = self._h_ref_gps if b["cfg"][pf.CFG_HGT_REF_GPS] > 0.5 else self._h_ref_baro
-        alt = hgt_ref - pos[2] if math.isfinite(hgt_ref) else math.nan
-        lat = lon = math.nan
-        if self.origin is not None:
-            lat, lon, _ = local_to_geodetic(self.origin, pos)
+        xc, st = b["xc"], b["status"]
+        origin = self.origin
+        v = self._packed
+        pack_snapshot(self.q, self.omega_frd, xc, self.accel_ned, self.bias_gyro, self.P_att, b["P"],
+                      math.nan if origin is None else origin.lat_deg, 0.0 if origin is None else origin.lon_deg, v)
+        v = v.copy()
+        v.flags.writeable = False
+        hgt_ref_gps = b["cfg"][pf.CFG_HGT_REF_GPS] > 0.5
+        hgt_ref = self._h_ref_gps if hgt_ref_gps else self._h_ref_baro
+        alt = hgt_ref - v[V_POS + 2] if math.isfinite(hgt_ref) else math.nan
         baro_offset = 0.0  # baro altitude minus GPS altitude as the filter sees them
         if math.isfinite(self._h_ref_gps):
-            sign = 1.0 if b["cfg"][pf.CFG_HGT_REF_GPS] > 0.5 else -1.0
-            baro_offset = self._h_ref_baro - self._h_ref_gps + sign * xc[pf.IX_OFF]
+            baro_offset = self._h_ref_baro - self._h_ref_gps + (1.0 if hgt_ref_gps else -1.0) * xc[pf.IX_OFF]
         ratios = TestRatios(mag_heading=float(self._att_status[af.ST_HEAD_RATIO]),
                             gps_vel=float(st[pf.ST_RATIO_VEL]), gps_pos=float(st[pf.ST_RATIO_POS]),
                             gps_hgt=float(st[pf.ST_RATIO_GPS_HGT]), baro_hgt=float(st[pf.ST_RATIO_BARO]))
-        flags = self.flags()
+        tilt_std, yaw_std = float(v[V_TILT_STD]), float(v[V_YAW_STD])
         return Estimate(
-            t_us=self.t_us, q_ned_frd=q, roll_rad=roll, pitch_rad=pitch, yaw_rad=self.yaw_rad,
-            omega_frd_rad_s=self.omega_frd.copy(), pos_ned_m=pos, vel_ned_m_s=xc[3:6].copy(),
-            accel_ned_m_s2=self.accel_ned.copy(), lat_deg=lat, lon_deg=lon, alt_m=alt, origin=self.origin,
-            gyro_bias_frd_rad_s=self.bias_gyro.copy(), accel_bias_ned_m_s2=xc[6:9].copy(),
-            baro_offset_m=float(baro_offset),
-            pos_std_ned_m=np.sqrt(np.maximum(np.diag(P)[0:3], 0.0)),
-            vel_std_ned_m_s=np.sqrt(np.maximum(np.diag(P)[3:6], 0.0)),
-            tilt_std_rad=float(self._std[0]), yaw_std_rad=float(self._std[1]), flags=flags, test_ratios=ratios)
+            t_us=self.t_us, q_ned_frd=v[V_Q:V_Q + 4], roll_rad=float(v[V_ROLL]), pitch_rad=float(v[V_PITCH]),
+            yaw_rad=float(v[V_YAW]), omega_frd_rad_s=v[V_OMEGA:V_OMEGA + 3], pos_ned_m=v[V_POS:V_POS + 3],
+            vel_ned_m_s=v[V_VEL:V_VEL + 3], accel_ned_m_s2=v[V_ACC:V_ACC + 3], lat_deg=float(v[V_LAT]),
+            lon_deg=float(v[V_LON]), alt_m=float(alt), origin=origin, gyro_bias_frd_rad_s=v[V_GBIAS:V_GBIAS + 3],
+            accel_bias_ned_m_s2=v[V_ABIAS:V_ABIAS + 3], baro_offset_m=float(baro_offset),
+            pos_std_ned_m=v[V_POS_STD:V_POS_STD + 3], vel_std_ned_m_s=v[V_VEL_STD:V_VEL_STD + 3],
+            tilt_std_rad=tilt_std, yaw_std_rad=yaw_std, flags=self._flags(tilt_std, yaw_std), test_ratios=ratios)
