@@ -141,3 +141,32 @@ def test_bad_arguments_are_refused_without_traceback(tmp_path):
         done = subprocess.run([sys.executable, "-m", "sitl", "up", *bad, "--log-dir", str(tmp_path)],
                               cwd=REPO, capture_output=True, text=True, timeout=30)
         assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr, (bad, done.stderr)
+
+
+def test_joining_an_existing_router(tmp_path):
+    """--zenoh-connect: no embedded router; the children publish through the given one."""
+    import json
+
+    from sitl.zenoh_router import open_router
+
+    endpoint = free_tcp_endpoint()
+    router = open_router(endpoint)
+    truth_times_us: list[int] = []
+    sub = router.declare_subscriber("sitl/0/truth", lambda s: truth_times_us.append(json.loads(s.payload.to_bytes())["time_usec"]))
+    proc, _ = start_up(5, tmp_path, "--zenoh-connect", endpoint)
+    try:
+        ready, lines = read_until_ready(proc, READY_WALL_S)
+        assert ready is not None and ready.endswith(f"zenoh {endpoint}"), (ready, lines)
+        deadline = time.monotonic() + 10
+        while len(truth_times_us) < 50 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert len(truth_times_us) >= 50, f"{len(truth_times_us)} truth samples through the external router"
+        proc.send_signal(signal.SIGTERM)
+        _, err = finish(proc)
+        assert proc.returncode == 0, err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=5)
+        sub.undeclare()
+        router.close()
