@@ -12,15 +12,15 @@ Tasks, started by the commander on mode entry:
 - rtl       climb to the return altitude, fly home at MPC_XY_CRUISE, descend to
             RTL_DESCEND_ALT, wait RTL_LAND_DELAY, land at home.
 
-Moving targets ("carrots") carry a velocity feed-forward and never run more than CARROT_LEAD_M
-ahead of the vehicle, so a slow vehicle is led, not dragged. All positions are local NED (m)
+Moving targets ("carrots") carry a velocity feed-forward, slow down to stop at their target
+braking at BRAKE_DECEL_M_S2, and never run more than CARROT_LEAD_M ahead of the vehicle, so a
+slow vehicle is led, not dragged. All positions are local NED (m)
 from the estimator's origin; heights "above home" are -(pos_d - home_d).
 """
 from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from autopilot.commander_params import CommanderConfig
 from autopilot.setpoint import Setpoint
@@ -209,10 +209,11 @@ class Navigator:
             self._carrot = [pos_ned_m[0], pos_ned_m[1], pos_ned_m[2]]
             self._yaw_rad = yaw_rad
         target_d = self._target[2]
-        speed = cfg.mpc_tko_speed
+        speed = approach_speed_m_s(cfg.mpc_tko_speed, self._carrot[2] - target_d)
         carrot_d = _advance_1d(self._carrot[2], target_d, speed * dt_s, pos_ned_m[2], CARROT_LEAD_M)
         self._carrot[2] = carrot_d
         ff_d = -speed if carrot_d > target_d else 0.0
+        speed = cfg.mpc_tko_speed
         if abs(pos_ned_m[2] - target_d) < cfg.nav_mc_alt_rad:
             self.takeoff_done = True
         return self._fill(self._target[0], self._target[1], carrot_d, 0.0, 0.0, ff_d, self._yaw_rad,
@@ -232,8 +233,8 @@ class Navigator:
         cfg = self._cfg
         phase = self.phase
         if phase == RTL_CLIMB:
-            speed = cfg.mpc_z_v_auto_up
             target_d = self._target[2]
+            speed = approach_speed_m_s(cfg.mpc_z_v_auto_up, self._carrot[2] - target_d)
             carrot_d = _advance_1d(self._carrot[2], target_d, speed * dt_s, pos_ned_m[2], CARROT_LEAD_M)
             self._carrot[2] = carrot_d
             if abs(pos_ned_m[2] - target_d) < cfg.nav_mc_alt_rad:
@@ -241,9 +242,10 @@ class Navigator:
                 return self._rtl(t_us, 0.0, pos_ned_m, home_ned_m, landed)
             ff_d = -speed if carrot_d > target_d else 0.0
             return self._fill(self._target[0], self._target[1], carrot_d, 0.0, 0.0, ff_d, self._yaw_rad,
-                              max_climb=speed)
+                              max_climb=cfg.mpc_z_v_auto_up)
         if phase == RTL_RETURN:
-            speed = cfg.mpc_xy_cruise
+            remaining_m = math.hypot(home_ned_m[0] - self._carrot[0], home_ned_m[1] - self._carrot[1])
+            speed = approach_speed_m_s(cfg.mpc_xy_cruise, remaining_m)
             cn, ce, vn, ve = _advance_2d(self._carrot[0], self._carrot[1], home_ned_m[0], home_ned_m[1],
                                           speed, dt_s, pos_ned_m[0], pos_ned_m[1], CARROT_LEAD_M)
             self._carrot[0], self._carrot[1] = cn, ce
@@ -252,10 +254,10 @@ class Navigator:
             if carrot_home and dist_m < cfg.nav_acc_rad:
                 self._start_rtl_descend(pos_ned_m, home_ned_m)
                 return self._rtl(t_us, 0.0, pos_ned_m, home_ned_m, landed)
-            return self._fill(cn, ce, self._target[2], vn, ve, 0.0, self._yaw_rad, max_xy=speed)
+            return self._fill(cn, ce, self._target[2], vn, ve, 0.0, self._yaw_rad, max_xy=cfg.mpc_xy_cruise)
         if phase == RTL_DESCEND:
-            speed = cfg.mpc_z_v_auto_dn
             target_d = self._target[2]
+            speed = approach_speed_m_s(cfg.mpc_z_v_auto_dn, target_d - self._carrot[2])
             carrot_d = _advance_1d(self._carrot[2], target_d, speed * dt_s, pos_ned_m[2], CARROT_LEAD_M)
             self._carrot[2] = carrot_d
             if abs(pos_ned_m[2] - target_d) < cfg.nav_mc_alt_rad:
@@ -263,7 +265,7 @@ class Navigator:
                 return self._rtl(t_us, 0.0, pos_ned_m, home_ned_m, landed)
             ff_d = speed if carrot_d < target_d else 0.0
             return self._fill(home_ned_m[0], home_ned_m[1], carrot_d, 0.0, 0.0, ff_d, self._yaw_rad,
-                              max_descent=speed)
+                              max_descent=cfg.mpc_z_v_auto_dn)
         # RTL_LOITER
         if self._loiter_until_us >= 0 and t_us >= self._loiter_until_us:
             self.phase = RTL_LAND
@@ -306,6 +308,11 @@ class Navigator:
         # feed-forward of a moving target; 0 when an altitude is held).
         self._vz_sp_down_m_s = vd
         return sp
+
+
+def approach_speed_m_s(speed_m_s: float, remaining_m: float) -> float:
+    """Cruise speed capped so a target moving at it can stop at BRAKE_DECEL_M_S2 in remaining_m."""
+    return min(speed_m_s, math.sqrt(2.0 * BRAKE_DECEL_M_S2 * max(0.0, remaining_m)))
 
 
 def _advance_1d(carrot: float, target: float, step: float, vehicle: float, lead: float) -> float:

@@ -9,7 +9,7 @@ import time
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot_process import Processes, free_port, mavlink_port_args
+from autopilot_process import Processes, mavlink_port_args
 
 SENSOR_PERIOD_US = 4000
 REPLY_TIMEOUT_S = 5.0     # wall; the first replies may wait for numba compilation in the child

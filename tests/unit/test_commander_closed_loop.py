@@ -1,0 +1,97 @@
+"""Commander + navigator flying the real flight core and the simulator's physics in-process
+(tests/closed_loop harness, no sockets): takeoff, hold, land, land detection, auto-disarm.
+Figures are simulation time; each assertion prints what it measured."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "closed_loop"))
+from closed_loop_harness import ClosedLoop  # noqa: E402
+
+from autopilot.airframe import load_autopilot_airframe  # noqa: E402
+from autopilot.commander import Commander  # noqa: E402
+from autopilot.events import EventBus  # noqa: E402
+from autopilot.mavlink.params import ParamStore, all_param_defs  # noqa: E402
+from autopilot.navigator import Navigator  # noqa: E402
+
+
+class Flight:
+    def __init__(self, overrides: dict | None = None) -> None:
+        airframe = load_autopilot_airframe("quad_x")
+        self.params = ParamStore(all_param_defs(), None, {**airframe.param_overrides, **(overrides or {})})
+        self.loop = ClosedLoop("quad_x", params=self.params.as_dict())
+        self.events = EventBus()
+        self.log: list[tuple[float, str]] = []
+        self.events.subscribe(lambda e: self.log.append((self.t_s, e.text)))
+        self.cmd = Commander(self.loop.core, self.params, Navigator(), self.events)
+
+    @property
+    def t_s(self) -> float:
+        return self.loop.t_us / 1e6
+
+    @property
+    def alt_m(self) -> float:
+        return -float(self.loop.truth().pos_ned_m[2])
+
+    def step(self) -> None:
+        loop, cmd = self.loop, self.cmd
+        cmd.update(loop.t_us)
+        if loop.t_us % 100_000 == 0:
+            cmd.note_gps_fix(loop.t_us, 3)
+        loop.armed = cmd.armed
+        loop.step(cmd.setpoint)
+
+    def until(self, predicate, max_s: float, what: str) -> float:
+        t0 = self.t_s
+        while not predicate():
+            if self.t_s - t0 > max_s:
+                raise AssertionError(f"{what} not within {max_s} s sim time; mode {self.cmd.mode_name}, "
+                                     f"alt {self.alt_m:.2f} m, events {self.log[-6:]}")
+            self.step()
+        return self.t_s - t0
+
+    def run(self, seconds: float) -> None:
+        for _ in range(int(seconds * 250)):
+            self.step()
+
+
+@pytest.fixture(scope="module")
+def flown():
+    """One takeoff-hold-land flight, shared by the assertions below."""
+    f = Flight()
+    f.until(lambda: f.cmd.home is not None and f.cmd.status.checks_ok, 60.0, "checks pass")
+    assert f.cmd.request_arm().ok
+    assert f.cmd.request_takeoff_above_home(5.0).ok
+    takeoff_s = f.until(lambda: f.cmd.mode_name == "AUTO.LOITER", 20.0, "takeoff complete")
+    alts = []
+    for _ in range(5 * 250):
+        f.step()
+        alts.append(f.alt_m)
+    assert f.cmd.request_land().ok
+    f.until(lambda: f.loop.truth().on_ground, 30.0, "touchdown")
+    touchdown_s = f.t_s
+    f.until(lambda: not f.cmd.armed, 20.0, "auto-disarm")
+    landed_at = next(t for t, text in f.log if text == "Landing detected")
+    disarmed_at = next(t for t, text in f.log if text.startswith("Disarmed (auto: landed)"))
+    return dict(flight=f, takeoff_s=takeoff_s, hold_alts=alts, touchdown_s=touchdown_s,
+                landed_at=landed_at, disarmed_at=disarmed_at)
+
+
+def test_takeoff_time_and_hold_altitude(flown):
+    # 5 m at MPC_TKO_SPEED 1.5 m/s is 3.3 s; done within NAV_MC_ALT_RAD 0.8 m of the target
+    assert 2.0 < flown["takeoff_s"] < 6.0, f"takeoff took {flown['takeoff_s']:.2f} s"
+    alts = flown["hold_alts"]
+    worst = max(abs(a - 5.0) for a in alts[250:])
+    assert worst < 0.3, f"hold after takeoff: worst altitude error {worst:.3f} m (truth)"
+
+
+def test_land_detected_and_disarmed_in_sim_time(flown):
+    detect_s = flown["landed_at"] - flown["touchdown_s"]
+    assert 0.5 < detect_s < 8.0, f"landing detected {detect_s:.2f} s after touchdown"
+    disarm_s = flown["disarmed_at"] - flown["landed_at"]
+    assert abs(disarm_s - 2.0) <= 0.05, f"disarmed {disarm_s:.3f} s after landing, COM_DISARM_LAND 2 s"
+    f = flown["flight"]
+    assert f.cmd.mode_name == "AUTO.LOITER" and f.alt_m < 0.2, (f.cmd.mode_name, f.alt_m)
