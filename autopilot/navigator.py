@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 
-
 from autopilot.commander_params import CommanderConfig
 from autopilot.setpoint import Setpoint
 
