@@ -10,7 +10,6 @@ advancing (a stalled or dead simulator), so no script can hang.
 
 from __future__ import annotations
 
-import math
 import struct
 import sys
 import time
@@ -64,7 +63,7 @@ class ScriptError(Exception):
 
 
 def print_step(text: str, vehicle_time_s: float | None = None) -> None:
-    """Print one numbered-free step line, prefixed with the vehicle time when known."""
+    """Print one step line, prefixed with the vehicle time (s) when it is known."""
     stamp = "   -.-- s" if vehicle_time_s is None else f"{vehicle_time_s:7.2f} s"
     print(f"[{stamp}] {text}", flush=True)
 
@@ -355,8 +354,3 @@ def run_script(main: Callable[[], None]) -> None:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr, flush=True)
         sys.exit(130)
-
-
-def finite_or_nan(value: float | None) -> float:
-    """None -> NaN, for COMMAND_LONG parameters that mean 'unchanged' when NaN."""
-    return math.nan if value is None else float(value)

@@ -33,12 +33,16 @@ class FlightTimeline:
     disarmed_ms: int
 
 
+def check_flight_arguments(alt_m: float, hover_s: float) -> None:
+    if not 1.0 <= alt_m <= 100.0:
+        raise ScriptError(f"--alt {alt_m:g} m is outside 1..100 m")
+    if not 0.0 <= hover_s <= 600.0:
+        raise ScriptError(f"--hover {hover_s:g} s is outside 0..600 s")
+
+
 def fly(vehicle: Vehicle, alt_m: float, hover_s: float) -> FlightTimeline:
     """The whole flight on a connected vehicle; raises ScriptError at the first failed step."""
-    if not 1.0 <= alt_m <= 100.0:
-        raise ScriptError(f"--alt {alt_m} m is outside 1..100 m")
-    if not 0.0 <= hover_s <= 600.0:
-        raise ScriptError(f"--hover {hover_s} s is outside 0..600 s")
+    check_flight_arguments(alt_m, hover_s)
     if vehicle.armed:
         raise ScriptError("vehicle is already armed; land and disarm it first")
     actions.wait_position_estimate(vehicle)
@@ -67,6 +71,7 @@ def main() -> None:
     parser.add_argument("--alt", type=float, default=10.0, help="takeoff altitude above home, m")
     parser.add_argument("--hover", type=float, default=10.0, help="hover duration, vehicle seconds")
     args = parser.parse_args()
+    check_flight_arguments(args.alt, args.hover)
     vehicle = connect(args.url, args.sysid, args.connect_timeout)
     timeline = fly(vehicle, args.alt, args.hover)
     flight_s = (timeline.disarmed_ms - timeline.armed_ms) / 1000.0

@@ -110,3 +110,12 @@ def test_no_vehicle_on_the_port_is_a_clear_timeout():
     took_s = time.monotonic() - t0
     assert done.returncode == 1 and "no autopilot heartbeat" in done.stderr, done.stderr
     assert took_s < 15.0, f"a 2 s connect timeout took {took_s:.1f} s"
+
+
+def test_bad_flight_arguments_fail_before_connecting():
+    t0 = time.monotonic()
+    for args, message in ((["--alt", "500"], "--alt 500 m is outside 1..100 m"),
+                          (["--hover", "-1"], "--hover -1 s is outside 0..600 s")):
+        done = run_script("takeoff_hover_land", "--url", "udpin:127.0.0.1:0", *args)
+        assert done.returncode == 1 and message in done.stderr and "Traceback" not in done.stderr, done.stderr
+    assert time.monotonic() - t0 < 20.0, "argument errors must not wait for a vehicle"

@@ -1,7 +1,6 @@
 """sitl.launcher with plain child processes: groups, SIGTERM then SIGKILL, death with the parent."""
 
 import os
-import signal
 import subprocess
 import sys
 import textwrap

@@ -1,6 +1,5 @@
 """`sitl up` as a user runs it: one ready line, clean stop on SIGTERM / SIGINT / launcher death."""
 
-import os
 import select
 import signal
 import subprocess
