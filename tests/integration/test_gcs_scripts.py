@@ -119,3 +119,34 @@ def test_bad_flight_arguments_fail_before_connecting():
         done = run_script("takeoff_hover_land", "--url", "udpin:127.0.0.1:0", *args)
         assert done.returncode == 1 and message in done.stderr and "Traceback" not in done.stderr, done.stderr
     assert time.monotonic() - t0 < 20.0, "argument errors must not wait for a vehicle"
+
+
+def test_sysid_picks_one_vehicle_on_the_shared_gcs_port(tmp_path):
+    """Two autopilots send to one GCS port; --sysid 2 must command vehicle 2 and only it."""
+    import json
+    import threading
+
+    modes: dict[str, str] = {}
+    lock = threading.Lock()
+
+    def on_status(sample):
+        with lock:
+            modes[str(sample.key_expr)] = json.loads(sample.payload.to_bytes())["mode"]
+
+    with Stack(fast_stack_config(11, tmp_path, vehicles=2), progress=print) as two:
+        sub = two.session.declare_subscriber("autopilot/*/status", on_status)
+        try:
+            done = run_script("set_mode", "--url", gcs_url(two), "--sysid", "2", "--mode", "POSCTL")
+            assert done.returncode == 0, done.stderr
+            assert "connected to system 2" in done.stdout, done.stdout
+            deadline = time.monotonic() + 10
+            while time.monotonic() < deadline:
+                with lock:
+                    seen = dict(modes)
+                if seen.get("autopilot/1/status") == "POSCTL" and "autopilot/0/status" in seen:
+                    break
+                time.sleep(0.05)
+            assert seen.get("autopilot/1/status") == "POSCTL", seen
+            assert seen.get("autopilot/0/status") != "POSCTL", f"vehicle 1 changed mode too: {seen}"
+        finally:
+            sub.undeclare()

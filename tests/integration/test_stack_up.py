@@ -1,5 +1,6 @@
 """`sitl up` as a user runs it: one ready line, clean stop on SIGTERM / SIGINT / launcher death."""
 
+import os
 import select
 import signal
 import subprocess
@@ -169,3 +170,22 @@ def test_joining_an_existing_router(tmp_path):
             proc.wait(timeout=5)
         sub.undeclare()
         router.close()
+
+
+def test_a_child_dying_after_ready_stops_the_stack(tmp_path):
+    proc, _ = start_up(8, tmp_path)
+    try:
+        ready, lines = read_until_ready(proc, READY_WALL_S)
+        assert ready is not None, lines
+        tree = descendants(proc.pid)
+        autopilot = next(p for p in tree if "autopilot" in command_line(p) and " run " in command_line(p))
+        os.kill(autopilot, signal.SIGKILL)
+        out, err = finish(proc)
+        assert proc.returncode == 1, f"exit code {proc.returncode}; stderr {err}"
+        assert "autopilot0 (exit code -9) stopped unexpectedly" in err and "last lines of" in err, err
+        left = wait_all_gone(tree, 5.0)
+        assert not left, f"left running: {[command_line(p) for p in left]}"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=5)
