@@ -126,6 +126,7 @@ class AutopilotApp:
         self._next_silent_poll_wall = -math.inf
         self._next_stats_wall = -math.inf
         self._ground_truth_seen = False
+        self._hil_was_down = False
         self.sensor_messages = 0
         self.iterations = 0
         self.repeats = 0
@@ -200,9 +201,13 @@ class AutopilotApp:
         """One pass: wall-time duties, then up to RECEIVE_WAIT_S waiting for the simulator."""
         now = self._wall()
         if not self.hil.maintain():                     # TCP not (yet) connected
+            self._hil_was_down = True
             self._wall_duties(now)
             time.sleep(min(RECEIVE_WAIT_S, SILENT_POLL_PERIOD_S))
             return
+        if self._hil_was_down:                          # just connected: speak first at once
+            self._hil_was_down = False
+            self._next_heartbeat_wall = now
         self._wall_duties(now)
         timeout = RECEIVE_WAIT_S if not self._sensors_flowing else min(RECEIVE_WAIT_S, self.config.hil_timeout_s)
         for msg in self.hil.receive(timeout):
