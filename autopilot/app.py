@@ -52,6 +52,8 @@ SILENT_POLL_PERIOD_S = 0.02       # wall, GCS endpoint polling while the HIL lin
 RECEIVE_WAIT_S = 0.05             # longest block in one receive (keeps wall-time duties on time)
 MAX_SIM_STEP_US = 1_000_000       # a larger forward leap of sim time counts as a new simulation
 GROUND_TRUTH_INTERVAL_US = 4000   # HIL_STATE_QUATERNION once per HIL_SENSOR (PX4 asks 5000 us)
+WARM_UP_STEPS = 3500              # scratch iterations before the link opens: 14 s of sim time, past
+                                  # EKF2_REQ_GPS_H (10 s) so the GPS fusion kernels run too
 MAV_TYPES = {"QUADROTOR": mavlink.MAV_TYPE_QUADROTOR, "HEXAROTOR": mavlink.MAV_TYPE_HEXAROTOR,
              "TRICOPTER": mavlink.MAV_TYPE_TRICOPTER}
 # SYS_AUTOSTART reported per frame type (PX4 airframe numbers: 4001 generic quadcopter,
@@ -78,6 +80,32 @@ def app_param_defs():
     return all_param_defs()
 
 
+def warm_up_flight_core(airframe, params: dict) -> float:
+    """Run a scratch FlightCore through its paths at rest (IMU, mag, baro, GPS fusion, control
+    idle / hold / disarmed) so numba compiles or loads every kernel before the HIL link opens:
+    otherwise the first lockstep steps stall on the compiler and the simulator pauses.
+    Returns the wall seconds it took."""
+    from autopilot.setpoint import Setpoint
+
+    start = time.perf_counter()
+    core = FlightCore(airframe, params)
+    accel = np.array([0.0, 0.0, -9.80665])       # at rest, level (FRD, m/s^2)
+    gyro = np.zeros(3)
+    mag = np.array([0.21, 0.0, 0.42])            # a mid-latitude field, FRD gauss
+    out = np.zeros(16)
+    hold = Setpoint.hold((0.0, 0.0, -1.0), 0.0)
+    idle = Setpoint.on_ground_idle()
+    for k in range(1, WARM_UP_STEPS + 1):
+        t_us = k * 4000
+        core.on_sensor(t_us, accel, gyro, mag, 955.0, 20.0, 0x1FFF)
+        if k % 25 == 0:
+            core.on_gps(t_us, 47.397742, 8.545594, 488.0, (0.0, 0.0, 0.0), 0.5, 0.8, 3, 12)
+        core.control(t_us, hold if k % 3 == 0 else idle, k % 2 == 0, out)
+        if k % 50 == 0:
+            core.estimate, core.outputs   # noqa: B018  (snapshot kernels)
+    return time.perf_counter() - start
+
+
 class AutopilotApp:
     """What the MAVLink interface reads: .core, .commander, .params, .events, .airframe,
     .battery, .gps, .time_us()."""
@@ -93,6 +121,8 @@ class AutopilotApp:
         self.airframe = load_autopilot_airframe(config.airframe)
         self.events = EventBus()
         self.params = self._open_params(config)
+        warm_s = warm_up_flight_core(self.airframe, self.params.as_dict())
+        log.info("flight core kernels ready in %.2f s", warm_s)
         self.core = FlightCore(self.airframe, self.params.as_dict())
         self._core_param_names = frozenset(d.name for d in FLIGHT_CORE_PARAMS)
         self.navigator = Navigator()

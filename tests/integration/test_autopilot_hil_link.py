@@ -119,4 +119,5 @@ def test_tcp_client_waits_for_the_simulator_then_flies_lockstep():
         sim.stop()
         steps = int(sim.wait_for_line(r"sitl stopped:", 5.0).split("steps=")[1].split()[0])
         iterations = ap.summary_value("iterations")
-        assert steps > 500 and abs(iterations - steps) <= 3, f"sim steps {steps}, autopilot iterations {iterations}"
+        assert steps > 500 and abs(iterations - steps) <= 3, \
+            f"sim steps {steps}, autopilot iterations {iterations}\n{sim.text()}\n{ap.text()}"
