@@ -5,7 +5,8 @@ Error state: dtheta (rad, body frame, q_true = q * exp(dtheta)) and dbias (rad/s
 - tilt: the accelerometer's direction as an observation of "down" in the body frame,
   h = R^T e_z, H = [h x]. On a multirotor the accelerometer sees thrust + drag, whose direction
   equals gravity only on average, so the observation is weak: EKF2_GRAV_NOISE (g0, i.e. rad of
-  direction), inflated by the specific-force magnitude error (|f| - g) / g;
+  direction), inflated by the specific-force magnitude error (|f| - g) / g and by the estimated
+  horizontal acceleration (ACCEL_DEWEIGHT);
 - heading: magnetic heading, psi = declination - atan2 of the field rotated into NED; it
   corrects yaw only (the correction is projected onto rotation about NED down).
 
@@ -25,6 +26,12 @@ from numba import njit
 
 STANDARD_GRAVITY_M_S2 = 9.80665     # CODATA (PX4 CONSTANTS_ONE_G)
 PX4_PREDICT_PERIOD_S = 0.01         # PX4 EKF2_PREDICT_US default (10000 us)
+# While the vehicle accelerates horizontally its specific force leans a_h/g rad away from
+# gravity; that angle (from the estimated a_h, itself tied to the tilt) counts twice as
+# observation noise, so 0.2 g of manoeuvring acceleration cuts the observation's weight ~17-fold
+# and the tilt rides on the gyro and the GPS-velocity tilt correction of the position filter.
+# Project choice, from closed-loop transits at 5 m/s (factor 0 lets the tilt wander during them).
+ACCEL_DEWEIGHT = 2.0
 
 # config vector indices
 CFG_Q_ANGLE = 0        # rad^2/s, gyro angle random walk variance rate
@@ -184,7 +191,7 @@ def _apply_correction(q, bias, dx, bias_lim):
 
 
 @njit(cache=True)
-def fuse_gravity(q, bias, P, accel, cfg, status):
+def fuse_gravity(q, bias, P, accel, accel_ned, cfg, status):
     """Accelerometer direction as a (weak) observation of body-frame down."""
     n = math.sqrt(accel[0] ** 2 + accel[1] ** 2 + accel[2] ** 2)
     if n < 1e-3:
@@ -196,7 +203,10 @@ def fuse_gravity(q, bias, P, accel, cfg, status):
     dot = min(1.0, max(-1.0, h[0] * y[0] + h[1] * y[1] + h[2] * y[2]))
     status[ST_GRAV_ANGLE] = math.acos(dot)
     mag_err = (n - STANDARD_GRAVITY_M_S2) / STANDARD_GRAVITY_M_S2
-    var = cfg[CFG_GRAV_VAR] + mag_err * mag_err
+    # while the vehicle accelerates horizontally the specific force leans away from gravity by
+    # a_h / g rad; de-weight the observation by that angle times ACCEL_DEWEIGHT
+    ah2 = (accel_ned[0] ** 2 + accel_ned[1] ** 2) / STANDARD_GRAVITY_M_S2 ** 2
+    var = cfg[CFG_GRAV_VAR] + mag_err * mag_err + ACCEL_DEWEIGHT ** 2 * ah2
     # H = [[h x], 0]; three scalar updates with the same linearisation
     H = np.zeros((3, 6))
     H[0, 1] = -h[2]
@@ -273,10 +283,28 @@ def fuse_heading(q, bias, P, mag, cfg, status, force_reset):
 @njit(cache=True)
 def _rotate_world_z(q, angle):
     """q <- exp(angle about NED down) * q."""
-    dq = np.array([math.cos(0.5 * angle), 0.0, 0.0, math.sin(0.5 * angle)])
+    rotate_world(q, 0.0, 0.0, angle)
+
+
+@njit(cache=True)
+def rotate_world(q, rx, ry, rz):
+    """q <- exp([rx, ry, rz]) * q: a rotation vector in the NED frame applied to the attitude."""
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    dq = np.empty(4)
+    if angle > 1e-12:
+        s = math.sin(0.5 * angle) / angle
+        dq[0] = math.cos(0.5 * angle)
+    else:
+        s = 0.5
+        dq[0] = 1.0
+    dq[1] = rx * s
+    dq[2] = ry * s
+    dq[3] = rz * s
     out = np.empty(4)
     quat_multiply(dq, q, out)
     n = math.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2 + out[3] ** 2)
+    if out[0] < 0.0:
+        n = -n
     for i in range(4):
         q[i] = out[i] / n
 

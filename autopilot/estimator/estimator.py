@@ -88,6 +88,8 @@ class Estimator:
         k[pf.CFG_HGT_REF_GPS] = 1.0 if int(p["EKF2_HGT_REF"]) == 1 else 0.0
         k[pf.CFG_DELAY_US] = p["EKF2_GPS_DELAY"] * 1000.0
         k[pf.CFG_ABIAS_LIM] = p["EKF2_ABL_LIM"]
+        k[pf.CFG_Q_TILT] = c[af.CFG_Q_ANGLE]
+        k[pf.CFG_TILT_VAR0] = p["EKF2_ANGERR_INIT"] ** 2
         self._baro_delay_us = int(p["EKF2_BARO_DELAY"] * 1000.0)
         self._gps_delay_us = int(p["EKF2_GPS_DELAY"] * 1000.0)
 
@@ -117,7 +119,8 @@ class Estimator:
         b = self._pf
         for key in ("x", "xc", "ring_idx", "baro_idx", "gps_flags", "status"):
             b[key][:] = 0
-        pf.reset_covariance(b["P"], p["EKF2_BARO_NOISE"] ** 2, 0.25, p["EKF2_ABIAS_INIT"] ** 2, 0.01)
+        pf.reset_covariance(b["P"], p["EKF2_BARO_NOISE"] ** 2, 0.25, p["EKF2_ABIAS_INIT"] ** 2, 0.01,
+                            p["EKF2_ANGERR_INIT"] ** 2)
         st = b["status"]
         st[pf.ST_T_POS_REJECT] = -1.0
         st[pf.ST_T_HGT_REJECT] = -1.0
@@ -155,6 +158,11 @@ class Estimator:
         pf.position_step(t_us, self._a_ned_raw, dt, b["x"], b["P"], b["xc"], b["ring_t"], b["ring_a"],
                          b["ring_dt"], b["ring_idx"], b["baro_t"], b["baro_h"], b["baro_idx"], b["gps_t"],
                          b["gps_meas"], b["gps_var"], b["gps_flags"], b["cfg"], b["status"])
+        st = b["status"]
+        if st[pf.ST_TILT_N] != 0.0 or st[pf.ST_TILT_E] != 0.0:   # GPS-observed tilt error
+            af.rotate_world(self.q, st[pf.ST_TILT_N], st[pf.ST_TILT_E], 0.0)
+            st[pf.ST_TILT_N] = 0.0
+            st[pf.ST_TILT_E] = 0.0
         for i in range(3):
             self.accel_ned[i] = self._a_ned_raw[i] - b["xc"][pf.IX_B + i]
         if b["status"][pf.ST_GPS_DONE]:
@@ -227,7 +235,7 @@ class Estimator:
 
     def _attitude_update(self, t_us: int, dt: float, mag_updated: bool) -> None:
         af.attitude_predict(self.q, self.bias_gyro, self.P_att, self._gyro, dt, self._att_cfg, self.omega_frd)
-        af.fuse_gravity(self.q, self.bias_gyro, self.P_att, self._accel, self._att_cfg, self._att_status)
+        af.fuse_gravity(self.q, self.bias_gyro, self.P_att, self._accel, self.accel_ned, self._att_cfg, self._att_status)
         if mag_updated and self._have_mag:
             if not self.mag_aligned:
                 af.fuse_heading(self.q, self.bias_gyro, self.P_att, self._mag, self._att_cfg, self._att_status, True)

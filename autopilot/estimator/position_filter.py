@@ -1,8 +1,13 @@
-"""Position and velocity: a 10-state linear Kalman filter on a delayed time horizon.
+"""Position and velocity: a 12-state Kalman filter on a delayed time horizon.
 
-State x = [p_ned (3) m, v_ned (3) m/s, b_acc_ned (3) m/s^2, h_off (1) m]:
-  p' = v,  v' = a_ned - b_acc,  b_acc and h_off random walks,
-where a_ned = R f_frd + g is the accelerometer rotated into NED by the attitude filter.
+State x = [p_ned (3) m, v_ned (3) m/s, b_acc_ned (3) m/s^2, h_off (1) m, phi (2) rad]:
+  p' = v,  v' = a_ned - b_acc + phi x f_ned,  b_acc, h_off and phi random walks,
+where a_ned = R f_frd + g is the accelerometer rotated into NED by the attitude filter,
+f_ned = a_ned - g, and phi = (phi_n, phi_e) is the error of that attitude's tilt, a small
+rotation about north and east (R_true = (I + [phi x]) R). GPS velocity therefore observes the
+tilt, as in an INS error-state filter (PX4 EKF2 does the same in one filter): after each
+fusion the estimated phi is handed to the attitude filter (a world-frame rotation of its
+quaternion), the buffered IMU samples are re-rotated by it, and phi is reset to 0.
 h_off is the offset of the height sensor that is not the reference (EKF2_HGT_REF):
   baro reference:  baro_h - h_ref = -p_d          gps_alt - h_ref = -p_d + h_off
   GPS reference:   baro_h - h_ref = -p_d + h_off  gps_alt - h_ref = -p_d
@@ -12,9 +17,8 @@ GPS latency (EKF2_GPS_DELAY): as PX4's EKF2, the filter runs on a delayed horizo
 t_now - delay. IMU samples wait in a ring buffer until the horizon reaches them; a GPS fix
 received at t refers to t - delay and is fused when the horizon gets there; baro samples
 (EKF2_BARO_DELAY) wait in their own ring. The current-time state x_c is the delayed state
-propagated through the buffered IMU samples; since the model is linear, a correction dx at the
-horizon moves x_c by Phi(tau) dx with tau = t_now - t_horizon:
-  dp += dv tau - db tau^2 / 2,  dv += -db tau.
+propagated through the buffered IMU samples: after any correction at the horizon it is
+re-derived by replaying them (replay_current), otherwise each new sample propagates it.
 
 Noise: process noise rates as the attitude filter (PX4 figures per 10 ms step); GPS position
 noise max(eph, EKF2_GPS_P_NOISE), height max(epv, 1.5 EKF2_GPS_P_NOISE) (PX4's vertical
@@ -28,8 +32,9 @@ import math
 import numpy as np
 from numba import njit
 
-N_STATES = 10
-IX_P, IX_V, IX_B, IX_OFF = 0, 3, 6, 9
+N_STATES = 12
+IX_P, IX_V, IX_B, IX_OFF, IX_PHI = 0, 3, 6, 9, 10
+GRAVITY_M_S2 = 9.80665  # CODATA standard gravity
 IMU_RING = 128     # > EKF2_GPS_DELAY max 300 ms at 250 Hz (75 samples)
 BARO_RING = 128
 
@@ -45,7 +50,9 @@ CFG_HGT_REF_GPS = 7    # 1.0: GPS is the height reference
 CFG_DELAY_US = 8       # GPS delay
 CFG_ABIAS_LIM = 9      # m/s^2
 CFG_XY_AIDED = 10      # 1.0 once horizontal aiding started (else horizontal states held at 0)
-CFG_SIZE = 11
+CFG_Q_TILT = 11        # rad^2/s, tilt error random walk (gyro angle random walk)
+CFG_TILT_VAR0 = 12     # rad^2, tilt error variance before aiding
+CFG_SIZE = 13
 
 # status indices
 ST_T_HORIZON = 0       # us, time of the delayed horizon
@@ -60,7 +67,9 @@ ST_T_BARO_FUSED = 8
 ST_GPS_DONE = 9        # 1.0 when the pending fix has been processed
 ST_T_POS_REJECT = 10   # us, first rejection of a run of rejected GPS positions (-1: none)
 ST_T_HGT_REJECT = 11
-ST_SIZE = 12
+ST_TILT_N = 12         # rad, tilt correction (about north, east) not yet applied to the attitude
+ST_TILT_E = 13
+ST_SIZE = 14
 
 # GPS slot: measurement values and variances
 G_PN, G_PE, G_ALT, G_VN, G_VE, G_VD = 0, 1, 2, 3, 4, 5
@@ -70,16 +79,26 @@ G_PN, G_PE, G_ALT, G_VN, G_VE, G_VD = 0, 1, 2, 3, 4, 5
 def _predict(x, P, a, dt, cfg):
     """One step of x' = F x + B a, P' = F P F^T + Q (in place)."""
     h = 0.5 * dt * dt
+    fx, fy, fz = a[0], a[1], a[2] - GRAVITY_M_S2      # specific force, NED
+    phn, phe = x[IX_PHI], x[IX_PHI + 1]
+    # phi x f with phi = (phn, phe, 0)
+    tilt_acc = (phe * fz, -phn * fz, phn * fy - phe * fx)
     for i in range(3):
-        acc = a[i] - x[IX_B + i]
+        acc = a[i] - x[IX_B + i] + tilt_acc[i]
         x[IX_P + i] += x[IX_V + i] * dt + acc * h
         x[IX_V + i] += acc * dt
-    # F = I + E with E[p, v] = dt, E[p, b] = -dt^2/2, E[v, b] = -dt (per axis)
+    # F = I + E with E[p, v] = dt, E[p, b] = -dt^2/2, E[v, b] = -dt (per axis), and the tilt
+    # columns d(phi x f)/d(phi) times dt (velocity) and dt^2/2 (position)
     F = np.eye(N_STATES)
     for i in range(3):
         F[IX_P + i, IX_V + i] = dt
         F[IX_P + i, IX_B + i] = -h
         F[IX_V + i, IX_B + i] = -dt
+    dvdphi = ((0.0, fz), (-fz, 0.0), (fy, -fx))
+    for i in range(3):
+        for j in range(2):
+            F[IX_V + i, IX_PHI + j] = dvdphi[i][j] * dt
+            F[IX_P + i, IX_PHI + j] = dvdphi[i][j] * h
     Pn = F @ P @ F.T
     qv = cfg[CFG_Q_VEL] * dt
     qb = cfg[CFG_Q_ABIAS] * dt
@@ -90,15 +109,18 @@ def _predict(x, P, a, dt, cfg):
         Pn[IX_V + i, IX_V + i] += qv
         Pn[IX_B + i, IX_B + i] += qb
     Pn[IX_OFF, IX_OFF] += cfg[CFG_Q_HOFF] * dt
+    Pn[IX_PHI, IX_PHI] += cfg[CFG_Q_TILT] * dt
+    Pn[IX_PHI + 1, IX_PHI + 1] += cfg[CFG_Q_TILT] * dt
     for i in range(N_STATES):
         for j in range(N_STATES):
             P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
 
 
 @njit(cache=True)
-def _hold_horizontal(x, P, var_pos, var_vel):
-    """Before horizontal aiding: keep north/east position and velocity at 0 with fixed variance."""
-    for i in (0, 1, 3, 4):
+def _hold_horizontal(x, P, var_pos, var_vel, var_tilt):
+    """Before horizontal aiding: keep north/east position and velocity at 0 with fixed variance,
+    and the tilt error (unobservable without GPS velocity) at 0."""
+    for i in (0, 1, 3, 4, IX_PHI, IX_PHI + 1):
         x[i] = 0.0
         for j in range(N_STATES):
             P[i, j] = 0.0
@@ -107,6 +129,8 @@ def _hold_horizontal(x, P, var_pos, var_vel):
     P[1, 1] = var_pos
     P[3, 3] = var_vel
     P[4, 4] = var_vel
+    P[IX_PHI, IX_PHI] = var_tilt
+    P[IX_PHI + 1, IX_PHI + 1] = var_tilt
 
 
 @njit(cache=True)
@@ -187,16 +211,6 @@ def _fuse_baro(x, P, h_rel, cfg, status, dx):
 
 
 @njit(cache=True)
-def _propagate_correction(xc, dx, tau):
-    """x_c += Phi(tau) dx for the linear model."""
-    for i in range(3):
-        xc[IX_P + i] += dx[IX_P + i] + dx[IX_V + i] * tau - 0.5 * dx[IX_B + i] * tau * tau
-        xc[IX_V + i] += dx[IX_V + i] - dx[IX_B + i] * tau
-        xc[IX_B + i] += dx[IX_B + i]
-    xc[IX_OFF] += dx[IX_OFF]
-
-
-@njit(cache=True)
 def position_step(t_us, a_ned, dt, x, P, xc, ring_t, ring_a, ring_dt, ring_idx,
                   baro_t, baro_h, baro_idx, gps_t, gps_meas, gps_var, gps_flags, cfg, status):
     """One IMU sample: propagate the current state, advance the delayed horizon through the
@@ -215,7 +229,7 @@ def position_step(t_us, a_ned, dt, x, P, xc, ring_t, ring_a, ring_dt, ring_idx,
     n = ring_t.shape[0]
     if ring_idx[1] == n:
         _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
-                     gps_meas, gps_var, gps_flags, cfg, status, t_us, xy_aided)
+                     gps_meas, gps_var, gps_flags, cfg, status, xy_aided)
     k = (ring_idx[0] + ring_idx[1]) % n
     ring_t[k] = t_us
     for i in range(3):
@@ -226,7 +240,7 @@ def position_step(t_us, a_ned, dt, x, P, xc, ring_t, ring_a, ring_dt, ring_idx,
     horizon = t_us - int(cfg[CFG_DELAY_US])
     while ring_idx[1] > 0 and ring_t[ring_idx[0]] <= horizon:
         _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
-                     gps_meas, gps_var, gps_flags, cfg, status, t_us, xy_aided)
+                     gps_meas, gps_var, gps_flags, cfg, status, xy_aided)
     if not xy_aided:
         for i in (0, 1, 3, 4):
             xc[i] = 0.0
@@ -234,7 +248,7 @@ def position_step(t_us, a_ned, dt, x, P, xc, ring_t, ring_a, ring_dt, ring_idx,
 
 @njit(cache=True)
 def _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
-                 gps_meas, gps_var, gps_flags, cfg, status, t_now, xy_aided):
+                 gps_meas, gps_var, gps_flags, cfg, status, xy_aided):
     n = ring_t.shape[0]
     k = ring_idx[0]
     _predict(x, P, ring_a[k], ring_dt[k], cfg)
@@ -243,26 +257,38 @@ def _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, ba
     ring_idx[0] = (k + 1) % n
     ring_idx[1] -= 1
     if not xy_aided:
-        _hold_horizontal(x, P, 1.0, 0.25)
+        _hold_horizontal(x, P, 1.0, 0.25, cfg[CFG_TILT_VAR0])
     dx = np.zeros(N_STATES)
+    corrected = False
     nb = baro_t.shape[0]
     while baro_idx[1] > 0 and baro_t[baro_idx[0]] <= t_h:
         _fuse_baro(x, P, baro_h[baro_idx[0]], cfg, status, dx)
         baro_idx[0] = (baro_idx[0] + 1) % nb
         baro_idx[1] -= 1
+        corrected = True
     if gps_flags[3] and gps_t[0] <= t_h:
         _fuse_gps(x, P, gps_meas, gps_var, gps_flags, cfg, status, dx)
         gps_flags[3] = 0
         status[ST_GPS_DONE] = 1.0
+        corrected = True
     lim = cfg[CFG_ABIAS_LIM]
     for i in range(3):
-        b = x[IX_B + i]
-        if b > lim or b < -lim:
-            clipped = min(lim, max(-lim, b))
-            dx[IX_B + i] += clipped - b
-            x[IX_B + i] = clipped
-    tau = (t_now - t_h) * 1e-6
-    _propagate_correction(xc, dx, tau)
+        x[IX_B + i] = min(lim, max(-lim, x[IX_B + i]))
+    phn, phe = x[IX_PHI], x[IX_PHI + 1]
+    if phn != 0.0 or phe != 0.0:
+        # hand the tilt correction to the attitude filter and re-rotate the buffered samples
+        status[ST_TILT_N] += phn
+        status[ST_TILT_E] += phe
+        for m in range(ring_idx[1]):
+            j = (ring_idx[0] + m) % n
+            fx, fy, fz = ring_a[j, 0], ring_a[j, 1], ring_a[j, 2] - GRAVITY_M_S2
+            ring_a[j, 0] += phe * fz
+            ring_a[j, 1] += -phn * fz
+            ring_a[j, 2] += phn * fy - phe * fx
+        x[IX_PHI] = 0.0
+        x[IX_PHI + 1] = 0.0
+    if corrected:   # without a correction x_c already equals the delayed state propagated
+        replay_current(x, xc, ring_t, ring_a, ring_dt, ring_idx)
 
 
 @njit(cache=True)
@@ -308,8 +334,11 @@ def new_buffers() -> dict[str, np.ndarray]:
     }
 
 
-def reset_covariance(P: np.ndarray, pos_var: float, vel_var: float, abias_var: float, hoff_var: float) -> None:
+def reset_covariance(P: np.ndarray, pos_var: float, vel_var: float, abias_var: float, hoff_var: float,
+                     tilt_var: float) -> None:
     P[:] = 0.0
+    P[IX_PHI, IX_PHI] = tilt_var
+    P[IX_PHI + 1, IX_PHI + 1] = tilt_var
     for i in range(3):
         P[IX_P + i, IX_P + i] = pos_var
         P[IX_V + i, IX_V + i] = vel_var

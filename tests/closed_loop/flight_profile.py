@@ -35,6 +35,7 @@ HOVER_S = 10.0
 LAND_TIMEOUT_S = 30.0
 ON_GROUND_AFTER_S = 3.0
 TOUCHDOWN_WINDOW_STEPS = 50   # 0.2 s of sensor steps before the first ground contact
+LANDED_STEADY_M = 0.02        # height band over the last second that counts as resting
 
 
 @dataclass(frozen=True)
@@ -59,7 +60,8 @@ class FlightFigures:
     touchdown_s: float
     touchdown_speed_m_s: float
     landed_tilt_deg: float
-    landed_on_ground: bool
+    landed_on_ground: bool          # on the ground at the end, height steady (2 cm) over the last second
+    bounce_m: float                 # highest rise above the first-contact height after touchdown
     us_per_step: float
 
     def report(self) -> str:
@@ -70,8 +72,9 @@ class FlightFigures:
                 f"{self.climb_nav_error_max_m:.3f} m); hover RMS h {self.hover_rms_h_m:.3f} m v {self.hover_rms_v_m:.3f} m "
                 f"(control RMS h {self.control_rms_h_m:.3f} v {self.control_rms_v_m:.3f}, navigation error "
                 f"h {self.nav_error_h_m:.3f} v {self.nav_error_v_m:.3f}, max tilt {self.hover_max_tilt_deg:.1f} deg); "
-                f"touchdown after {self.touchdown_s:.1f} s at {self.touchdown_speed_m_s:.2f} m/s, then on ground "
-                f"{self.landed_on_ground} tilt {self.landed_tilt_deg:.1f} deg; {self.us_per_step:.0f} us per step")
+                f"touchdown after {self.touchdown_s:.1f} s at {self.touchdown_speed_m_s:.2f} m/s, bounce "
+                f"{self.bounce_m:.3f} m, then on ground {self.landed_on_ground} tilt {self.landed_tilt_deg:.1f} deg; "
+                f"{self.us_per_step:.0f} us per step")
 
 
 def _time_within(t_rel: np.ndarray, err: np.ndarray, tol: float) -> float:
@@ -123,8 +126,13 @@ def fly_standard_profile(airframe: str, noise: bool, wind_ned_m_s=(0.0, 0.0, 0.0
                     vel_ned_m_s=np.array([0.0, 0.0, cl.core.params["MPC_LAND_SPEED"]]))
     touchdown_s = cl.run_until(lambda: cl.truth().on_ground, LAND_TIMEOUT_S, land)
     touchdown_speed = max(float(v[2]) for v in cl.log.vel[-TOUCHDOWN_WINDOW_STEPS:])
+    i2 = len(cl.log.t_s) - 1
     cl.run(ON_GROUND_AFTER_S, land)
-    _, _, _, _, tilt_all, on_ground_all = cl.log.arrays()
+    _, pos_all, _, _, tilt_all, on_ground_all = cl.log.arrays()
+    z_after = pos_all[i2:, 2]
+    bounce = max(0.0, float(z_after[0] - z_after.min()))
+    last_s = z_after[-int(1.0 / 0.004):]
+    settled = bool(on_ground_all[-1]) and float(np.max(np.abs(last_s - last_s[-1]))) <= LANDED_STEADY_M
     return FlightFigures(
         airframe=airframe, condition=condition, converge_s=converge_s, climb_time_within_s=climb_within,
         climb_overshoot_m=overshoot, climb_final_error_m=float(err_z[-1]),
@@ -136,5 +144,56 @@ def fly_standard_profile(airframe: str, noise: bool, wind_ned_m_s=(0.0, 0.0, 0.0
         control_rms_h_m=float(np.sqrt(np.mean(np.sum(ctrl[:, :2] ** 2, axis=1)))),
         control_rms_v_m=float(np.sqrt(np.mean(ctrl[:, 2] ** 2))),
         hover_max_tilt_deg=float(tilt[i1:].max()), touchdown_s=touchdown_s, touchdown_speed_m_s=touchdown_speed,
-        landed_tilt_deg=float(tilt_all[-1]), landed_on_ground=bool(on_ground_all[-250:].all()),
+        landed_tilt_deg=float(tilt_all[-1]), landed_on_ground=settled, bounce_m=bounce,
         us_per_step=cl.us_per_step)
+
+
+TRANSIT_M = 25.0            # north and back
+TRANSIT_SPEED_M_S = 5.0     # horizontal speed limit of the setpoint (a typical mission cruise)
+TRANSIT_LEG_S = 12.0        # time given to each leg (5 s at speed plus acceleration and settling)
+
+
+@dataclass(frozen=True)
+class TransitFigures:
+    airframe: str
+    max_nav_error_h_m: float     # max horizontal |truth - estimate| beyond the arming offset
+    arrival_error_m: float       # horizontal truth error at the end of each leg (worst), nav offset removed
+    back_home_error_m: float     # horizontal truth distance from the start after the return leg
+    max_tilt_deg: float
+    max_speed_m_s: float
+
+    def report(self) -> str:
+        return (f"{self.airframe}/transit {TRANSIT_M:.0f} m at {TRANSIT_SPEED_M_S:.0f} m/s and back: max navigation "
+                f"error {self.max_nav_error_h_m:.2f} m, arrival error {self.arrival_error_m:.2f} m, back home within "
+                f"{self.back_home_error_m:.2f} m, max tilt {self.max_tilt_deg:.1f} deg, max speed "
+                f"{self.max_speed_m_s:.2f} m/s")
+
+
+def fly_transit(airframe: str, seed: int = 1) -> TransitFigures:
+    """Take off to 5 m, fly 25 m north at 5 m/s, then back, with default sensor noise."""
+    cl = ClosedLoop(airframe, noise=True, seed=seed)
+    ground = Setpoint.on_ground_idle()
+    cl.run_until(lambda: cl.core.estimate.flags.converged, CONVERGE_TIMEOUT_S, ground)
+    cl.armed = True
+    cl.core.reset_control()
+    cl.run(1.0, ground)
+    est = cl.core.estimate
+    offset = cl.truth().pos_ned_m - est.pos_ned_m
+    start = est.pos_ned_m.copy()
+    start[2] -= 5.0
+    cl.run(8.0, Setpoint.hold(start))
+    i0 = len(cl.log.t_s)
+    arrival = []
+    for north in (TRANSIT_M, 0.0):
+        target = start + np.array([north, 0.0, 0.0])
+        cl.run(TRANSIT_LEG_S, Setpoint(pos_ned_m=target, vel_ned_m_s=np.zeros(3), max_speed_xy_m_s=TRANSIT_SPEED_M_S))
+        _, pos, _, est_pos, _, _ = cl.log.arrays()
+        nav = pos[-1] - est_pos[-1] - offset
+        arrival.append(float(np.hypot(*(pos[-1] - target - offset - nav)[:2])))
+    _, pos, vel, est_pos, tilt, _ = cl.log.arrays()
+    nav_err = pos[i0:] - est_pos[i0:] - offset
+    home = pos[-1] - start - offset
+    return TransitFigures(
+        airframe=airframe, max_nav_error_h_m=float(np.max(np.hypot(nav_err[:, 0], nav_err[:, 1]))),
+        arrival_error_m=max(arrival), back_home_error_m=float(np.hypot(home[0], home[1])),
+        max_tilt_deg=float(tilt[i0:].max()), max_speed_m_s=float(np.max(np.hypot(vel[i0:, 0], vel[i0:, 1]))))

@@ -8,7 +8,7 @@ from functools import lru_cache
 
 import pytest
 
-from flight_profile import FlightFigures, fly_standard_profile
+from flight_profile import FlightFigures, fly_standard_profile, fly_transit
 
 AIRFRAMES = ("quad_x", "hex_x", "tri", "tcopter")
 WIND_NED_M_S = (0.0, 5.0, 0.0)  # 5 m/s from the west
@@ -21,7 +21,10 @@ CLIMB_OVERSHOOT_M = 0.5     # brief: overshoot below 0.5 m
 HOVER_RMS_H_M = 0.3         # brief: hover 10 s, default noise
 HOVER_RMS_V_M = 0.2
 WIND_RMS_H_M = 1.0          # brief: 5 m/s wind
-PERFECT_HOVER_RMS_M = 0.05  # perfect sensors: nothing but the controllers' own error
+# Perfect sensors: the controllers' own error plus what the estimator's bias and tilt states
+# learn in the climb transient (a few cm, decaying over tens of seconds; the tricopter, whose
+# trim roll changes with thrust, shows it most).
+PERFECT_HOVER_RMS_M = 0.1
 # Navigation error budget: the simulated GPS wanders 0.3 m per horizontal axis (60 s) and the
 # baro 5 Pa ~ 0.42 m (300 s) (sitl/sensors/params.py); no estimator can see these, so the truth
 # may sit up to about 3 sigma from where the vehicle believes it is.
@@ -29,6 +32,7 @@ NAV_ERROR_H_M = 1.3
 NAV_ERROR_V_M = 0.6
 TOUCHDOWN_MARGIN_M_S = 0.3  # touchdown no faster than MPC_LAND_SPEED + this
 LANDED_TILT_DEG = 10.0
+BOUNCE_M = 0.2              # no hop higher than this after the first ground contact
 
 
 @lru_cache(maxsize=None)
@@ -80,4 +84,18 @@ def test_landing_with_noise(airframe):
     from autopilot.control.params import CONTROL_PARAMS
     land_speed = next(p.default for p in CONTROL_PARAMS if p.name == "MPC_LAND_SPEED")
     assert f.touchdown_speed_m_s <= land_speed + TOUCHDOWN_MARGIN_M_S, f.report()
-    assert f.landed_on_ground and f.landed_tilt_deg <= LANDED_TILT_DEG, f.report()
+    assert f.landed_on_ground and f.landed_tilt_deg <= LANDED_TILT_DEG and f.bounce_m <= BOUNCE_M, f.report()
+
+
+TRANSIT_NAV_ERROR_M = 1.5   # GPS drift budget plus what manoeuvres may add
+TRANSIT_ARRIVAL_M = 0.5     # at the end of each 12 s leg
+TRANSIT_HOME_M = 1.5        # back at the start, GPS drift included
+
+
+@pytest.mark.parametrize("airframe", AIRFRAMES)
+def test_transit_25_m_at_5_m_s_and_back(airframe):
+    f = fly_transit(airframe)
+    print("\n" + f.report())
+    assert f.max_nav_error_h_m <= TRANSIT_NAV_ERROR_M, f.report()
+    assert f.arrival_error_m <= TRANSIT_ARRIVAL_M and f.back_home_error_m <= TRANSIT_HOME_M, f.report()
+    assert f.max_speed_m_s <= 5.0 * 1.15, f.report()
