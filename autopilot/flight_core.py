@@ -111,6 +111,14 @@ class FlightCore:
                                int(fix_type), int(satellites))
         self._estimate_cache = None
 
+    def on_ground_truth(self, t_us: int, truth) -> None:
+        """Fly on the simulator's truth instead of the estimator (debugging; ``truth`` has the
+        fields of autopilot.hil_messages.GroundTruth: q_ned_frd, omega_frd_rad_s, lat_deg,
+        lon_deg, alt_m, vel_ned_m_s, accel_frd_m_s2, all SI). Once called, the filters stop."""
+        self._estimator.on_ground_truth(int(t_us), truth.q_ned_frd, truth.omega_frd_rad_s, truth.lat_deg,
+                                        truth.lon_deg, truth.alt_m, truth.vel_ned_m_s, truth.accel_frd_m_s2)
+        self._estimate_cache = None
+
     @property
     def estimate(self) -> Estimate:
         if self._estimate_cache is None:

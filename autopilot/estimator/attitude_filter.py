@@ -314,7 +314,7 @@ def world_attitude_std(q, P, out):
     """1-sigma tilt (max of the NED x/y rotation std) and yaw (NED z) -> out[0], out[1]."""
     R = np.empty((3, 3))
     quat_to_dcm(q, R)
-    Pw = R @ P[:3, :3] @ R.T
+    Pw = R @ np.ascontiguousarray(P[:3, :3]) @ R.T
     out[0] = math.sqrt(max(0.0, max(Pw[0, 0], Pw[1, 1])))
     out[1] = math.sqrt(max(0.0, Pw[2, 2]))
 

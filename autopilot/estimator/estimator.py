@@ -106,6 +106,8 @@ class Estimator:
         self._mag_strength_ref = math.nan
         self._t_mag_ok = -SENSOR_TIMEOUT_US
         self._t_head_reject: int | None = None
+        self.truth_mode = False
+        self._t_truth = -SENSOR_TIMEOUT_US
         self.bad_imu_samples = 0
         self.bad_time_samples = 0
         self._imu_ok = False
@@ -129,6 +131,39 @@ class Estimator:
         b["cfg"][pf.CFG_XY_AIDED] = 0.0
 
     # ------------------------------------------------------------------ inputs
+    def on_ground_truth(self, t_us: int, q_ned_frd, omega_frd_rad_s, lat_deg, lon_deg, alt_m, vel_ned_m_s,
+                        accel_frd_m_s2) -> None:
+        """Replace the estimate by the simulator's truth (debugging: flying without the filters).
+        The first call sets the origin at the truth position; from then on on_sensor only keeps
+        the time and the IMU health, and every flag reports the truth as valid."""
+        try:
+            q = np.array([float(v) for v in q_ned_frd])
+            omega = [float(v) for v in omega_frd_rad_s]
+            vel = [float(v) for v in vel_ned_m_s]
+            acc = np.array([float(v) for v in accel_frd_m_s2])
+            lat, lon, alt = float(lat_deg), float(lon_deg), float(alt_m)
+        except (TypeError, ValueError, IndexError):
+            return
+        norm = float(np.linalg.norm(q))
+        if not (q.shape == (4,) and norm > 0.5 and math.isfinite(norm + sum(omega) + sum(vel) + lat + lon + alt)
+                and np.all(np.isfinite(acc)) and -90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+            return
+        if self.origin is None:
+            self.origin = LocalOrigin(lat, lon, alt)
+            self._h_ref_baro = self._h_ref_gps = alt
+        self.truth_mode = True
+        self._t_truth = t_us
+        self.t_us = max(self.t_us, t_us)
+        self.q[:] = q / norm
+        self.omega_frd[:] = omega
+        pos = geodetic_to_local(self.origin, lat, lon, alt)
+        xc = self._pf["xc"]
+        xc[:] = 0.0
+        xc[0:3] = pos
+        xc[3:6] = vel
+        af.specific_force_to_ned(self.q, acc, self.accel_ned)   # HIL_STATE acc as specific force
+        self.aligned = self.mag_aligned = True
+
     def on_sensor(self, t_us: int, accel, gyro, mag, abs_pressure_hpa, temperature_c) -> None:
         if self._t_last is not None:
             dt_us = t_us - self._t_last
@@ -146,6 +181,8 @@ class Estimator:
         self._imu_ok = True
         self._t_last = t_us
         self.t_us = t_us
+        if self.truth_mode:
+            return
         if mag is not None:
             self._read_mag(mag)
         if not self.aligned:
@@ -279,6 +316,9 @@ class Estimator:
             self._gps_pass = False
             return
         p = self._params
+        # unknown accuracy (NaN, HIL_GPS 65535) passes the accuracy checks and uses the noise floors
+        eph = p["EKF2_GPS_P_NOISE"] if math.isnan(eph) else eph
+        epv = GPS_VERTICAL_NOISE_FACTOR * p["EKF2_GPS_P_NOISE"] if math.isnan(epv) else epv
         ok = (fix_type >= FIX_TYPE_3D and satellites >= p["EKF2_REQ_NSATS"]
               and math.isfinite(lat + lon + alt + vn + ve + vd + eph + epv)
               and -90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0
@@ -367,6 +407,10 @@ class Estimator:
         return self._flags(float(self._std[0]), float(self._std[1]))
 
     def _flags(self, tilt_std: float, yaw_std: float) -> EstimatorFlags:
+        if self.truth_mode:
+            ok = self.t_us - self._t_truth <= SENSOR_TIMEOUT_US
+            return EstimatorFlags(gyro_ok=ok, accel_ok=ok, mag_ok=ok, baro_ok=ok, gps_ok=ok, attitude_ok=ok,
+                                  velocity_ok=ok, position_xy_ok=ok, position_z_ok=ok, position_ok=ok, converged=ok)
         st = self._pf["status"]
         t = self.t_us
         horizon = st[pf.ST_T_HORIZON]

@@ -180,3 +180,29 @@ def test_autopilot_airframe_geometry_matches_the_simulator(name):
         assert (a.min_rad, a.max_rad, a.rate_rad_s) == (b.min_rad, b.max_rad, b.rate_rad_s)
     assert [(c.index, c.kind, c.target) for c in ours.channels] == \
         [(c.index, c.kind, c.target) for c in sitl_airframe.channels]
+
+
+def test_ground_truth_mode_replaces_the_estimate():
+    from types import SimpleNamespace
+    core = FlightCore(load_autopilot_airframe("quad_x"), {})
+    t = feed(core, 0, 50)
+    truth = SimpleNamespace(q_ned_frd=(math.cos(0.25), 0.0, 0.0, math.sin(0.25)), omega_frd_rad_s=(0.0, 0.0, 0.1),
+                            lat_deg=47.397742, lon_deg=8.545594, alt_m=500.0, vel_ned_m_s=(1.0, 0.0, 0.0),
+                            accel_frd_m_s2=(0.0, 0.0, -G))
+    core.on_ground_truth(t, truth)
+    feed(core, t, 5)
+    e = core.estimate
+    assert e.flags.converged and e.yaw_rad == pytest.approx(0.5) and e.vel_ned_m_s[0] == 1.0
+    np.testing.assert_allclose(e.pos_ned_m, 0.0, atol=1e-9)
+    np.testing.assert_allclose(e.accel_ned_m_s2, 0.0, atol=1e-9)
+
+
+def test_gps_with_unknown_accuracy_is_used():
+    core = FlightCore(load_autopilot_airframe("quad_x"), {"EKF2_REQ_GPS_H": 1.0})
+    t = 0
+    for _ in range(250 * 4):
+        t += 4000
+        core.on_sensor(t, (0.0, 0.0, -G), (0.0, 0.0, 0.0), MAG_GAUSS, 955.0, 15.0, ALL_FIELDS)
+        if t % 100_000 == 0:
+            core.on_gps(t, 47.397742, 8.545594, 488.0, (0.0, 0.0, 0.0), math.nan, math.nan, 3, 10)
+    assert core.estimate.flags.gps_ok and core.estimate.flags.position_ok
