@@ -35,7 +35,7 @@ def test_parameters_resolve_given_then_airframe_then_default():
     airframe = load_autopilot_airframe("hex_x")
     values = resolve_params(airframe, {"MPC_XY_P": 1.1, "NOT_OURS": 5.0})
     assert values["MPC_XY_P"] == 1.1                                   # given
-    assert values["MPC_XY_VEL_I_ACC"] == airframe.param_overrides["MPC_XY_VEL_I_ACC"]  # airframe
+    assert values["MPC_THR_HOVER"] == airframe.param_overrides["MPC_THR_HOVER"]          # airframe
     assert values["MPC_Z_P"] == next(d.default for d in FLIGHT_CORE_PARAMS if d.name == "MPC_Z_P")
     assert "NOT_OURS" not in values and set(values) == {d.name for d in FLIGHT_CORE_PARAMS}
     with pytest.raises(ValueError, match="MPC_XY_P"):
