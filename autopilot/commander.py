@@ -19,7 +19,7 @@ import logging
 import math
 
 from autopilot import events as ev
-from autopilot.commander_checks import first_failure, preflight_checks, refusal_text
+from autopilot.commander_checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
 from autopilot.commander_params import (
     DLL_ACT_DISABLED, DLL_ACT_DISARM, DLL_ACT_HOLD, DLL_ACT_LAND, DLL_ACT_RTL, DLL_ACT_TERMINATE,
     BORROWED_PARAM_NAMES, PARAMS, CommanderConfig,
@@ -431,7 +431,9 @@ class Commander:
         est = self._core.estimate
         # a fix noted after the last step (the commander steps at 50 Hz) counts as age 0
         age_us = max(0, self._t_us - self._gps_fix_t_us) if self._gps_fix_t_us >= 0 else -1
-        self._checks = preflight_checks(est.flags, self._gps_fix_type, age_us, self._home is not None)
+        limits = AttitudeLimits(float(self._config.fd_fail_r), float(self._config.fd_fail_p))
+        self._checks = preflight_checks(est.flags, self._gps_fix_type, age_us, self._home is not None,
+                                        est.roll_rad, est.pitch_rad, limits)
         self._checks_t_us = self._t_us
 
     def _refuse(self, text: str, severity: int) -> Result:

@@ -96,7 +96,19 @@ LAND_DETECTOR_PARAMS: tuple[ParamDef, ...] = (
              "(PX4 land_detector_params_mc.c default 0.3 s)"),
 )
 
-PARAMS: tuple[ParamDef, ...] = COMMANDER_PARAMS + NAVIGATOR_PARAMS + LAND_DETECTOR_PARAMS
+# The attitude limits of PX4's failure detector, which also block arming ("Preflight Fail:
+# Attitude failure (roll)", PX4 HealthAndArmingChecks failureDetectorCheck).
+FAILURE_DETECTOR_PARAMS: tuple[ParamDef, ...] = (
+    ParamDef("FD_FAIL_R", 60, "deg", 0, 180,
+             "Maximum roll angle: beyond it arming is refused (attitude failure); 0 disables the "
+             "check (PX4 failure_detector_params.c default 60 deg)", is_int=True),
+    ParamDef("FD_FAIL_P", 60, "deg", 0, 180,
+             "Maximum pitch angle: beyond it arming is refused (attitude failure); 0 disables the "
+             "check (PX4 failure_detector_params.c default 60 deg)", is_int=True),
+)
+
+PARAMS: tuple[ParamDef, ...] = (COMMANDER_PARAMS + NAVIGATOR_PARAMS + LAND_DETECTOR_PARAMS
+                                + FAILURE_DETECTOR_PARAMS)
 
 # Read by the navigator but defined with the position controller (autopilot/control/params.py).
 BORROWED_PARAM_NAMES: tuple[str, ...] = ("MPC_TKO_SPEED", "MPC_LAND_SPEED")
@@ -133,6 +145,8 @@ class CommanderConfig:
     lndmc_rot_max: float
     lndmc_ffall_thr: float
     lndmc_ffall_ttri: float
+    fd_fail_r: int
+    fd_fail_p: int
 
     @classmethod
     def from_params(cls, params: ParamReader) -> "CommanderConfig":

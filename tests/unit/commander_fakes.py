@@ -48,6 +48,8 @@ class PointMassVehicle:
         self.vel_ned_m_s = np.zeros(3)
         self.accel_ned_m_s2 = np.zeros(3)
         self.yaw_rad = 0.0
+        self.roll_rad = 0.0      # attitude the estimate reports (a vehicle lying tilted)
+        self.pitch_rad = 0.0
         self.thrust = 0.0
         self.on_ground = True
 
@@ -124,7 +126,7 @@ class FakeCore:
         lat, lon, alt = HOME.to_geodetic(v.pos_ned_m) if known else (math.nan, math.nan, math.nan)
         return Estimate(
             t_us=0, q_ned_frd=np.array([math.cos(v.yaw_rad / 2), 0.0, 0.0, math.sin(v.yaw_rad / 2)]),
-            roll_rad=0.0, pitch_rad=0.0, yaw_rad=v.yaw_rad, omega_frd_rad_s=np.zeros(3),
+            roll_rad=v.roll_rad, pitch_rad=v.pitch_rad, yaw_rad=v.yaw_rad, omega_frd_rad_s=np.zeros(3),
             pos_ned_m=v.pos_ned_m.copy() if known else nan3, vel_ned_m_s=v.vel_ned_m_s.copy(),
             accel_ned_m_s2=v.accel_ned_m_s2.copy(), lat_deg=lat, lon_deg=lon, alt_m=alt,
             origin=HOME if known else None, gyro_bias_frd_rad_s=np.zeros(3),

@@ -80,3 +80,34 @@ def test_disarm_on_ground_and_repeated_requests():
     rig.run_s(0.5)
     assert rig.cmd.landed
     assert rig.cmd.request_disarm().ok and not rig.cmd.armed
+
+
+@pytest.mark.parametrize("roll_deg, pitch_deg, expected", [
+    (180.0, 0.0, "Arming denied: attitude failure: roll 180 deg beyond FD_FAIL_R 60 deg"),
+    (-75.0, 0.0, "Arming denied: attitude failure: roll -75 deg beyond FD_FAIL_R 60 deg"),
+    (0.0, 70.0, "Arming denied: attitude failure: pitch 70 deg beyond FD_FAIL_P 60 deg"),
+])
+def test_arming_refused_while_lying_tilted_or_upside_down(roll_deg, pitch_deg, expected):
+    import math
+    rig = Rig().ready()
+    rig.core.vehicle.roll_rad, rig.core.vehicle.pitch_rad = math.radians(roll_deg), math.radians(pitch_deg)
+    rig.run_s(0.2)
+    failing = [c for c in rig.cmd.status.checks if not c.ok]
+    assert [c.name for c in failing] == ["attitude failure"], failing
+    result = rig.cmd.request_arm()
+    assert not result.ok and not rig.cmd.armed, result
+    assert result.reason.startswith(expected), result.reason
+    assert result.reason in rig.recorder.texts("refusal"), rig.recorder.texts()
+
+
+def test_tilt_within_the_limits_or_check_disabled_arms():
+    import math
+    rig = Rig().ready()
+    rig.core.vehicle.roll_rad = math.radians(55.0)      # below FD_FAIL_R 60 deg
+    rig.run_s(0.2)
+    assert rig.cmd.request_arm().ok
+    rig = Rig(overrides={"FD_FAIL_R": 0, "FD_FAIL_P": 0}).ready()   # 0 disables (PX4)
+    rig.core.vehicle.roll_rad = math.pi
+    rig.run_s(0.2)
+    result = rig.cmd.request_arm()
+    assert result.ok, result

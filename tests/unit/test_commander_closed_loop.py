@@ -19,10 +19,10 @@ from autopilot.navigator import Navigator  # noqa: E402
 
 
 class Flight:
-    def __init__(self, overrides: dict | None = None) -> None:
-        airframe = load_autopilot_airframe("quad_x")
+    def __init__(self, overrides: dict | None = None, airframe_name: str = "quad_x") -> None:
+        airframe = load_autopilot_airframe(airframe_name)
         self.params = ParamStore(all_param_defs(), None, {**airframe.param_overrides, **(overrides or {})})
-        self.loop = ClosedLoop("quad_x", params=self.params.as_dict())
+        self.loop = ClosedLoop(airframe_name, params=self.params.as_dict())
         self.events = EventBus()
         self.log: list[tuple[float, str]] = []
         self.events.subscribe(lambda e: self.log.append((self.t_s, e.text)))
@@ -95,3 +95,47 @@ def test_land_detected_and_disarmed_in_sim_time(flown):
     assert abs(disarm_s - 2.0) <= 0.05, f"disarmed {disarm_s:.3f} s after landing, COM_DISARM_LAND 2 s"
     f = flown["flight"]
     assert f.cmd.mode_name == "AUTO.LOITER" and f.alt_m < 0.2, (f.cmd.mode_name, f.alt_m)
+
+
+def test_upside_down_on_the_ground_refuses_arming_with_the_attitude_check():
+    """A hex lying inverted on its airframe box: every sensor check passes, the attitude
+    failure check (FD_FAIL_R) does not; the refusal names it, SYS_STATUS clears its pre-arm bit
+    and the Zenoh status payload lists it."""
+    import json
+    import math
+    from types import SimpleNamespace
+
+    import numpy as np
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from autopilot.mavlink.vehicle_messages import VehicleMessages
+    from autopilot.telemetry import encode_status
+
+    f = Flight(airframe_name="hex_x")
+    box_half_height_m = 0.075      # sitl hex_x contact box: corners 0.075 m above/below the CoG
+    f.loop.vehicle.reset(pos_ned_m=np.array([0.0, 0.0, -box_half_height_m]),
+                         q_ned_frd=np.array([0.0, 1.0, 0.0, 0.0]))     # rolled 180 deg
+    others_pass = lambda: f.cmd.home is not None and all(   # noqa: E731
+        c.ok for c in f.cmd.status.checks if c.name != "attitude failure")
+    f.until(others_pass, 60.0, "sensor and estimator checks pass")
+    f.run(0.5)
+    truth_q = f.loop.truth().q_ned_frd
+    assert abs(truth_q[1]) > 0.99, f"the vehicle did not stay inverted: q {truth_q}"
+    est = f.loop.core.estimate
+    assert abs(abs(math.degrees(est.roll_rad)) - 180.0) < 5.0, f"estimated roll {math.degrees(est.roll_rad):.1f} deg"
+    failing = [c for c in f.cmd.status.checks if not c.ok]
+    assert [c.name for c in failing] == ["attitude failure"], failing
+    result = f.cmd.request_arm()
+    assert not result.ok and not f.cmd.armed, result
+    assert result.reason.startswith("Arming denied: attitude failure: roll") and "FD_FAIL_R 60 deg" in result.reason, \
+        result.reason
+    assert any(text == result.reason for _, text in f.log), f.log[-5:]
+
+    app = SimpleNamespace(airframe=f.loop.core.airframe, commander=f.cmd, core=f.loop.core, gps=None,
+                          battery=None)
+    _, _, health = VehicleMessages(app, encoder=None).sensor_bits()
+    assert not health & mavlink.MAV_SYS_STATUS_PREARM_CHECK, f"SYS_STATUS health {health:#x} keeps PREARM_CHECK"
+    assert health & mavlink.MAV_SYS_STATUS_AHRS, f"the attitude estimate itself is healthy: {health:#x}"
+    payload = json.loads(encode_status(0, f.cmd.status))
+    check = next(c for c in payload["checks"] if c["name"] == "attitude failure")
+    assert not check["ok"] and "FD_FAIL_R" in check["message"] and payload["checks_ok"] is False, payload
