@@ -5,16 +5,20 @@ commander.update -> core.control -> send exactly one HIL_ACTUATOR_CONTROLS -> ba
 iface.poll -> Zenoh. HIL_GPS feeds core.on_gps. The autopilot has no clock of its own: its time
 is the HIL_SENSOR time_usec, so every timeout is in simulation time. Only two things run on
 wall time: the HEARTBEAT that starts the sensor stream (1 Hz until sensors flow, and again while
-the link is silent) and the HIL link loss detection (no HIL_SENSOR for hil_timeout_s wall), during
-which the GCS endpoints are polled on wall time so ground stations still see heartbeats.
+the link is silent) and the HIL link loss detection (no HIL_SENSOR for hil_timeout_s wall); while
+the link is silent (before the first HIL_SENSOR and during an outage) the GCS endpoints are polled
+on wall time so ground stations still see heartbeats.
 
 Clocks:
 - sim time: HIL_SENSOR.time_usec, echoed in each HIL_ACTUATOR_CONTROLS.
-- flight time (t_us): sim time plus an offset that changes only when the simulator's time goes
-  backwards or leaps (a restarted simulator), so the core and the commander always see a
-  monotonic clock that advances exactly as the simulation does.
-- interface time (time_us()): flight time plus the wall duration of HIL outages, so MAVLink
-  streams (scheduled in this time) continue through an outage and never run backwards.
+- flight time (t_us, time_us()): sim time plus an offset that changes only when the simulator's
+  time goes backwards or leaps (a restarted simulator), so the core, the commander and every
+  MAVLink timestamp (time_boot_ms) see a monotonic clock that advances exactly as the simulation
+  does: with one simulator, time_boot_ms == sim time / 1000. It is 0 before the first HIL_SENSOR
+  and stands still while the simulation does.
+- schedule time: flight time plus the wall duration of the silent periods (the wait for the
+  simulator at start, HIL outages). The MAVLink streams are scheduled in it, so they continue
+  through a silent period (their timestamps standing still) and never run backwards.
 """
 from __future__ import annotations
 
@@ -147,11 +151,11 @@ class AutopilotApp:
         self._sim_t_last: int | None = None
         self._sim_offset_us = 0
         self._nominal_step_us = 4000
-        self._iface_offset_us = 0         # accumulated wall duration of HIL outages
+        self._schedule_offset_us = 0      # accumulated wall duration of silent periods (start, outages)
         # link state (wall time)
         self._sensors_flowing = False
         self._last_sensor_wall = -math.inf
-        self._silent_since_wall = wall_clock()    # the interface clock runs on wall time until sensors flow
+        self._silent_since_wall = wall_clock()    # the schedule clock runs on wall time until sensors flow
         self._next_heartbeat_wall = -math.inf
         self._next_silent_poll_wall = -math.inf
         self._next_stats_wall = -math.inf
@@ -165,10 +169,15 @@ class AutopilotApp:
 
     # ------------------------------------------------------------------ the MAVLink side reads these
     def time_us(self) -> int:
-        """Interface time (see the module docstring), microseconds."""
+        """The vehicle's time: flight time (see the module docstring), microseconds."""
+        return self._t_us
+
+    def schedule_us(self, now_wall: float | None = None) -> int:
+        """Schedule time of the MAVLink streams (see the module docstring), microseconds."""
         if not self._sensors_flowing:
-            return self._t_us + self._iface_offset_us + int((self._wall() - self._silent_since_wall) * 1e6)
-        return self._t_us + self._iface_offset_us
+            now = self._wall() if now_wall is None else now_wall
+            return self._t_us + self._schedule_offset_us + int((now - self._silent_since_wall) * 1e6)
+        return self._t_us + self._schedule_offset_us
 
     @property
     def link_lost(self) -> bool:
@@ -260,7 +269,7 @@ class AutopilotApp:
                 self._send_heartbeat()
             if now >= self._next_silent_poll_wall:
                 self._next_silent_poll_wall = now + SILENT_POLL_PERIOD_S
-                self.iface.poll(self.time_us())
+                self.iface.poll(self._t_us, self.schedule_us(now))
         if self.config.stats_period_s > 0 and now >= self._next_stats_wall:
             if self._next_stats_wall > -math.inf:
                 log.info("loop: %s", self.stats.summary(self._t_us))
@@ -319,8 +328,8 @@ class AutopilotApp:
             else:
                 log.info("sensors flowing from the simulator at %s (sim t=%.3f s)", self.config.hil,
                          msg.time_usec / 1e6)
-            # the interface clock ran on wall time while silent; keep it continuous from here
-            self._iface_offset_us += int((now - self._silent_since_wall) * 1e6)
+            # the schedule clock ran on wall time while silent; keep it continuous from here
+            self._schedule_offset_us += int((now - self._silent_since_wall) * 1e6)
             self._sensors_flowing = True
         sim_t = msg.time_usec
         if sim_t == self._sim_t_last and self._last_reply is not None:
@@ -348,7 +357,7 @@ class AutopilotApp:
         self.hil.send(reply)
         t4 = time.perf_counter()
         self.battery.update(t_us, self._controls, armed)
-        self.iface.poll(t_us + self._iface_offset_us)
+        self.iface.poll(t_us, t_us + self._schedule_offset_us)
         if self.telemetry is not None:
             self.telemetry.maybe_publish(t_us, cmd, core)
         t5 = time.perf_counter()

@@ -224,7 +224,7 @@ class CommandDispatcher:
             return self.refuse(f"set message interval: interval {interval} us must be -1 (off), 0 (default) "
                                "or positive")
         interval_us = -1 if interval < 0 else int(round(interval))
-        link.scheduler.set_interval(msg_id, interval_us, now_us)
+        link.scheduler.set_interval(msg_id, interval_us, link.schedule_us)
         return CommandOutcome(ACCEPTED)
 
     def _get_message_interval(self, req, link, now_us):

@@ -1,6 +1,8 @@
 """MavlinkInterface: the autopilot as ground stations and APIs see it (PX4-compatible).
 
-The app calls poll(t_us) once per HIL_SENSOR iteration. A poll reads every endpoint
+The app calls poll(t_us) once per HIL_SENSOR iteration (and on wall time while the HIL link is
+silent, with a separate schedule clock: poll(t_us, schedule_us), so streams keep going while the
+vehicle's time, which every message carries, stands still). A poll reads every endpoint
 (non-blocking; at most MAX_DATAGRAMS_PER_POLL each), handles what arrived, sends the streams
 that are due in sim time, continues any parameter list in progress, turns pending events into
 STATUSTEXT and saves changed parameters. With nothing to do it costs one recv per socket
@@ -42,6 +44,7 @@ class Link:
         self.scheduler = StreamScheduler(STREAM_PROFILES[endpoint.config.stream_profile])
         self.param_cursor: int | None = None
         self.sent_messages = 0
+        self.schedule_us = 0      # the stream schedule's clock at the current poll
 
     def send(self, msg) -> None:
         enc = self.encoder
@@ -90,6 +93,7 @@ class MavlinkInterface:
         self._pending_events: list[Event] = []
         self._statustext_id = 0
         self._now_us = 0
+        self._schedule_us = 0
         self._next_save_us = 0
         self._save_problem: str | None = None
         self._handlers = {
@@ -109,28 +113,34 @@ class MavlinkInterface:
         app.events.subscribe(self._event_subscriber)
 
     # ----- the loop ----------------------------------------------------------------------
-    def poll(self, t_us: int) -> None:
-        if t_us < self._now_us:               # simulation restarted: restart the sim-time schedules
+    def poll(self, t_us: int, schedule_us: int | None = None) -> None:
+        """t_us: the vehicle's time (every message's timestamp, commands, TIMESYNC);
+        schedule_us: the clock the streams and parameter saves are scheduled on (default t_us;
+        the app runs it on past t_us while the simulation is silent)."""
+        s_us = t_us if schedule_us is None else schedule_us
+        if s_us < self._schedule_us:          # clock went backwards: restart the schedules
             for link in self.links:
-                link.scheduler.restart(t_us)
-            self._next_save_us = t_us
+                link.scheduler.restart(s_us)
+            self._next_save_us = s_us
         self._now_us = t_us
+        self._schedule_us = s_us
         for link in self.links:
+            link.schedule_us = s_us
             self._receive(link)
         built: dict[int, object] | None = None     # a message due on several links is built once
         for link in self.links:
             sched = link.scheduler
-            if t_us >= sched.next_due_us:
+            if s_us >= sched.next_due_us:
                 if built is None:
                     built = {}
-                self._send_streams(link, sched.due(t_us), t_us, built)
+                self._send_streams(link, sched.due(s_us), t_us, built)
             if link.param_cursor is not None:
                 self._param_protocol.pump(link)
         if self._pending_events:
             self._send_statustexts()
         params = self._app.params
-        if params.dirty and t_us >= self._next_save_us:
-            self._save_params(params, t_us)
+        if params.dirty and s_us >= self._next_save_us:
+            self._save_params(params, s_us)
 
     def _save_params(self, params, t_us: int) -> None:
         """Save changed parameters; while that fails, retry every SAVE_RETRY_US and say so once."""
