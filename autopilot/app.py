@@ -278,7 +278,7 @@ class AutopilotApp:
     def _send_heartbeat(self) -> None:
         cmd = self.commander
         self.hil.send(self.packer.heartbeat(cmd.armed, encode_custom_mode(cmd.main_mode, cmd.sub_mode)))
-        if self.config.use_ground_truth and not self._ground_truth_seen:
+        if self.config.use_ground_truth:       # with every heartbeat: a restarted simulator is asked again
             self.hil.send(self.packer.set_message_interval(ID_HIL_STATE_QUATERNION, GROUND_TRUTH_INTERVAL_US))
 
     def _on_link_lost(self, now: float) -> None:
@@ -377,7 +377,9 @@ class AutopilotApp:
     def _on_hil_state(self, msg) -> None:
         if not self.config.use_ground_truth:
             return                   # the simulator streams it by default; unused without the flag
-        self._ground_truth_seen = True
+        if not self._ground_truth_seen:
+            self._ground_truth_seen = True
+            log.info("flying on ground truth: first HIL_STATE_QUATERNION at sim t=%.3f s", msg.time_usec / 1e6)
         truth = ground_truth_from_hil_state(msg)
         self.core.on_ground_truth(self._t_us, truth)
 
