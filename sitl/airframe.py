@@ -30,7 +30,8 @@ _TOP_KEYS = {"name", "description", "mav_type", "body", "ground", "rotor_default
 _BODY_KEYS = {"mass_kg", "inertia_frd_kg_m2", "drag_linear_n_s_m", "drag_quadratic_n_s2_m2"}
 _GROUND_KEYS = {"friction_coefficient", "contact_points_frd_m"}
 _ROTOR_KEYS = {"name", "position_frd_m", "axis_frd", "spin", "kf_n_s2", "km_nm_s2",
-               "w_max_rad_s", "tau_up_s", "tau_down_s", "inertia_kg_m2", "servo"}
+               "w_max_rad_s", "tau_up_s", "tau_down_s", "inertia_kg_m2", "inplane_drag_n_s2_m",
+               "servo"}
 _ROTOR_DEFAULTABLE = _ROTOR_KEYS - {"name", "position_frd_m", "servo"}
 _SERVO_KEYS = {"name", "tilt_axis_frd", "min_rad", "max_rad", "rate_rad_s"}
 _CHANNEL_KEYS = {"index", "kind", "target"}
@@ -57,6 +58,8 @@ class Rotor:
     tau_up_s: float  # s, first-order lag time constant when speeding up
     tau_down_s: float  # s, first-order lag time constant when slowing down
     inertia_kg_m2: float  # kg m^2, rotor + prop inertia about its spin axis (gyroscopic torque)
+    # N/((m/s)(rad/s)) = N s^2/m: in-plane drag -c |w| v_perp at the hub (0: none; optional)
+    inplane_drag_n_s2_m: float
     servo: int | None  # index into Airframe.servos tilting this rotor's axis, or None
 
 
@@ -241,6 +244,8 @@ def _parse_rotors(check: _Checker, data: dict, n_servos: int) -> tuple[Rotor, ..
             tau_up_s=check.number(row, "tau_up_s", ctx, positive=True),
             tau_down_s=check.number(row, "tau_down_s", ctx, positive=True),
             inertia_kg_m2=check.number(row, "inertia_kg_m2", ctx, non_negative=True),
+            inplane_drag_n_s2_m=check.number(row, "inplane_drag_n_s2_m", ctx, non_negative=True,
+                                             missing=0.0),
             servo=servo))
     return tuple(rotors)
 
@@ -339,7 +344,10 @@ class _Checker:
         return value
 
     def number(self, table: dict, key: str, ctx: str, positive: bool = False,
-               non_negative: bool = False) -> float:
+               non_negative: bool = False, missing: float | None = None) -> float:
+        """The number at key; `missing` (if given) when the key is absent."""
+        if missing is not None and key not in table:
+            return missing
         value = self._get(table, key, ctx)
         return self._as_number(value, self._path(ctx, key), positive, non_negative)
 

@@ -17,9 +17,13 @@ feel drag within the step before the contact stops it).
 This avoids a stiff penalty spring, which at a 1 ms step would either sink, chatter or bounce.
 Since RK4 moved the body with the unconstrained velocity, position and attitude are then
 corrected by dt/2 times the velocity change (the impulse taken as a constant force over the
-step), so a body held by friction does not creep. Known residual: with strongly unequal rotor
-speeds on the ground, terms of order dt^3 (gyroscopic coupling within a step) tilt the body by
-about 1e-7 rad/s; the slop bounds it at CONTACT_SLOP_M over the contact-point spacing.
+step), so a body held by friction does not creep. Known residuals, both of order dt^3 per
+step from forces that change within the step as the unconstrained body starts to move: with
+strongly unequal rotor speeds on the ground, the gyroscopic coupling tilts the body by about
+1e-7 rad/s, which the slop bounds at CONTACT_SLOP_M over the contact-point spacing; and the
+in-plane rotor drag, damping that start within the step, lets a held yaw torque creep the yaw
+by about 3e-8 rad/s (quad_x, two rotors at 400 rad/s: 0.05 N m; 4x less at half the step),
+which nothing bounds but stays below 1e-4 rad per hour.
 """
 
 from __future__ import annotations

@@ -14,12 +14,13 @@ import math
 from numba import njit
 
 from .contact import ground_is_near, resolve_ground_contact
-from .layout import (B_GROUND_ON, B_GYRO_ON, B_INV_MASS, ERR_BAD_DT, ERR_NONFINITE_INPUT,
-                     ERR_NONFINITE_STATE, ERR_SHAPE_SERVO_CMD, ERR_SHAPE_W_CMD, ERR_SHAPE_WIND,
-                     N_RIGID, N_STAGES, O_CONTACT_IMPULSE, O_ON_GROUND, O_SPECIFIC_FORCE, OK,
-                     S_QUAT, S_VEL, W_FORCE)
-from .rigid_body import JIT, body_drag_force, normalize_quaternion, rigid_body_derivative, \
-    rotation_from_quat
+from .layout import (B_DRAG_ON, B_GROUND_ON, B_GYRO_ON, B_INV_MASS, ERR_BAD_DT,
+                     ERR_NONFINITE_INPUT, ERR_NONFINITE_STATE, ERR_SHAPE_SERVO_CMD,
+                     ERR_SHAPE_W_CMD, ERR_SHAPE_WIND, N_RIGID, N_STAGES, O_CONTACT_IMPULSE,
+                     O_ON_GROUND, O_SPECIFIC_FORCE, OK, S_OMEGA, S_QUAT, S_VEL, W_FORCE)
+from .rigid_body import (JIT, air_velocity_frd, body_drag_force, normalize_quaternion,
+                         rigid_body_derivative, rotation_from_quat)
+from .rotor_drag import inplane_drag_wrench
 from .rotors import advance_actuators, stage_rotor_wrenches
 
 MAX_DT_S = 0.02  # s: largest accepted step (RK4 and the contact projection are tuned for ~1 ms)
@@ -72,10 +73,20 @@ def rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag):
 
 @njit(**JIT)
 def write_outputs(state, body, wrench_end, wind_ned, impulse, loaded, dt, rot, drag, out):
-    """Specific force (FRD) = (rotor + drag + ground impulse / dt) / m at the end of the step."""
+    """Specific force (FRD) = (rotor thrust + in-plane rotor drag + body drag
+    + ground impulse / dt) / m at the end of the step."""
     rotation_from_quat(state[S_QUAT], state[S_QUAT + 1], state[S_QUAT + 2], state[S_QUAT + 3],
                        rot)
-    body_drag_force(body, rot, state[S_VEL], state[S_VEL + 1], state[S_VEL + 2], wind_ned, drag)
+    vx = state[S_VEL]
+    vy = state[S_VEL + 1]
+    vz = state[S_VEL + 2]
+    body_drag_force(body, rot, vx, vy, vz, wind_ned, drag)
+    ax, ay, az = air_velocity_frd(rot, vx, vy, vz, wind_ned)
+    rfx, rfy, rfz, _, _, _ = inplane_drag_wrench(wrench_end, ax, ay, az, state[S_OMEGA],
+                                                 state[S_OMEGA + 1], state[S_OMEGA + 2])
+    drag[0] += rfx
+    drag[1] += rfy
+    drag[2] += rfz
     inv_m = body[B_INV_MASS]
     for a in range(3):
         ground_frd = (rot[0, a] * impulse[0] + rot[1, a] * impulse[1]
@@ -90,7 +101,7 @@ def step_vehicle(state, body, rotors, servos, contacts, lam, w_cmd, servo_cmd, w
                  n_steps, wrench, rk, geom, mat3, vec3, backup, out):
     """Advance the state by n_steps steps of dt seconds with held commands; returns a status.
 
-    Scratch: wrench (3, 9), rk (5, 13), geom (k, 6), mat3 (2, 3, 3), vec3 (6, 3),
+    Scratch: wrench (3, N_WRENCH), rk (5, 13), geom (k, 6), mat3 (2, 3, 3), vec3 (6, 3),
     backup (len(state) + 3 k). On a non-finite result the state and contact memory are restored
     to their values before the failing step and ERR_NONFINITE_STATE is returned.
     """
@@ -100,6 +111,7 @@ def step_vehicle(state, body, rotors, servos, contacts, lam, w_cmd, servo_cmd, w
     n_state = state.shape[0]
     n_points = lam.shape[0]
     gyro_on = body[B_GYRO_ON]
+    drag_on = body[B_DRAG_ON]
     ground_on = body[B_GROUND_ON] != 0.0
     rot = mat3[0]
     inv_iw = mat3[1]
@@ -112,7 +124,8 @@ def step_vehicle(state, body, rotors, servos, contacts, lam, w_cmd, servo_cmd, w
         for i in range(n_points):
             for c in range(3):
                 backup[n_state + 3 * i + c] = lam[i, c]
-        stage_rotor_wrenches(state, rotors, servos, w_cmd, servo_cmd, dt, gyro_on, wrench)
+        stage_rotor_wrenches(state, rotors, servos, w_cmd, servo_cmd, dt, gyro_on, drag_on,
+                             wrench)
         rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag)
         advance_actuators(state, rotors, servos, w_cmd, servo_cmd, dt)
         normalize_quaternion(state)

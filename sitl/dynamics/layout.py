@@ -37,7 +37,9 @@ R_TAU_UP = 10  # s
 R_TAU_DOWN = 11  # s
 R_INERTIA = 12  # kg m^2 about the spin axis
 R_SERVO = 13  # servo index, or -1 for a fixed rotor
-N_ROTOR_COLS = 14
+R_INPLANE_DRAG = 14  # N/((m/s)(rad/s)): in-plane drag -c |w| v_perp at the hub
+R_DRAG_UNIT = 15  # 27: the W_DRAG_* matrices of this rotor at c |w| = 1 and servo angle 0
+N_ROTOR_COLS = 42
 
 # ---- servo table, one row per servo
 V_AXIS = 0  # 3: tilt axis, FRD unit vector
@@ -56,7 +58,15 @@ N_OUT = 7
 W_FORCE = 0  # 3: total rotor force, FRD, N
 W_MOMENT = 3  # 3: total rotor moment about the centre of mass, FRD, N m
 W_MOMENTUM = 6  # 3: total rotor angular momentum, FRD, N m s
-N_WRENCH = 9
+# In-plane rotor drag is linear in the air-relative velocity va (FRD, m/s) and the body rate
+# omega (FRD, rad/s); the rotor speeds and axes at the stage time fix three 3x3 matrices
+# (row-major) with  F = -(A va + B omega)  and  M = -(B^T va + D omega)  (FRD, N and N m):
+W_DRAG_F_VEL = 9  # 9: A, N/(m/s)
+W_DRAG_F_RATE = 18  # 9: B, N/(rad/s); its transpose is the moment per va, N m/(m/s)
+W_DRAG_M_RATE = 27  # 9: D, N m/(rad/s)
+N_DRAG_MATRIX = 27  # A, B, D in a row from W_DRAG_F_VEL
+W_DRAG_ACTIVE = 36  # 1.0 if any rotor adds in-plane drag at this stage (else A, B, D are zero)
+N_WRENCH = 37
 N_STAGES = 3
 
 # ---- kernel status codes (0 = ok)

@@ -4,8 +4,10 @@
     I domega/dt + omega x (I omega + h) = M   h: angular momentum of the spinning rotors
     dp/dt = R(q) V,  dq/dt = 1/2 q (x) [0, omega]
 
-F holds the rotor forces, body drag on the air-relative velocity and gravity; M the rotor
-moments. All vectors are handled as scalars so that the kernels never allocate.
+F holds the rotor forces, the in-plane rotor drag (rotor_drag.py), body drag on the
+air-relative velocity and gravity; M the rotor moments and the moment of the in-plane rotor
+drag about the centre of mass. All vectors are handled as scalars so that the kernels never
+allocate.
 """
 
 from __future__ import annotations
@@ -14,10 +16,13 @@ import math
 
 from numba import njit
 
+from .jit import JIT
 from .layout import (B_DRAG_LIN, B_DRAG_ON, B_DRAG_QUAD, B_GRAVITY, B_INERTIA, B_INV_INERTIA,
                      B_INV_MASS, S_OMEGA, S_POS, S_QUAT, S_VEL, W_FORCE, W_MOMENT, W_MOMENTUM)
+from .rotor_drag import inplane_drag_wrench
 
-JIT = dict(cache=True, fastmath=False, error_model="numpy")
+__all__ = ["JIT", "air_velocity_frd", "body_drag_force", "normalize_quaternion",
+           "rigid_body_derivative", "rotation_from_quat"]
 
 
 @njit(inline="always", **JIT)
@@ -48,6 +53,14 @@ def normalize_quaternion(state):
     state[S_QUAT + 3] = qz * inv_norm
 
 
+@njit(inline="always", **JIT)
+def air_velocity_frd(rot, vx, vy, vz, wind_ned):
+    """(ax, ay, az): air-relative velocity of the centre of mass, va = V - R^T wind (FRD, m/s)."""
+    return (vx - (rot[0, 0] * wind_ned[0] + rot[1, 0] * wind_ned[1] + rot[2, 0] * wind_ned[2]),
+            vy - (rot[0, 1] * wind_ned[0] + rot[1, 1] * wind_ned[1] + rot[2, 1] * wind_ned[2]),
+            vz - (rot[0, 2] * wind_ned[0] + rot[1, 2] * wind_ned[1] + rot[2, 2] * wind_ned[2]))
+
+
 @njit(**JIT)
 def body_drag_force(body, rot, vx, vy, vz, wind_ned, force):
     """Drag on the air-relative body velocity: F = -D_lin va - |va| D_quad va (FRD, N)."""
@@ -56,10 +69,7 @@ def body_drag_force(body, rot, vx, vy, vz, wind_ned, force):
         force[1] = 0.0
         force[2] = 0.0
         return
-    # air-relative velocity in FRD: va = V - R^T wind_ned
-    ax = vx - (rot[0, 0] * wind_ned[0] + rot[1, 0] * wind_ned[1] + rot[2, 0] * wind_ned[2])
-    ay = vy - (rot[0, 1] * wind_ned[0] + rot[1, 1] * wind_ned[1] + rot[2, 1] * wind_ned[2])
-    az = vz - (rot[0, 2] * wind_ned[0] + rot[1, 2] * wind_ned[1] + rot[2, 2] * wind_ned[2])
+    ax, ay, az = air_velocity_frd(rot, vx, vy, vz, wind_ned)
     speed = math.sqrt(ax * ax + ay * ay + az * az)
     force[0] = -(body[B_DRAG_LIN] + speed * body[B_DRAG_QUAD]) * ax
     force[1] = -(body[B_DRAG_LIN + 1] + speed * body[B_DRAG_QUAD + 1]) * ay
@@ -91,11 +101,15 @@ def rigid_body_derivative(x, body, wrench, wind_ned, rot, drag, dxdt):
 
     # velocity: dV/dt = F/m + R^T g_ned - omega x V
     body_drag_force(body, rot, vx, vy, vz, wind_ned, drag)
+    ax, ay, az = air_velocity_frd(rot, vx, vy, vz, wind_ned)
+    rfx, rfy, rfz, rmx, rmy, rmz = inplane_drag_wrench(wrench, ax, ay, az, wx, wy, wz)
     inv_m = body[B_INV_MASS]
     g = body[B_GRAVITY]
-    dxdt[S_VEL] = (wrench[W_FORCE] + drag[0]) * inv_m + g * rot[2, 0] - (wy * vz - wz * vy)
-    dxdt[S_VEL + 1] = (wrench[W_FORCE + 1] + drag[1]) * inv_m + g * rot[2, 1] - (wz * vx - wx * vz)
-    dxdt[S_VEL + 2] = (wrench[W_FORCE + 2] + drag[2]) * inv_m + g * rot[2, 2] - (wx * vy - wy * vx)
+    dxdt[S_VEL] = (wrench[W_FORCE] + rfx + drag[0]) * inv_m + g * rot[2, 0] - (wy * vz - wz * vy)
+    dxdt[S_VEL + 1] = (wrench[W_FORCE + 1] + rfy + drag[1]) * inv_m + g * rot[2, 1] \
+        - (wz * vx - wx * vz)
+    dxdt[S_VEL + 2] = (wrench[W_FORCE + 2] + rfz + drag[2]) * inv_m + g * rot[2, 2] \
+        - (wx * vy - wy * vx)
 
     # attitude: dq/dt = 1/2 q (x) [0, omega]
     dxdt[S_QUAT] = -0.5 * (qx * wx + qy * wy + qz * wz)
@@ -110,9 +124,9 @@ def rigid_body_derivative(x, body, wrench, wind_ned, rot, drag, dxdt):
         + wrench[W_MOMENTUM + 1]
     lz = body[inertia + 6] * wx + body[inertia + 7] * wy + body[inertia + 8] * wz \
         + wrench[W_MOMENTUM + 2]
-    tx = wrench[W_MOMENT] - (wy * lz - wz * ly)
-    ty = wrench[W_MOMENT + 1] - (wz * lx - wx * lz)
-    tz = wrench[W_MOMENT + 2] - (wx * ly - wy * lx)
+    tx = wrench[W_MOMENT] + rmx - (wy * lz - wz * ly)
+    ty = wrench[W_MOMENT + 1] + rmy - (wz * lx - wx * lz)
+    tz = wrench[W_MOMENT + 2] + rmz - (wx * ly - wy * lx)
     inv = B_INV_INERTIA
     dxdt[S_OMEGA] = body[inv] * tx + body[inv + 1] * ty + body[inv + 2] * tz
     dxdt[S_OMEGA + 1] = body[inv + 3] * tx + body[inv + 4] * ty + body[inv + 5] * tz

@@ -8,7 +8,8 @@ Both are evaluated exactly at the RK4 stage times t = 0, dt/2, dt, so the rigid-
 the true rotor wrench at each stage, and the end values become the new rotor/servo state.
 
 Rotor i (docs/architecture.md): thrust kF w^2 along its axis, drag torque -spin kM w^2 axis,
-angular momentum spin J w axis. A servo turns the axis about its tilt axis (Rodrigues).
+angular momentum spin J w axis, in-plane drag -c w P v_hub at its hub (rotor_drag.py). A servo
+turns the axis about its tilt axis (Rodrigues).
 """
 
 from __future__ import annotations
@@ -17,10 +18,12 @@ import math
 
 from numba import njit
 
-from .layout import (N_RIGID, N_STAGES, R_AXIS, R_INERTIA, R_KF, R_KM, R_POS, R_SERVO, R_SPIN,
-                     R_TAU_DOWN, R_TAU_UP, R_W_MAX, V_AXIS, V_MAX, V_MIN, V_RATE, W_FORCE,
+from .layout import (N_DRAG_MATRIX, N_RIGID, N_STAGES, N_WRENCH, R_AXIS, R_DRAG_UNIT, R_INERTIA,
+                     R_INPLANE_DRAG, R_KF, R_KM, R_POS, R_SERVO, R_SPIN, R_TAU_DOWN, R_TAU_UP,
+                     R_W_MAX, V_AXIS, V_MAX, V_MIN, V_RATE, W_DRAG_ACTIVE, W_DRAG_F_VEL, W_FORCE,
                      W_MOMENT, W_MOMENTUM)
 from .rigid_body import JIT
+from .rotor_drag import accumulate_inplane_drag
 
 STAGE_FRACTIONS = (0.0, 0.5, 1.0)  # stage times as fractions of dt
 
@@ -51,13 +54,18 @@ def rotor_speed_at(rotors, i, w0, cmd_rad_s, t_s):
 
 
 @njit(**JIT)
-def stage_rotor_wrenches(state, rotors, servos, w_cmd, servo_cmd, dt, gyro_on, wrench):
-    """Fill wrench[stage] with the summed rotor force, moment and momentum at each stage time."""
+def stage_rotor_wrenches(state, rotors, servos, w_cmd, servo_cmd, dt, gyro_on, drag_on, wrench):
+    """Fill wrench[stage] with the summed rotor force, moment, momentum and in-plane drag
+    matrices (layout.py W_DRAG_*, zero unless drag_on) at each stage time. The drag block of
+    a row is all zero whenever its W_DRAG_ACTIVE flag is (Vehicle starts it zeroed)."""
     n_rotors = rotors.shape[0]
     servo_base = N_RIGID + n_rotors
     for s in range(N_STAGES):
-        for k in range(9):
+        for k in range(W_DRAG_F_VEL):
             wrench[s, k] = 0.0
+        if wrench[s, W_DRAG_ACTIVE] != 0.0:  # else the drag block is still all zero
+            for k in range(W_DRAG_F_VEL, N_WRENCH):
+                wrench[s, k] = 0.0
     for i in range(n_rotors):
         ax0 = rotors[i, R_AXIS]
         ay0 = rotors[i, R_AXIS + 1]
@@ -69,6 +77,7 @@ def stage_rotor_wrenches(state, rotors, servos, w_cmd, servo_cmd, dt, gyro_on, w
         kf = rotors[i, R_KF]
         km = rotors[i, R_KM]
         j_rotor = rotors[i, R_INERTIA] * gyro_on
+        c_drag = rotors[i, R_INPLANE_DRAG] * drag_on
         servo = int(rotors[i, R_SERVO])
         w0 = state[N_RIGID + i]
         for s in range(N_STAGES):
@@ -104,6 +113,14 @@ def stage_rotor_wrenches(state, rotors, servos, w_cmd, servo_cmd, dt, gyro_on, w
             wrench[s, W_MOMENTUM] += momentum * ax
             wrench[s, W_MOMENTUM + 1] += momentum * ay
             wrench[s, W_MOMENTUM + 2] += momentum * az
+            k_drag = c_drag * abs(w)  # N/(m/s)
+            if k_drag != 0.0:
+                wrench[s, W_DRAG_ACTIVE] = 1.0
+                if servo >= 0:  # the axis turns: build its matrices at this stage's angle
+                    accumulate_inplane_drag(wrench[s], k_drag, ax, ay, az, px, py, pz)
+                else:  # fixed axis: k times the rotor's unit matrices
+                    for j in range(N_DRAG_MATRIX):
+                        wrench[s, W_DRAG_F_VEL + j] += k_drag * rotors[i, R_DRAG_UNIT + j]
 
 
 @njit(**JIT)

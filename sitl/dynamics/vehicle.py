@@ -20,6 +20,7 @@ from ..airframe import Airframe
 from ..environment import GRAVITY_M_S2
 from . import layout as L
 from .integrator import MAX_DT_S, N_RK_ROWS, step_vehicle
+from .rotor_drag import unit_drag_matrices
 
 PHYSICS_DT_S = 0.001  # s: the default physics step (1 kHz)
 
@@ -40,7 +41,7 @@ class PhysicsParams:
     """Switches of the physics model (all on for simulation; tests turn parts off)."""
     gravity_m_s2: float = GRAVITY_M_S2  # down along NED z
     ground: bool = True  # ground plane at z = 0 NED
-    drag: bool = True  # body drag from the airframe's coefficients
+    drag: bool = True  # body drag and in-plane rotor drag from the airframe's coefficients
     gyroscopic: bool = True  # rotor gyroscopic torque
 
 
@@ -78,6 +79,9 @@ def _rotor_table(airframe: Airframe) -> np.ndarray:
         table[i, L.R_TAU_UP] = rotor.tau_up_s
         table[i, L.R_TAU_DOWN] = rotor.tau_down_s
         table[i, L.R_INERTIA] = rotor.inertia_kg_m2
+        table[i, L.R_INPLANE_DRAG] = rotor.inplane_drag_n_s2_m
+        table[i, L.R_DRAG_UNIT:L.R_DRAG_UNIT + L.N_DRAG_MATRIX] = \
+            unit_drag_matrices(rotor.axis_frd, rotor.position_frd_m)
         table[i, L.R_SERVO] = -1 if rotor.servo is None else rotor.servo
     return table
 

@@ -91,6 +91,40 @@ def test_rotor_defaults_apply_and_rows_override():
     assert airframe.rotors[1].tau_down_s == 0.025
 
 
+def test_inplane_rotor_drag_defaults_to_zero_and_rows_override():
+    data = quad_x_dict()
+    packaged = data["rotor_defaults"]["inplane_drag_n_s2_m"]
+    data["rotors"][1]["inplane_drag_n_s2_m"] = 2.5e-4
+    airframe = airframe_from_dict(data)
+    assert [r.inplane_drag_n_s2_m for r in airframe.rotors] == [packaged, 2.5e-4, packaged, packaged]
+    del data["rotor_defaults"]["inplane_drag_n_s2_m"]
+    del data["rotors"][1]["inplane_drag_n_s2_m"]
+    assert all(r.inplane_drag_n_s2_m == 0.0 for r in airframe_from_dict(data).rotors)
+
+
+WIND_HOLD_M_S = 5.0  # m/s
+MAX_WIND_HOLD_TILT_DEG = 20.0  # deg; under half PX4's MPC_TILTMAX_AIR default (45 deg)
+
+
+@pytest.mark.parametrize("name", PACKAGED)
+def test_holding_a_5_m_s_wind_needs_a_plausible_tilt(name):
+    """At hover, the air's drag in a 5 m/s wind (in-plane rotor drag at hover speed + body drag)
+    against the weight: multirotors of this size hold it with a few degrees of tilt."""
+    airframe = load_airframe(name)
+    weight_n = airframe.mass_kg * GRAVITY_M_S2
+    lift_per_w2 = sum(max(0.0, -r.axis_frd[2]) * r.kf_n_s2 for r in airframe.rotors)
+    w_hover = math.sqrt(weight_n / lift_per_w2)  # rad/s, lifting rotors at one common speed
+    v = WIND_HOLD_M_S
+    worst_deg = 0.0
+    for axis in (0, 1):
+        rotor_n = sum(r.inplane_drag_n_s2_m * w_hover * v * (1.0 - r.axis_frd[axis] ** 2)
+                      for r in airframe.rotors if -r.axis_frd[2] > 0.5)
+        body_n = airframe.drag_linear_n_s_m[axis] * v + airframe.drag_quadratic_n_s2_m2[axis] * v * v
+        worst_deg = max(worst_deg, math.degrees(math.atan2(rotor_n + body_n, weight_n)))
+    assert 0.5 < worst_deg < MAX_WIND_HOLD_TILT_DEG, \
+        f"{name}: holding {v} m/s at hover needs {worst_deg:.1f} deg of tilt"
+
+
 def mutate(path: list, value=None, delete: bool = False) -> dict:
     data = copy.deepcopy(quad_x_dict())
     target = data
@@ -142,6 +176,10 @@ BAD_CASES = [
     ("bad mav_type", mutate(["mav_type"], "BLIMP"), "mav_type", "not one of"),
     ("negative drag", mutate(["body", "drag_linear_n_s_m"], [-0.1, 0.0, 0.0]),
      "body.drag_linear_n_s_m", "negative"),
+    ("negative rotor drag", mutate(["rotors", 2, "inplane_drag_n_s2_m"], -1e-4),
+     "rotors[2].inplane_drag_n_s2_m", "negative"),
+    ("rotor drag as text", mutate(["rotor_defaults", "inplane_drag_n_s2_m"], "low"),
+     "rotors[0].inplane_drag_n_s2_m", "number"),
     ("no contact points", mutate(["ground", "contact_points_frd_m"], []),
      "ground.contact_points_frd_m", "rows"),
     ("nan in drag", mutate(["body", "drag_quadratic_n_s2_m2"], [math.nan, 0.0, 0.0]),

@@ -133,24 +133,29 @@ def test_torque_free_tumbling_conserves_energy_and_momentum():
     assert momentum_drift < 1e-9, f"angular momentum drift {momentum_drift:.3e} over 10 s"
 
 
-def rotating_trajectory_end(dt: float, duration_s: float = 1.0) -> np.ndarray:
-    """Position + attitude after a thrusting, tumbling flight in free space (no lag effects:
-    the rotors start at their commands)."""
+def rotating_trajectory_end(dt: float, in_wind: bool, duration_s: float = 1.0) -> np.ndarray:
+    """Position + attitude after a thrusting, tumbling flight in free space. Without wind: no
+    drag and no lag (the rotors start at their commands); in wind: body and in-plane rotor drag,
+    and the rotors spin up from 80 % of their commands."""
     airframe = asymmetric_free_body()
-    params = PhysicsParams(ground=False, drag=False)
+    params = PhysicsParams(ground=False, drag=in_wind)
     vehicle = Vehicle(airframe, params)
     w = np.array([820.0, 780.0, 760.0, 835.0])
     vehicle.reset(pos_ned_m=(0.0, 0.0, -100.0), omega_frd_rad_s=(1.5, -1.0, 2.0),
-                  rotor_w_rad_s=w)
-    vehicle.step_n(int(round(duration_s / dt)), dt, w)
+                  rotor_w_rad_s=0.8 * w if in_wind else w)
+    wind_ned = np.array([3.0, -2.0, 0.5]) if in_wind else np.zeros(3)  # m/s
+    vehicle.step_n(int(round(duration_s / dt)), dt, w, None, wind_ned)
     truth = vehicle.truth()
     return np.concatenate([truth.pos_ned_m, truth.q_ned_frd])
 
 
-def test_rk4_error_falls_16x_when_dt_halves():
-    reference = rotating_trajectory_end(dt=1e-4)
-    errors = [float(np.linalg.norm(rotating_trajectory_end(dt) - reference))
-              for dt in (0.02, 0.01, 0.005)]
+@pytest.mark.parametrize("in_wind, steps_s", [(False, (0.02, 0.01, 0.005)),
+                                               (True, (0.01, 0.005, 0.0025))],
+                         ids=["no_drag", "drag_in_wind_with_lag"])
+def test_rk4_error_falls_16x_when_dt_halves(in_wind, steps_s):
+    reference = rotating_trajectory_end(1e-4, in_wind)
+    errors = [float(np.linalg.norm(rotating_trajectory_end(dt, in_wind) - reference))
+              for dt in steps_s]
     ratios = [errors[0] / errors[1], errors[1] / errors[2]]
     assert errors[2] > 1e-12, f"errors {errors} too small to measure an order"
     for ratio in ratios:
@@ -201,7 +206,9 @@ def test_yaw_torque_below_friction_limit_does_not_spin_on_ground(quad):
     yaw_steady = yaw_rad() - yaw_after_spin_up
     slide = float(np.linalg.norm(truth.pos_ned_m[:2]))
     assert abs(yaw_after_spin_up) < 1e-6, f"yawed {yaw_after_spin_up:.3e} rad while spinning up"
-    assert abs(yaw_steady) < 1e-9, f"yawed {yaw_steady:.3e} rad in 3 s under a steady torque"
+    # rad: contact.py's known O(dt^2) creep (in-plane rotor drag damping the free yaw within a
+    # step) is ~8e-8 rad here; a free body would turn by 0.5 (0.05 / 0.055) 3^2 ~ 4 rad
+    assert abs(yaw_steady) < 1e-6, f"yawed {yaw_steady:.3e} rad in 3 s under a steady torque"
     assert slide < 1e-6, f"slid {slide:.3e} m under the torque"
     assert abs(truth.omega_frd_rad_s[2]) < 1e-9, f"yaw rate {truth.omega_frd_rad_s[2]}"
 
@@ -232,10 +239,16 @@ def test_hard_landing_survives_and_comes_to_rest(quad):
     assert truth.pos_ned_m[2] < 0.0
 
 
-def test_wind_drags_a_hovering_vehicle_to_the_wind_speed(quad):
-    """Linear drag only: horizontal speed approaches the wind as 1 - exp(-c t / m)."""
+def without_rotor_drag(airframe):
     from dataclasses import replace
-    airframe = replace(quad, drag_linear_n_s_m=np.array([0.5, 0.5, 0.0]),
+    return replace(airframe, rotors=tuple(replace(r, inplane_drag_n_s2_m=0.0)
+                                          for r in airframe.rotors))
+
+
+def test_wind_drags_a_hovering_vehicle_to_the_wind_speed(quad):
+    """Linear body drag only: horizontal speed approaches the wind as 1 - exp(-c t / m)."""
+    from dataclasses import replace
+    airframe = replace(without_rotor_drag(quad), drag_linear_n_s_m=np.array([0.5, 0.5, 0.0]),
                        drag_quadratic_n_s2_m2=np.zeros(3))
     w = np.full(4, hover_speed(airframe))
     vehicle = Vehicle(airframe, PhysicsParams(ground=False))
