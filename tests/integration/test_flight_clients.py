@@ -1,7 +1,7 @@
 """Third-party clients fly the stack unchanged: MAVSDK (native core), pymavlink mavutil, MAVProxy.
 
-MAVProxy is not a dependency of the project (it pulls in opencv, matplotlib, vtk); its test is
-skipped when `mavproxy.py` is not installed.
+MAVProxy is in the test extra (it pulls in opencv, matplotlib, vtk); a missing `mavproxy.py`
+fails its test rather than skipping it.
 
 Each test starts its own --speed 0 stack on its own ports and watches the flight in the
 simulator's ground truth (Zenoh), so what is checked is what the vehicle did, not what the
@@ -155,8 +155,7 @@ class MavproxyConsole:
 @pytest.mark.parametrize("stack", [42], indirect=True)
 def test_mavproxy_mode_arm_takeoff_land(stack):
     mavproxy = shutil.which("mavproxy.py") or shutil.which("mavproxy.py", path=str(sys.prefix) + "/bin")
-    if mavproxy is None:
-        pytest.skip("MAVProxy is not installed (pip install MAVProxy)")
+    assert mavproxy is not None, "mavproxy.py not found: install the test extra (pip install '.[test]')"
     running, truth = stack
     console = MavproxyConsole(mavproxy, f"udpin:127.0.0.1:{running.config.ports.gcs}")
     try:
