@@ -28,6 +28,8 @@ def moving_truths(n: int):
             rotor_w_rad_s=np.zeros(4),
             servo_angle_rad=np.zeros(0),
             on_ground=False,
+            mean_specific_force_frd_m_s2=np.array([0.1, -0.1, -9.8]),
+            mean_omega_frd_rad_s=np.array([0.01, -0.02, 0.3]),
         ))
     return out
 

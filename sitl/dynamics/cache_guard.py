@@ -13,7 +13,7 @@ import hashlib
 from pathlib import Path
 
 KERNEL_MODULES = ("jit.py", "layout.py", "rigid_body.py", "rotor_drag.py", "rotors.py", "contact.py",
-                  "integrator.py")
+                  "integrator.py", "readout.py")
 _HERE = Path(__file__).resolve().parent
 _CACHE_DIR = _HERE / "__pycache__"
 _STAMP = _CACHE_DIR / "kernels.sha256"

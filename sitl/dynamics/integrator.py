@@ -2,6 +2,7 @@
 
     check inputs -> rotor wrench at the RK4 stage times -> RK4 of the rigid body
     -> exact motor lag and servo slew -> ground contact -> renormalise q -> outputs
+    (end-of-step specific force; means of the specific force and body rate over the call)
 
 Everything runs in numba on flat float64 arrays (layout.py) with caller-owned scratch, so a
 step allocates nothing. The state is restored if a step would produce a non-finite value.
@@ -17,7 +18,8 @@ from .contact import ground_is_near, resolve_ground_contact
 from .layout import (B_DRAG_ON, B_GROUND_ON, B_GYRO_ON, B_INV_MASS, ERR_BAD_DT,
                      ERR_NONFINITE_INPUT, ERR_NONFINITE_STATE, ERR_SHAPE_SERVO_CMD,
                      ERR_SHAPE_W_CMD, ERR_SHAPE_WIND, N_RIGID, N_STAGES, O_CONTACT_IMPULSE,
-                     O_ON_GROUND, O_SPECIFIC_FORCE, OK, S_OMEGA, S_QUAT, S_VEL, W_FORCE)
+                     O_MEAN_OMEGA, O_MEAN_SPECIFIC_FORCE, O_ON_GROUND, O_SPECIFIC_FORCE, OK,
+                     S_OMEGA, S_QUAT, S_VEL, W_FORCE)
 from .rigid_body import (JIT, air_velocity_frd, body_drag_force, normalize_quaternion,
                          rigid_body_derivative, rotation_from_quat)
 from .rotor_drag import inplane_drag_wrench
@@ -54,27 +56,59 @@ def check_inputs(state, rotors, servos, w_cmd, servo_cmd, wind_ned, dt):
 
 @njit(**JIT)
 def rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag):
-    """Classic fourth-order Runge-Kutta over the 13 rigid-body states, in place."""
+    """Classic fourth-order Runge-Kutta over the 13 rigid-body states, in place.
+
+    Returns the integrals over the step of the specific force (FRD, m/s) and of the body rate
+    (FRD, rad), by the same quadrature (weights dt/6, dt/3, dt/3, dt/6 on the four stages):
+    what an IMU's delta-velocity and delta-angle accumulate, the ground excepted.
+    """
     half = 0.5 * dt
-    rigid_body_derivative(state, body, wrench[0], wind_ned, rot, drag, rk[K1])
+    sixth = dt / 6.0
+    third = dt / 3.0
+    fx, fy, fz = rigid_body_derivative(state, body, wrench[0], wind_ned, rot, drag, rk[K1])
+    dvx = sixth * fx
+    dvy = sixth * fy
+    dvz = sixth * fz
+    dax = sixth * state[S_OMEGA]
+    day = sixth * state[S_OMEGA + 1]
+    daz = sixth * state[S_OMEGA + 2]
     for k in range(N_RIGID):
         rk[X_TMP, k] = state[k] + half * rk[K1, k]
-    rigid_body_derivative(rk[X_TMP], body, wrench[1], wind_ned, rot, drag, rk[K2])
+    fx, fy, fz = rigid_body_derivative(rk[X_TMP], body, wrench[1], wind_ned, rot, drag, rk[K2])
+    dvx += third * fx
+    dvy += third * fy
+    dvz += third * fz
+    dax += third * rk[X_TMP, S_OMEGA]
+    day += third * rk[X_TMP, S_OMEGA + 1]
+    daz += third * rk[X_TMP, S_OMEGA + 2]
     for k in range(N_RIGID):
         rk[X_TMP, k] = state[k] + half * rk[K2, k]
-    rigid_body_derivative(rk[X_TMP], body, wrench[1], wind_ned, rot, drag, rk[K3])
+    fx, fy, fz = rigid_body_derivative(rk[X_TMP], body, wrench[1], wind_ned, rot, drag, rk[K3])
+    dvx += third * fx
+    dvy += third * fy
+    dvz += third * fz
+    dax += third * rk[X_TMP, S_OMEGA]
+    day += third * rk[X_TMP, S_OMEGA + 1]
+    daz += third * rk[X_TMP, S_OMEGA + 2]
     for k in range(N_RIGID):
         rk[X_TMP, k] = state[k] + dt * rk[K3, k]
-    rigid_body_derivative(rk[X_TMP], body, wrench[2], wind_ned, rot, drag, rk[K4])
-    sixth = dt / 6.0
+    fx, fy, fz = rigid_body_derivative(rk[X_TMP], body, wrench[2], wind_ned, rot, drag, rk[K4])
+    dvx += sixth * fx
+    dvy += sixth * fy
+    dvz += sixth * fz
+    dax += sixth * rk[X_TMP, S_OMEGA]
+    day += sixth * rk[X_TMP, S_OMEGA + 1]
+    daz += sixth * rk[X_TMP, S_OMEGA + 2]
     for k in range(N_RIGID):
         state[k] += sixth * (rk[K1, k] + 2.0 * rk[K2, k] + 2.0 * rk[K3, k] + rk[K4, k])
+    return dvx, dvy, dvz, dax, day, daz
 
 
 @njit(**JIT)
 def write_outputs(state, body, wrench_end, wind_ned, impulse, loaded, dt, rot, drag, out):
     """Specific force (FRD) = (rotor thrust + in-plane rotor drag + body drag
-    + ground impulse / dt) / m at the end of the step."""
+    + ground impulse / dt) / m at the end of the step. Returns the ground impulse over the
+    mass in FRD (m/s): the ground's share of the step's delta-velocity."""
     rotation_from_quat(state[S_QUAT], state[S_QUAT + 1], state[S_QUAT + 2], state[S_QUAT + 3],
                        rot)
     vx = state[S_VEL]
@@ -94,6 +128,23 @@ def write_outputs(state, body, wrench_end, wind_ned, impulse, loaded, dt, rot, d
         out[O_SPECIFIC_FORCE + a] = (wrench_end[W_FORCE + a] + drag[a] + ground_frd) * inv_m
         out[O_CONTACT_IMPULSE + a] = impulse[a]
     out[O_ON_GROUND] = 1.0 if loaded else 0.0
+    return ((rot[0, 0] * impulse[0] + rot[1, 0] * impulse[1] + rot[2, 0] * impulse[2]) * inv_m,
+            (rot[0, 1] * impulse[0] + rot[1, 1] * impulse[1] + rot[2, 1] * impulse[2]) * inv_m,
+            (rot[0, 2] * impulse[0] + rot[1, 2] * impulse[1] + rot[2, 2] * impulse[2]) * inv_m)
+
+
+@njit(**JIT)
+def write_means(dvx, dvy, dvz, dax, day, daz, duration_s, out):
+    """out[O_MEAN_*] = delta-velocity and delta-angle over duration_s, divided by it (none if 0)."""
+    if duration_s <= 0.0:
+        return
+    inv = 1.0 / duration_s
+    out[O_MEAN_SPECIFIC_FORCE] = dvx * inv
+    out[O_MEAN_SPECIFIC_FORCE + 1] = dvy * inv
+    out[O_MEAN_SPECIFIC_FORCE + 2] = dvz * inv
+    out[O_MEAN_OMEGA] = dax * inv
+    out[O_MEAN_OMEGA + 1] = day * inv
+    out[O_MEAN_OMEGA + 2] = daz * inv
 
 
 @njit(**JIT)
@@ -101,9 +152,16 @@ def step_vehicle(state, body, rotors, servos, contacts, lam, w_cmd, servo_cmd, w
                  n_steps, wrench, rk, geom, mat3, vec3, backup, out):
     """Advance the state by n_steps steps of dt seconds with held commands; returns a status.
 
+    Besides the end-of-step outputs, out holds the mean specific force and the mean body rate
+    over the steps of this call (O_MEAN_*): the delta-velocity and delta-angle of an IMU over
+    that time, divided by it. The ground's impulse counts in full in the step it acts, so an
+    impact shorter than the call still shows; the rate jump it causes is taken as spread evenly
+    over its step, as the contact's attitude correction takes it.
+
     Scratch: wrench (3, N_WRENCH), rk (5, 13), geom (k, 6), mat3 (2, 3, 3), vec3 (6, 3),
     backup (len(state) + 3 k). On a non-finite result the state and contact memory are restored
-    to their values before the failing step and ERR_NONFINITE_STATE is returned.
+    to their values before the failing step and ERR_NONFINITE_STATE is returned; the means then
+    cover the steps done before it (none: left as they were).
     """
     status = check_inputs(state, rotors, servos, w_cmd, servo_cmd, wind_ned, dt)
     if status != OK:
@@ -118,6 +176,14 @@ def step_vehicle(state, body, rotors, servos, contacts, lam, w_cmd, servo_cmd, w
     drag = vec3[0]
     impulse = vec3[1]
     vel4 = vec3[2:6]
+    half_dt = 0.5 * dt
+    dvx = 0.0  # delta-velocity of the specific force over the call, FRD, m/s
+    dvy = 0.0
+    dvz = 0.0
+    dax = 0.0  # delta-angle (integral of the body rate) over the call, FRD, rad
+    day = 0.0
+    daz = 0.0
+    done = 0
     for _ in range(n_steps):
         for k in range(n_state):
             backup[k] = state[k]
@@ -126,7 +192,7 @@ def step_vehicle(state, body, rotors, servos, contacts, lam, w_cmd, servo_cmd, w
                 backup[n_state + 3 * i + c] = lam[i, c]
         stage_rotor_wrenches(state, rotors, servos, w_cmd, servo_cmd, dt, gyro_on, drag_on,
                              wrench)
-        rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag)
+        sx, sy, sz, ox, oy, oz = rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag)
         advance_actuators(state, rotors, servos, w_cmd, servo_cmd, dt)
         normalize_quaternion(state)
         loaded = False
@@ -134,8 +200,14 @@ def step_vehicle(state, body, rotors, servos, contacts, lam, w_cmd, servo_cmd, w
         impulse[1] = 0.0
         impulse[2] = 0.0
         if ground_on and ground_is_near(state, body):
+            wx0 = state[S_OMEGA]
+            wy0 = state[S_OMEGA + 1]
+            wz0 = state[S_OMEGA + 2]
             loaded = resolve_ground_contact(state, body, contacts, lam, geom, dt, rot, inv_iw,
                                             vel4, impulse)
+            ox += half_dt * (state[S_OMEGA] - wx0)
+            oy += half_dt * (state[S_OMEGA + 1] - wy0)
+            oz += half_dt * (state[S_OMEGA + 2] - wz0)
         finite = True
         for k in range(n_state):
             if not math.isfinite(state[k]):
@@ -146,7 +218,16 @@ def step_vehicle(state, body, rotors, servos, contacts, lam, w_cmd, servo_cmd, w
             for i in range(n_points):
                 for c in range(3):
                     lam[i, c] = backup[n_state + 3 * i + c]
+            write_means(dvx, dvy, dvz, dax, day, daz, done * dt, out)
             return ERR_NONFINITE_STATE
-        write_outputs(state, body, wrench[N_STAGES - 1], wind_ned, impulse, loaded, dt, rot,
-                      drag, out)
+        gx, gy, gz = write_outputs(state, body, wrench[N_STAGES - 1], wind_ned, impulse, loaded,
+                                   dt, rot, drag, out)
+        dvx += sx + gx
+        dvy += sy + gy
+        dvz += sz + gz
+        dax += ox
+        day += oy
+        daz += oz
+        done += 1
+    write_means(dvx, dvy, dvz, dax, day, daz, done * dt, out)
     return OK

@@ -52,7 +52,9 @@ N_SERVO_COLS = 6
 O_SPECIFIC_FORCE = 0  # 3: non-gravitational force / mass, FRD, m/s^2 (ground reaction included)
 O_ON_GROUND = 3  # 1.0 when a contact point carried load during the last step
 O_CONTACT_IMPULSE = 4  # 3: ground impulse over the last step, NED, N s
-N_OUT = 7
+O_MEAN_SPECIFIC_FORCE = 7  # 3: mean specific force over the last step_vehicle call, FRD, m/s^2
+O_MEAN_OMEGA = 10  # 3: mean body rate over the last step_vehicle call, FRD, rad/s
+N_OUT = 13
 
 # ---- stage table: rotor wrench at the RK4 times t, t + dt/2, t + dt
 W_FORCE = 0  # 3: total rotor force, FRD, N
@@ -86,3 +88,13 @@ ERROR_TEXT = {
     ERR_BAD_DT: "dt_s must be finite, positive and at most MAX_DT_S",
     ERR_NONFINITE_STATE: "the step produced a non-finite state; the state was left unchanged",
 }
+
+# ---- truth buffer (Vehicle.truth_view / truth): the state as the loop and sensors read it
+T_POS = 0  # 3: position of the centre of mass, NED, m
+T_VEL_NED = 3  # 3: velocity of the centre of mass, NED, m/s
+T_QUAT = 6  # 4: q_ned_frd [w, x, y, z]
+T_OMEGA = 10  # 3: body rates, FRD, rad/s
+T_SPECIFIC_FORCE = 13  # 3: end-of-step specific force, FRD, m/s^2
+T_MEAN_SPECIFIC_FORCE = 16  # 3: mean specific force over the last step call, FRD, m/s^2
+T_MEAN_OMEGA = 19  # 3: mean body rate over the last step call, FRD, rad/s
+T_ROTORS = 22  # n_rotors rotor speeds (rad/s), then the servo angles (rad)

@@ -80,6 +80,8 @@ def body_drag_force(body, rot, vx, vy, vz, wind_ned, force):
 def rigid_body_derivative(x, body, wrench, wind_ned, rot, drag, dxdt):
     """dxdt = f(x) for the 13 rigid-body states; wrench is the rotor row for this stage time.
 
+    Returns the specific force (fx, fy, fz) at x (FRD, m/s^2: rotor force, in-plane rotor
+    drag and body drag over the mass, the ground excepted), which the IMU integrates.
     rot (3x3) and drag (3,) are scratch arrays.
     """
     qw = x[S_QUAT]
@@ -105,11 +107,12 @@ def rigid_body_derivative(x, body, wrench, wind_ned, rot, drag, dxdt):
     rfx, rfy, rfz, rmx, rmy, rmz = inplane_drag_wrench(wrench, ax, ay, az, wx, wy, wz)
     inv_m = body[B_INV_MASS]
     g = body[B_GRAVITY]
-    dxdt[S_VEL] = (wrench[W_FORCE] + rfx + drag[0]) * inv_m + g * rot[2, 0] - (wy * vz - wz * vy)
-    dxdt[S_VEL + 1] = (wrench[W_FORCE + 1] + rfy + drag[1]) * inv_m + g * rot[2, 1] \
-        - (wz * vx - wx * vz)
-    dxdt[S_VEL + 2] = (wrench[W_FORCE + 2] + rfz + drag[2]) * inv_m + g * rot[2, 2] \
-        - (wx * vy - wy * vx)
+    sfx = (wrench[W_FORCE] + rfx + drag[0]) * inv_m
+    sfy = (wrench[W_FORCE + 1] + rfy + drag[1]) * inv_m
+    sfz = (wrench[W_FORCE + 2] + rfz + drag[2]) * inv_m
+    dxdt[S_VEL] = sfx + g * rot[2, 0] - (wy * vz - wz * vy)
+    dxdt[S_VEL + 1] = sfy + g * rot[2, 1] - (wz * vx - wx * vz)
+    dxdt[S_VEL + 2] = sfz + g * rot[2, 2] - (wx * vy - wy * vx)
 
     # attitude: dq/dt = 1/2 q (x) [0, omega]
     dxdt[S_QUAT] = -0.5 * (qx * wx + qy * wy + qz * wz)
@@ -131,3 +134,4 @@ def rigid_body_derivative(x, body, wrench, wind_ned, rot, drag, dxdt):
     dxdt[S_OMEGA] = body[inv] * tx + body[inv + 1] * ty + body[inv + 2] * tz
     dxdt[S_OMEGA + 1] = body[inv + 3] * tx + body[inv + 4] * ty + body[inv + 5] * tz
     dxdt[S_OMEGA + 2] = body[inv + 6] * tx + body[inv + 7] * ty + body[inv + 8] * tz
+    return sfx, sfy, sfz

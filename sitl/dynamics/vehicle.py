@@ -7,6 +7,7 @@
 
 Commands are held over the step (n steps for step_n). Passing float64 numpy arrays (or None
 for no servos / no wind) keeps a step free of allocation; other sequences are converted.
+One step_n call is one IMU period: the truth's mean_* fields average over it.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from ..airframe import Airframe
 from ..environment import GRAVITY_M_S2
 from . import layout as L
 from .integrator import MAX_DT_S, N_RK_ROWS, step_vehicle
+from .readout import fill_truth
 from .rotor_drag import unit_drag_matrices
 
 PHYSICS_DT_S = 0.001  # s: the default physics step (1 kHz)
@@ -30,10 +32,15 @@ class Truth(NamedTuple):
     vel_ned_m_s: np.ndarray  # (3,) NED, m/s
     q_ned_frd: np.ndarray  # (4,) [w, x, y, z], rotates FRD vectors into NED
     omega_frd_rad_s: np.ndarray  # (3,) body rates, FRD
-    specific_force_frd_m_s2: np.ndarray  # (3,) non-gravitational force / mass, ground included
+    specific_force_frd_m_s2: np.ndarray  # (3,) non-gravitational force / mass, ground included,
+    #                                      at the end of the last step
     rotor_w_rad_s: np.ndarray  # (n_rotors,)
     servo_angle_rad: np.ndarray  # (n_servos,)
     on_ground: bool  # the ground carried load during the last step
+    # What an IMU reports for the last step / step_n call (delta-velocity and delta-angle over
+    # the call, divided by its duration); after reset(): the instantaneous values.
+    mean_specific_force_frd_m_s2: np.ndarray  # (3,) FRD, m/s^2, ground impulses included
+    mean_omega_frd_rad_s: np.ndarray  # (3,) FRD, rad/s
 
 
 @dataclass(frozen=True)
@@ -119,6 +126,8 @@ class Vehicle:
         self._state = np.zeros(L.N_RIGID + self.n_rotors + self.n_servos)
         self._lam = np.zeros((n_points, 3))
         self._out = np.zeros(L.N_OUT)
+        self._truth_size = L.T_ROTORS + self.n_rotors + self.n_servos
+        self._truth_rot = np.zeros((3, 3))
         # kernel scratch, owned here so that a step allocates nothing
         self._wrench = np.zeros((L.N_STAGES, L.N_WRENCH))
         self._rk = np.zeros((N_RK_ROWS, L.N_RIGID))
@@ -168,12 +177,16 @@ class Vehicle:
         s[L.N_RIGID:L.N_RIGID + self.n_rotors] = rotor_w
         s[L.N_RIGID + self.n_rotors:] = servo
         self._lam[:] = 0.0
-        self._out[:] = 0.0
+        out = self._out
+        out[:] = 0.0
         on_ground = self.params.ground and self._lowest_point_z(pos, rot) >= -1e-9
         if on_ground:  # resting: the ground carries the weight, like an IMU on the pad reads
-            self._out[L.O_SPECIFIC_FORCE:L.O_SPECIFIC_FORCE + 3] = \
+            out[L.O_SPECIFIC_FORCE:L.O_SPECIFIC_FORCE + 3] = \
                 rot.T @ np.array([0.0, 0.0, -self.params.gravity_m_s2])
-        self._out[L.O_ON_GROUND] = 1.0 if on_ground else 0.0
+        out[L.O_ON_GROUND] = 1.0 if on_ground else 0.0
+        out[L.O_MEAN_SPECIFIC_FORCE:L.O_MEAN_SPECIFIC_FORCE + 3] = \
+            out[L.O_SPECIFIC_FORCE:L.O_SPECIFIC_FORCE + 3]
+        out[L.O_MEAN_OMEGA:L.O_MEAN_OMEGA + 3] = omega
 
     def _lowest_point_z(self, pos: np.ndarray, rot: np.ndarray) -> float:
         return float(np.max(pos[2] + self._contacts @ rot[2]))
@@ -216,20 +229,10 @@ class Vehicle:
 
     # ------------------------------------------------------------------ reading
     def truth(self) -> Truth:
-        """A snapshot (copies) of the state."""
-        s = self._state
-        q = s[L.S_QUAT:L.S_QUAT + 4].copy()
-        vel_ned = _rotation(q) @ s[L.S_VEL:L.S_VEL + 3]
-        return Truth(
-            pos_ned_m=s[L.S_POS:L.S_POS + 3].copy(),
-            vel_ned_m_s=vel_ned,
-            q_ned_frd=q,
-            omega_frd_rad_s=s[L.S_OMEGA:L.S_OMEGA + 3].copy(),
-            specific_force_frd_m_s2=self._out[L.O_SPECIFIC_FORCE:L.O_SPECIFIC_FORCE + 3].copy(),
-            rotor_w_rad_s=s[L.N_RIGID:L.N_RIGID + self.n_rotors].copy(),
-            servo_angle_rad=s[L.N_RIGID + self.n_rotors:].copy(),
-            on_ground=bool(self._out[L.O_ON_GROUND] != 0.0),
-        )
+        """A snapshot of the state that later steps leave alone (its own arrays, writable)."""
+        buf = np.empty(self._truth_size)
+        on_ground = bool(fill_truth(self._state, self._out, self._truth_rot, buf))
+        return _truth_of(buf, self.n_rotors, on_ground)
 
     @property
     def vel_frd_m_s(self) -> np.ndarray:
@@ -245,6 +248,22 @@ class Vehicle:
         """NED z of the lowest contact point (0 on the ground, negative above it), m."""
         q = self._state[L.S_QUAT:L.S_QUAT + 4]
         return self._lowest_point_z(self._state[L.S_POS:L.S_POS + 3], _rotation(q))
+
+
+def _truth_of(buf: np.ndarray, n_rotors: int, on_ground: bool) -> Truth:
+    """A Truth whose arrays are slices of buf (layout.py T_*)."""
+    return Truth(
+        pos_ned_m=buf[L.T_POS:L.T_POS + 3],
+        vel_ned_m_s=buf[L.T_VEL_NED:L.T_VEL_NED + 3],
+        q_ned_frd=buf[L.T_QUAT:L.T_QUAT + 4],
+        omega_frd_rad_s=buf[L.T_OMEGA:L.T_OMEGA + 3],
+        specific_force_frd_m_s2=buf[L.T_SPECIFIC_FORCE:L.T_SPECIFIC_FORCE + 3],
+        rotor_w_rad_s=buf[L.T_ROTORS:L.T_ROTORS + n_rotors],
+        servo_angle_rad=buf[L.T_ROTORS + n_rotors:],
+        on_ground=on_ground,
+        mean_specific_force_frd_m_s2=buf[L.T_MEAN_SPECIFIC_FORCE:L.T_MEAN_SPECIFIC_FORCE + 3],
+        mean_omega_frd_rad_s=buf[L.T_MEAN_OMEGA:L.T_MEAN_OMEGA + 3],
+    )
 
 
 def _rotation(q: np.ndarray) -> np.ndarray:

@@ -56,7 +56,11 @@ class Imu:
         return self._accel.white_sigma
 
     def sample(self, dt_us: int, specific_force_frd_m_s2, omega_frd_rad_s) -> tuple[float, ...]:
-        """(xacc, yacc, zacc, xgyro, ygyro, zgyro) for true 3-float sequences, ``dt_us`` after the last."""
+        """(xacc, yacc, zacc, xgyro, ygyro, zgyro) for true 3-float sequences, ``dt_us`` after the last.
+
+        The true values are the means over the sample period (delta-velocity and delta-angle
+        over dt), as the suite passes them.
+        """
         fx, fy, fz = specific_force_frd_m_s2
         wx, wy, wz = omega_frd_rad_s
         return self._accel.corrupt(dt_us, fx, fy, fz) + self._gyro.corrupt(dt_us, wx, wy, wz)

@@ -145,7 +145,12 @@ class SensorSuite:
         self._gps.reset()
 
     def sample_hil_sensor(self, t_us: int, truth) -> HilSensorSample:
-        """IMU, magnetometer and barometer at ``t_us`` for ``truth`` (a sitl.dynamics.Truth)."""
+        """IMU, magnetometer and barometer at ``t_us`` for ``truth`` (a sitl.dynamics.Truth).
+
+        The IMU reports the truth's means over the last physics call (delta-velocity / dt and
+        delta-angle / dt, as a real IMU integrates between samples); the magnetometer and the
+        barometer the attitude and height at ``t_us``.
+        """
         t = _time_us(t_us)
         last = self._last_t_us
         if last is None:
@@ -154,8 +159,8 @@ class SensorSuite:
             dt_us = t - last
             if dt_us <= 0:
                 raise ValueError(f"HIL_SENSOR time must increase: t_us {t} after {last}")
-        force = _floats(truth.specific_force_frd_m_s2, 3, "specific_force_frd_m_s2")
-        omega = _floats(truth.omega_frd_rad_s, 3, "omega_frd_rad_s")
+        force = _floats(truth.mean_specific_force_frd_m_s2, 3, "mean_specific_force_frd_m_s2")
+        omega = _floats(truth.mean_omega_frd_rad_s, 3, "mean_omega_frd_rad_s")
         q = _floats(truth.q_ned_frd, 4, "q_ned_frd")
         down_m = _floats(truth.pos_ned_m, 3, "pos_ned_m")[2]
         if not _all_finite(force, omega, q, (down_m,)):

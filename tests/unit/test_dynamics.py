@@ -304,13 +304,25 @@ def test_same_inputs_give_bit_identical_trajectories(quad):
 
 
 def test_step_n_equals_repeated_steps(quad):
+    """Same state bit for bit; the IMU means cover the call: step_n's is the average of the
+    four single steps' means."""
     a, b = Vehicle(quad), Vehicle(quad)
     cmd = np.array([900.0, 880.0, 870.0, 910.0])
     a.step_n(4, DT, cmd)
+    single_means = []
     for _ in range(4):
         b.step(DT, cmd)
-    for field, x, y in zip(a.truth()._fields, a.truth(), b.truth()):
+        t = b.truth()
+        single_means.append(np.concatenate([t.mean_specific_force_frd_m_s2, t.mean_omega_frd_rad_s]))
+    ta, tb = a.truth(), b.truth()
+    for field in ta._fields:
+        if field.startswith("mean_"):
+            continue
+        x, y = getattr(ta, field), getattr(tb, field)
         assert np.array_equal(x, y), f"{field}: step_n {x} != 4 x step {y}"
+    means = np.concatenate([ta.mean_specific_force_frd_m_s2, ta.mean_omega_frd_rad_s])
+    average = np.mean(single_means, axis=0)
+    assert np.allclose(means, average, rtol=0.0, atol=1e-13), f"step_n means {means} vs {average}"
 
 
 def test_bad_inputs_raise_and_leave_state_unchanged(quad):

@@ -101,7 +101,9 @@ def test_hil_state_quaternion_units():
                   q_ned_frd=np.array([half, 0.0, 0.0, half]),
                   omega_frd_rad_s=np.array([0.1, -0.2, 0.3]),
                   specific_force_frd_m_s2=np.array([0.0, 0.0, -9.80665]),
-                  rotor_w_rad_s=np.zeros(4), servo_angle_rad=np.zeros(0), on_ground=False)
+                  rotor_w_rad_s=np.zeros(4), servo_angle_rad=np.zeros(0), on_ground=False,
+                  mean_specific_force_frd_m_s2=np.array([0.0, 0.0, -9.80665]),
+                  mean_omega_frd_rad_s=np.array([0.1, -0.2, 0.3]))
     msg = parse_one(HilPacker().pack_hil_state_quaternion(8000, truth, 47.5, 8.5, 491.0, 1.0, 1.1))
     assert msg.get_type() == "HIL_STATE_QUATERNION"
     assert msg.attitude_quaternion == pytest.approx([half, 0.0, 0.0, half], rel=1e-6)

@@ -30,6 +30,7 @@ PERIOD_US = 4000  # 250 Hz
 
 def truth(pos=(0.0, 0.0, 0.0), vel=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0),
           force=(0.0, 0.0, -GRAVITY_M_S2), on_ground=True):
+    """A steady state: the means over the IMU period equal the instantaneous force and rate."""
     return Truth(
         pos_ned_m=np.array(pos, dtype=float),
         vel_ned_m_s=np.array(vel, dtype=float),
@@ -39,6 +40,8 @@ def truth(pos=(0.0, 0.0, 0.0), vel=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0), omeg
         rotor_w_rad_s=np.zeros(4),
         servo_angle_rad=np.zeros(0),
         on_ground=on_ground,
+        mean_specific_force_frd_m_s2=np.array(force, dtype=float),
+        mean_omega_frd_rad_s=np.array(omega, dtype=float),
     )
 
 
