@@ -317,7 +317,7 @@ class Commander:
         a = est.accel_ned_m_s2
         specific_force_ned = (a[0], a[1], a[2] - GRAVITY_M_S2)
         self._land.update(t_us, self.armed, est.vel_ned_m_s, est.omega_frd_rad_s, specific_force_ned,
-                          thrust, self._thrust_model, self._nav.vz_setpoint_down_m_s)
+                          thrust, self._thrust_model, self._nav.vz_setpoint_down_m_s, est.pos_ned_m[2])
         if not self.armed:
             return
         if was_landed and not self._land.landed:

@@ -6,9 +6,9 @@ Tasks, started by the commander on mode entry:
 - takeoff   hold xy, climb at MPC_TKO_SPEED to the takeoff altitude above home; `takeoff_done`
             once within NAV_MC_ALT_RAD of it.
 - land      hold xy, descend at MPC_Z_V_AUTO_DN above MPC_LAND_ALT1, blending to MPC_LAND_SPEED
-            at MPC_LAND_ALT2 and below (heights above home); xy velocity zero once the land
-            detector reports ground contact, idle once it reports maybe-landed (PX4 cuts thrust
-            there too).
+            at MPC_LAND_ALT2 and below (heights above home); idle once the land detector
+            reports ground contact (PX4 v1.10 cuts thrust there to see whether the vehicle is
+            landed).
 - rtl       climb to the return altitude, fly home at MPC_XY_CRUISE, descend to
             RTL_DESCEND_ALT, wait RTL_LAND_DELAY, land at home.
 
@@ -219,12 +219,13 @@ class Navigator:
                           max_climb=speed)
 
     def _land(self, pos_ned_m, home_ned_m, ground_contact: bool, maybe_landed: bool) -> Setpoint:
-        if maybe_landed:
+        if ground_contact or maybe_landed:
+            # PX4 v1.10 limit_thrust_during_landing: thrust off at ground contact, "this will help
+            # to decide if we are actually landed or not"; a false contact in the air drops
+            # ground contact at once (vertical movement) and the descent resumes.
             return self._idle()
         height_m = home_ned_m[2] - pos_ned_m[2]
         vz = land_descent_speed_m_s(height_m, self._cfg)
-        if ground_contact:
-            return self._fill(math.nan, math.nan, math.nan, 0.0, 0.0, vz, self._yaw_rad, max_descent=vz)
         t = self._target
         return self._fill(t[0], t[1], math.nan, 0.0, 0.0, vz, self._yaw_rad, max_descent=vz)
 

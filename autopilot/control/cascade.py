@@ -151,6 +151,10 @@ class ControlCascade:
                 self.reset()
             self._mode = "idle" if armed else "disarmed"
             self._motor_u[:] = self._idle_u if armed else 0.0
+            # what the motors give now: thrust fraction u^2 at idle (motor u maps to rotor speed)
+            self._out[O_COLLECTIVE] = self._idle_u * self._idle_u if armed else 0.0
+            self._out[O_THRUST_N] = self._out[O_COLLECTIVE] * alloc.thrust_max_n
+            self._out[O_AT_MIN] = 1.0
             self._servo_u[:] = alloc.servo_neutral_u
             alloc.write_controls(out_controls, self._motor_u, self._servo_u)
             return

@@ -9,53 +9,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "closed_loop"))
-from closed_loop_harness import ClosedLoop  # noqa: E402
-
-from autopilot.airframe import load_autopilot_airframe  # noqa: E402
-from autopilot.commander import Commander  # noqa: E402
-from autopilot.events import EventBus  # noqa: E402
-from autopilot.mavlink.params import ParamStore, all_param_defs  # noqa: E402
-from autopilot.navigator import Navigator  # noqa: E402
-
-
-class Flight:
-    def __init__(self, overrides: dict | None = None, airframe_name: str = "quad_x") -> None:
-        airframe = load_autopilot_airframe(airframe_name)
-        self.params = ParamStore(all_param_defs(), None, {**airframe.param_overrides, **(overrides or {})})
-        self.loop = ClosedLoop(airframe_name, params=self.params.as_dict())
-        self.events = EventBus()
-        self.log: list[tuple[float, str]] = []
-        self.events.subscribe(lambda e: self.log.append((self.t_s, e.text)))
-        self.cmd = Commander(self.loop.core, self.params, Navigator(), self.events)
-
-    @property
-    def t_s(self) -> float:
-        return self.loop.t_us / 1e6
-
-    @property
-    def alt_m(self) -> float:
-        return -float(self.loop.truth().pos_ned_m[2])
-
-    def step(self) -> None:
-        loop, cmd = self.loop, self.cmd
-        cmd.update(loop.t_us)
-        if loop.t_us % 100_000 == 0:
-            cmd.note_gps_fix(loop.t_us, 3)
-        loop.armed = cmd.armed
-        loop.step(cmd.setpoint)
-
-    def until(self, predicate, max_s: float, what: str) -> float:
-        t0 = self.t_s
-        while not predicate():
-            if self.t_s - t0 > max_s:
-                raise AssertionError(f"{what} not within {max_s} s sim time; mode {self.cmd.mode_name}, "
-                                     f"alt {self.alt_m:.2f} m, events {self.log[-6:]}")
-            self.step()
-        return self.t_s - t0
-
-    def run(self, seconds: float) -> None:
-        for _ in range(int(seconds * 250)):
-            self.step()
+from commander_flight import Flight  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +44,8 @@ def test_takeoff_time_and_hold_altitude(flown):
 
 def test_land_detected_and_disarmed_in_sim_time(flown):
     detect_s = flown["landed_at"] - flown["touchdown_s"]
-    assert 0.5 < detect_s < 8.0, f"landing detected {detect_s:.2f} s after touchdown"
+    assert 0.3 < detect_s <= 2.5, f"landing detected {detect_s:.2f} s after touchdown (brief: ~1-2 s)"
+    print(f"landing detected {detect_s:.2f} s after touchdown")
     disarm_s = flown["disarmed_at"] - flown["landed_at"]
     assert abs(disarm_s - 2.0) <= 0.05, f"disarmed {disarm_s:.3f} s after landing, COM_DISARM_LAND 2 s"
     f = flown["flight"]

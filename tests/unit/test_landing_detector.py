@@ -48,10 +48,49 @@ def test_stages_rise_one_third_of_trigger_time_apart():
     assert abs((ld - ml) - stage_us) <= DT_US, f"landed {(ld - ml)/1e6} s after maybe landed"
 
 
-def test_high_thrust_is_not_ground_contact():
+def test_high_thrust_is_ground_contact_only_when_the_commanded_descent_stalls():
     det = _airborne_detector()
-    _, first = _run(det, DT_US, 2_000_000, thrust=0.5, vz_sp=0.7)   # hover thrust
-    assert first == {}, f"stages rose at hover thrust: {first}"
+    _, first = _run(det, DT_US, 2_000_000, thrust=0.5, vz_sp=0.0)   # hover thrust, holding altitude
+    assert first == {}, f"stages rose at hover thrust without a descent: {first}"
+    # commanded down at 0.7 m/s, not moving: it hit the ground (PX4 v1.10 hit_ground); hover
+    # thrust still keeps maybe landed off
+    _, first = _run(det, 2_000_000, 2_000_000, thrust=0.5, vz_sp=0.7)
+    assert "ground_contact" in first and "maybe_landed" not in first, first
+
+
+def test_z_deriv_overrules_a_velocity_estimate_still_descending():
+    """After an unseen touchdown the velocity estimate keeps descending while the height stops:
+    |z_deriv| below LNDMC_Z_VEL_MAX is no vertical movement (PX4)."""
+    det = _airborne_detector()
+    t = DT_US
+    pd = -2.0
+    first = {}
+    while t < 3_000_000:
+        moving = t < 1_000_000
+        pd += 0.7 * DT_US * 1e-6 if moving else 0.0                     # truly stops at 1 s
+        det.update(t, True, (0.0, 0.0, 0.6), STILL, G_UP_FRD, 0.13, HOVER, 0.7, pd)   # vz estimate 0.6
+        for name in ("ground_contact", "maybe_landed", "landed"):
+            if getattr(det, name) and name not in first:
+                first[name] = t
+        t += DT_US
+    assert "ground_contact" in first, f"z_deriv {det.z_deriv_m_s}: {first}"
+    delay_s = (first["ground_contact"] - 1_000_000) / 1e6
+    # the z_deriv window (0.3 s) plus a third of LNDMC_TRIG_TIME
+    assert 0.3 <= delay_s <= 0.3 + 1.0 / 3 + 0.01, f"ground contact {delay_s:.3f} s after the stop"
+    det2 = _airborne_detector()
+    _, first = _run(det2, DT_US, 2_000_000, vel=(0.0, 0.0, 0.6), vz_sp=0.7)   # no height given
+    assert first == {}, f"without a height, vz 0.6 m/s must block ground contact: {first}"
+
+
+def test_landed_widens_the_vertical_speed_and_rotation_limits():
+    det = _airborne_detector()
+    t, first = _run(det, DT_US, 2_000_000, vz_sp=0.7)
+    assert det.landed, first
+    # 0.5 m/s and 40 deg/s are beyond LNDMC_Z_VEL_MAX / LNDMC_ROT_MAX but within 2.5x of them
+    det.update(t, True, (0.0, 0.0, 0.5), (math.radians(40.0), 0.0, 0.0), G_UP_FRD, 0.13, HOVER, math.nan)
+    assert det.landed, vars(det)
+    det.update(t + DT_US, True, (0.0, 0.0, 0.7), STILL, G_UP_FRD, 0.13, HOVER, math.nan)
+    assert not det.landed, "0.7 m/s > 2.5 x 0.25 m/s must end landed"
 
 
 def test_thrust_between_bands_gives_ground_contact_only():

@@ -72,7 +72,7 @@ def test_land_descent_profile_follows_mpc_land_alt1_alt2():
     assert land_descent_speed_m_s(math.nan, cfg) == 0.7
 
 
-def test_land_holds_xy_then_stops_xy_at_contact_then_idles():
+def test_land_holds_xy_then_idles_at_ground_contact():
     cfg = CommanderConfig.defaults()
     nav = Navigator(cfg)
     nav.start_land((4.0, -2.0, -3.0), (0.0, 0.0, 0.0), 0.0)
@@ -80,9 +80,11 @@ def test_land_holds_xy_then_stops_xy_at_contact_then_idles():
     assert tuple(sp.pos_ned_m[:2]) == (4.0, -2.0) and math.isnan(sp.pos_ned_m[2]), sp
     assert sp.vel_ned_m_s[2] == cfg.mpc_land_speed and nav.vz_setpoint_down_m_s == cfg.mpc_land_speed
     assert nav.is_landing
-    sp = _update(nav, DT_US, (4.0, -2.0, 0.0), contact=True)
-    assert np.all(np.isnan(sp.pos_ned_m)) and tuple(sp.vel_ned_m_s[:2]) == (0.0, 0.0), sp
+    sp = _update(nav, DT_US, (4.0, -2.0, 0.0), contact=True)     # PX4 v1.10: thrust off at contact
+    assert sp.idle and math.isnan(nav.vz_setpoint_down_m_s), sp
     assert _update(nav, 2 * DT_US, (4.0, -2.0, 0.0), contact=True, maybe=True).idle
+    sp = _update(nav, 3 * DT_US, (4.0, -2.0, -0.5))               # contact dropped: the descent resumes
+    assert not sp.idle and sp.vel_ned_m_s[2] == cfg.mpc_land_speed, sp
 
 
 def test_rtl_return_altitude_far_and_near_home():

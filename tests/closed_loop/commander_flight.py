@@ -1,0 +1,58 @@
+"""The commander + navigator flying the real flight core on the simulator's physics and sensors
+in process (closed_loop_harness, no sockets), as the app runs them: commander.update, then the
+core's sensor step and control, then physics. Times are simulation time; `log` keeps every
+event as (t_s, text)."""
+from __future__ import annotations
+
+from autopilot.airframe import load_autopilot_airframe
+from autopilot.commander import Commander
+from autopilot.events import EventBus
+from autopilot.mavlink.params import ParamStore, all_param_defs
+from autopilot.navigator import Navigator
+from closed_loop_harness import ClosedLoop
+
+STEPS_PER_S = 250          # HIL_SENSOR rate
+
+
+class Flight:
+    def __init__(self, overrides: dict | None = None, airframe_name: str = "quad_x") -> None:
+        airframe = load_autopilot_airframe(airframe_name)
+        self.params = ParamStore(all_param_defs(), None, {**airframe.param_overrides, **(overrides or {})})
+        self.loop = ClosedLoop(airframe_name, params=self.params.as_dict())
+        self.events = EventBus()
+        self.log: list[tuple[float, str]] = []
+        self.events.subscribe(lambda e: self.log.append((self.t_s, e.text)))
+        self.cmd = Commander(self.loop.core, self.params, Navigator(), self.events)
+
+    @property
+    def t_s(self) -> float:
+        return self.loop.t_us / 1e6
+
+    @property
+    def alt_m(self) -> float:
+        return -float(self.loop.truth().pos_ned_m[2])
+
+    def step(self) -> None:
+        loop, cmd = self.loop, self.cmd
+        cmd.update(loop.t_us)
+        if loop.t_us % 100_000 == 0:
+            cmd.note_gps_fix(loop.t_us, 3)
+        loop.armed = cmd.armed
+        loop.step(cmd.setpoint)
+
+    def until(self, predicate, max_s: float, what: str) -> float:
+        t0 = self.t_s
+        while not predicate():
+            if self.t_s - t0 > max_s:
+                raise AssertionError(f"{what} not within {max_s} s sim time; mode {self.cmd.mode_name}, "
+                                     f"alt {self.alt_m:.2f} m, events {self.log[-6:]}")
+            self.step()
+        return self.t_s - t0
+
+    def event_time(self, text_prefix: str, after_s: float = -1.0) -> float | None:
+        """Sim time of the first event starting with text_prefix at or after after_s."""
+        return next((t for t, text in self.log if t >= after_s and text.startswith(text_prefix)), None)
+
+    def run(self, seconds: float) -> None:
+        for _ in range(int(round(seconds * STEPS_PER_S))):
+            self.step()
