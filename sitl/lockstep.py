@@ -128,7 +128,8 @@ class Simulation:
         self._armed = False
         self._applied_count = 0          # link.actuator_count already applied to the commands
         self._pending_sensor = b""       # the last HIL_SENSOR sent, re-sent while paused
-        self._truth = None               # the Truth the current step's messages were made from
+        self._truth = None               # the step's Truth: views refreshed by truth_view(), used
+        #                                  only until the physics runs (consumers copy what they keep)
         self.t_us = START_TIME_US
         self.steps = 0
         self.resets = 0
@@ -198,7 +199,7 @@ class Simulation:
         clock = self._clock
         t0 = clock()
         t_us = self.t_us
-        truth = self._vehicle.truth()
+        truth = self._vehicle.truth_view()
         self._truth = truth
         sample = self._sensors.sample_hil_sensor(t_us, truth)
         gps = self._sensors.sample_gps(t_us, truth)

@@ -139,6 +139,8 @@ class ZenohTelemetry:
         log.error("zenoh telemetry disabled: %s", reason)
 
     def publish_truth(self, seq: int, t_us: int, truth, geodetic, armed: bool, wind_ned_m_s) -> None:
+        """Encode and put now: truth may be the loop's views (Vehicle.truth_view), which the
+        next step overwrites, so nothing of it is kept."""
         pub = self._truth_pub
         if pub is None:
             return

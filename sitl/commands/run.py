@@ -207,7 +207,11 @@ def _warm_up(airframe, physics_hz: int) -> None:
     from sitl.actuators import ActuatorMap
     from sitl.dynamics.vehicle import Vehicle
 
+    from sitl.environment import Wind
+
     scratch = Vehicle(airframe)
     w_cmd_rad_s, servo_cmd_rad = np.zeros(scratch.n_rotors), np.zeros(scratch.n_servos)
     ActuatorMap(airframe).apply(np.zeros(16), False, w_cmd_rad_s, servo_cmd_rad)
     scratch.step_n(1, 1.0 / physics_hz, w_cmd_rad_s, servo_cmd_rad, np.zeros(3))
+    scratch.truth_view()
+    Wind((0.0, 0.0, 0.0), 0.0).advance(1.0 / physics_hz)

@@ -3,7 +3,8 @@
     vehicle = Vehicle(load_airframe("quad_x"))          # resting level on the ground at home
     vehicle.step(0.001, w_cmd_rad_s, servo_cmd_rad, wind_ned_m_s)
     vehicle.step_n(4, 0.001, w_cmd_rad_s, servo_cmd_rad, wind_ned_m_s)
-    truth = vehicle.truth()
+    truth = vehicle.truth()          # copies, to keep
+    live = vehicle.truth_view()      # read-only views, refreshed in place (the loop's path)
 
 Commands are held over the step (n steps for step_n). Passing float64 numpy arrays (or None
 for no servos / no wind) keeps a step free of allocation; other sequences are converted.
@@ -126,8 +127,10 @@ class Vehicle:
         self._state = np.zeros(L.N_RIGID + self.n_rotors + self.n_servos)
         self._lam = np.zeros((n_points, 3))
         self._out = np.zeros(L.N_OUT)
-        self._truth_size = L.T_ROTORS + self.n_rotors + self.n_servos
+        # truth_view(): one buffer refreshed per call, read through read-only views
+        self._truth_buf = np.zeros(L.T_ROTORS + self.n_rotors + self.n_servos)
         self._truth_rot = np.zeros((3, 3))
+        self._view_airborne, self._view_on_ground = _truth_views(self._truth_buf, self.n_rotors)
         # kernel scratch, owned here so that a step allocates nothing
         self._wrench = np.zeros((L.N_STAGES, L.N_WRENCH))
         self._rk = np.zeros((N_RK_ROWS, L.N_RIGID))
@@ -230,9 +233,17 @@ class Vehicle:
     # ------------------------------------------------------------------ reading
     def truth(self) -> Truth:
         """A snapshot of the state that later steps leave alone (its own arrays, writable)."""
-        buf = np.empty(self._truth_size)
+        buf = np.empty_like(self._truth_buf)
         on_ground = bool(fill_truth(self._state, self._out, self._truth_rot, buf))
         return _truth_of(buf, self.n_rotors, on_ground)
+
+    def truth_view(self) -> Truth:
+        """The state now, without allocating: read-only views into one buffer of this vehicle
+        that this call refreshes (one kernel call). The arrays change at the next truth_view();
+        copy whatever must outlive that. Two Truth objects are reused (on the ground or not)."""
+        if fill_truth(self._state, self._out, self._truth_rot, self._truth_buf):
+            return self._view_on_ground
+        return self._view_airborne
 
     @property
     def vel_frd_m_s(self) -> np.ndarray:
@@ -264,6 +275,14 @@ def _truth_of(buf: np.ndarray, n_rotors: int, on_ground: bool) -> Truth:
         mean_specific_force_frd_m_s2=buf[L.T_MEAN_SPECIFIC_FORCE:L.T_MEAN_SPECIFIC_FORCE + 3],
         mean_omega_frd_rad_s=buf[L.T_MEAN_OMEGA:L.T_MEAN_OMEGA + 3],
     )
+
+
+def _truth_views(buf: np.ndarray, n_rotors: int) -> tuple[Truth, Truth]:
+    """(airborne, on the ground) Truths of the same read-only views into buf."""
+    view = buf.view()
+    view.flags.writeable = False
+    airborne = _truth_of(view, n_rotors, False)
+    return airborne, airborne._replace(on_ground=True)
 
 
 def _rotation(q: np.ndarray) -> np.ndarray:

@@ -71,8 +71,8 @@ class Gps:
         last = self._last_t_us
         if last is not None and t_us <= last:
             raise ValueError(f"GPS sample time must increase: t_us {t_us} after {last}")
-        n, e, d = pos_ned_m
-        vn, ve, vd = vel_ned_m_s
+        n, e, d = pos_ned_m  # unpacked into scalars: the history never refers to the caller's
+        vn, ve, vd = vel_ned_m_s  # arrays, which may be views the next step overwrites
         history = self._history
         history.append((t_us, n, e, d, vn, ve, vd))
         self._last_t_us = t_us

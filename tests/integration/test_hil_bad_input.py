@@ -134,8 +134,10 @@ def test_nan_and_out_of_range_actuators_are_clamped(sitl_process, free_udp_port)
     assert sim.find_line("clamped 4 invalid actuator value") is not None, sim.text()[-2000:]
 
     # 1e9 on every motor is clamped to full throttle: bit-identical to a run at exactly 1.0
-    _, clamped = run(sitl_process, free_udp_port(), throttle_script(1e9, armed=True))
-    _, full = run(sitl_process, free_udp_port(), throttle_script(1.0, armed=True))
+    # (from 0.1 s on, after lockstep began: a first reply later than its 4 ms freewheel step
+    # then only lengthens the idle start and cannot shift the throttle by a step)
+    _, clamped = run(sitl_process, free_udp_port(), throttle_script(1e9, armed=True, start_us=100_000))
+    _, full = run(sitl_process, free_udp_port(), throttle_script(1.0, armed=True, start_us=100_000))
     assert payloads(clamped) == payloads(full), "clamped 1e9 throttle differs from throttle 1.0"
     climb = full.messages["HIL_STATE_QUATERNION"][-1].alt / 1000.0 - HOME_ALT_M
-    assert climb > 5.0, f"full throttle climbed only {climb:.2f} m in 2 s"
+    assert climb > 5.0, f"full throttle climbed only {climb:.2f} m in 1.9 s"
