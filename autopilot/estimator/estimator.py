@@ -50,7 +50,9 @@ class Estimator:
         self.omega_frd = np.zeros(3)
         self.accel_ned = np.zeros(3)       # kinematic acceleration, bias corrected
         self._a_ned_raw = np.zeros(3)      # R f + g (input of the position filter)
+        self._R = np.eye(3)                # body FRD -> NED of the attitude the sample was rotated with
         self._accel = np.zeros(3)
+        self._accel_corr = np.zeros(3)     # accelerometer minus the estimated body-frame bias
         self._gyro = np.zeros(3)
         self._mag = np.zeros(3)
         self._att_cfg = np.zeros(af.CFG_SIZE)
@@ -192,16 +194,20 @@ class Estimator:
         if abs_pressure_hpa is not None:
             self._baro_sample(t_us, abs_pressure_hpa)
         b = self._pf
-        pf.position_step(t_us, self._a_ned_raw, dt, b["x"], b["P"], b["xc"], b["ring_t"], b["ring_a"],
-                         b["ring_dt"], b["ring_idx"], b["baro_t"], b["baro_h"], b["baro_idx"], b["gps_t"],
+        R = self._R
+        af.quat_to_dcm(self.q, R)
+        pf.position_step(t_us, self._a_ned_raw, R, dt, b["x"], b["P"], b["xc"], b["ring_t"], b["ring_a"],
+                         b["ring_R"], b["ring_dt"], b["ring_idx"], b["baro_t"], b["baro_h"], b["baro_idx"], b["gps_t"],
                          b["gps_meas"], b["gps_var"], b["gps_flags"], b["cfg"], b["status"])
         st = b["status"]
         if st[pf.ST_TILT_N] != 0.0 or st[pf.ST_TILT_E] != 0.0:   # GPS-observed tilt error
             af.rotate_world(self.q, st[pf.ST_TILT_N], st[pf.ST_TILT_E], 0.0)
             st[pf.ST_TILT_N] = 0.0
             st[pf.ST_TILT_E] = 0.0
-        for i in range(3):
-            self.accel_ned[i] = self._a_ned_raw[i] - b["xc"][pf.IX_B + i]
+        xc = b["xc"]
+        for i in range(3):   # kinematic acceleration: minus the body-frame bias seen in NED
+            self.accel_ned[i] = self._a_ned_raw[i] - (R[i, 0] * xc[pf.IX_B] + R[i, 1] * xc[pf.IX_B + 1]
+                                                      + R[i, 2] * xc[pf.IX_B + 2])
         if b["status"][pf.ST_GPS_DONE]:
             b["status"][pf.ST_GPS_DONE] = 0.0
             self._check_gps_resets()
@@ -272,7 +278,12 @@ class Estimator:
 
     def _attitude_update(self, t_us: int, dt: float, mag_updated: bool) -> None:
         af.attitude_predict(self.q, self.bias_gyro, self.P_att, self._gyro, dt, self._att_cfg, self.omega_frd)
-        af.fuse_gravity(self.q, self.bias_gyro, self.P_att, self._accel, self.accel_ned, self._att_cfg, self._att_status)
+        # gravity direction from the bias-corrected accelerometer: the position filter's body-frame
+        # bias, so a bias is not also read as a tilt (the two would correct the same error twice)
+        xc, f = self._pf["xc"], self._accel_corr
+        for i in range(3):
+            f[i] = self._accel[i] - xc[pf.IX_B + i]
+        af.fuse_gravity(self.q, self.bias_gyro, self.P_att, f, self.accel_ned, self._att_cfg, self._att_status)
         if mag_updated and self._have_mag:
             if not self.mag_aligned:
                 af.fuse_heading(self.q, self.bias_gyro, self.P_att, self._mag, self._att_cfg, self._att_status, True)
@@ -371,7 +382,7 @@ class Estimator:
 
     def _replay_current(self) -> None:
         b = self._pf
-        pf.replay_current(b["x"], b["xc"], b["ring_t"], b["ring_a"], b["ring_dt"], b["ring_idx"])
+        pf.replay_current(b["x"], b["xc"], b["ring_t"], b["ring_a"], b["ring_R"], b["ring_dt"], b["ring_idx"])
 
     def _check_gps_resets(self) -> None:
         """GPS rejected for longer than RESET_TIMEOUT_US: reset position/height to it."""

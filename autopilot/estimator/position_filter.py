@@ -1,8 +1,12 @@
 """Position and velocity: a 12-state Kalman filter on a delayed time horizon.
 
-State x = [p_ned (3) m, v_ned (3) m/s, b_acc_ned (3) m/s^2, h_off (1) m, phi (2) rad]:
-  p' = v,  v' = a_ned - b_acc + phi x f_ned,  b_acc, h_off and phi random walks,
-where a_ned = R f_frd + g is the accelerometer rotated into NED by the attitude filter,
+State x = [p_ned (3) m, v_ned (3) m/s, b_acc_frd (3) m/s^2, h_off (1) m, phi (2) rad]:
+  p' = v,  v' = a_ned - R b_acc + phi x f_ned,  b_acc, h_off and phi random walks,
+where a_ned = R f_frd + g is the accelerometer rotated into NED by the attitude filter (R its
+rotation body -> NED, kept per buffered sample), and b_acc the accelerometer bias in the body
+frame, where it is fixed (PX4 EKF2 too): a turn changes how it shows in NED, which is also what
+separates it from a tilt error (a bias kept in NED would be wrong by twice its horizontal part
+after a 180 deg turn, and the velocity error it integrates lasts as long as its learning time),
 f_ned = a_ned - g, and phi = (phi_n, phi_e) is the error of that attitude's tilt, a small
 rotation about north and east (R_true = (I + [phi x]) R). GPS velocity therefore observes the
 tilt, as in an INS error-state filter (PX4 EKF2 does the same in one filter): after each
@@ -75,25 +79,34 @@ ST_SIZE = 14
 G_PN, G_PE, G_ALT, G_VN, G_VE, G_VD = 0, 1, 2, 3, 4, 5
 
 
+@njit(cache=True, inline="always")
+def _bias_ned(R, x, i):
+    """Component i (NED) of the body-frame accelerometer bias, R b."""
+    return R[i, 0] * x[IX_B] + R[i, 1] * x[IX_B + 1] + R[i, 2] * x[IX_B + 2]
+
+
 @njit(cache=True)
-def _predict(x, P, a, dt, cfg):
-    """One step of x' = F x + B a, P' = F P F^T + Q (in place)."""
+def _predict(x, P, a, R, dt, cfg):
+    """One step of x' = F x + B a, P' = F P F^T + Q (in place); R: body -> NED of the sample."""
     h = 0.5 * dt * dt
     fx, fy, fz = a[0], a[1], a[2] - GRAVITY_M_S2      # specific force, NED
     phn, phe = x[IX_PHI], x[IX_PHI + 1]
     # phi x f with phi = (phn, phe, 0)
     tilt_acc = (phe * fz, -phn * fz, phn * fy - phe * fx)
+    acc = np.empty(3)
     for i in range(3):
-        acc = a[i] - x[IX_B + i] + tilt_acc[i]
-        x[IX_P + i] += x[IX_V + i] * dt + acc * h
-        x[IX_V + i] += acc * dt
-    # F = I + E with E[p, v] = dt, E[p, b] = -dt^2/2, E[v, b] = -dt (per axis), and the tilt
+        acc[i] = a[i] - _bias_ned(R, x, i) + tilt_acc[i]
+    for i in range(3):
+        x[IX_P + i] += x[IX_V + i] * dt + acc[i] * h
+        x[IX_V + i] += acc[i] * dt
+    # F = I + E with E[p, v] = dt, E[p, b] = -R dt^2/2, E[v, b] = -R dt, and the tilt
     # columns d(phi x f)/d(phi) times dt (velocity) and dt^2/2 (position)
     F = np.eye(N_STATES)
     for i in range(3):
         F[IX_P + i, IX_V + i] = dt
-        F[IX_P + i, IX_B + i] = -h
-        F[IX_V + i, IX_B + i] = -dt
+        for j in range(3):
+            F[IX_P + i, IX_B + j] = -R[i, j] * h
+            F[IX_V + i, IX_B + j] = -R[i, j] * dt
     dvdphi = ((0.0, fz), (-fz, 0.0), (fy, -fx))
     for i in range(3):
         for j in range(2):
@@ -211,7 +224,7 @@ def _fuse_baro(x, P, h_rel, cfg, status, dx):
 
 
 @njit(cache=True)
-def position_step(t_us, a_ned, dt, x, P, xc, ring_t, ring_a, ring_dt, ring_idx,
+def position_step(t_us, a_ned, R, dt, x, P, xc, ring_t, ring_a, ring_R, ring_dt, ring_idx,
                   baro_t, baro_h, baro_idx, gps_t, gps_meas, gps_var, gps_flags, cfg, status):
     """One IMU sample: propagate the current state, advance the delayed horizon through the
     samples that are old enough, fusing due baro samples and the pending GPS fix on the way.
@@ -222,24 +235,26 @@ def position_step(t_us, a_ned, dt, x, P, xc, ring_t, ring_a, ring_dt, ring_idx,
     # current-time propagation
     hstep = 0.5 * dt * dt
     for i in range(3):
-        acc = a_ned[i] - xc[IX_B + i]
+        acc = a_ned[i] - _bias_ned(R, xc, i)
         xc[IX_P + i] += xc[IX_V + i] * dt + acc * hstep
         xc[IX_V + i] += acc * dt
     # push into the ring (overwrite the oldest when full: advance the horizon first)
     n = ring_t.shape[0]
     if ring_idx[1] == n:
-        _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
+        _advance_one(x, P, xc, ring_t, ring_a, ring_R, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
                      gps_meas, gps_var, gps_flags, cfg, status, xy_aided)
     k = (ring_idx[0] + ring_idx[1]) % n
     ring_t[k] = t_us
     for i in range(3):
         ring_a[k, i] = a_ned[i]
+        for j in range(3):
+            ring_R[k, i, j] = R[i, j]
     ring_dt[k] = dt
     ring_idx[1] += 1
     # advance the horizon to t_now - delay
     horizon = t_us - int(cfg[CFG_DELAY_US])
     while ring_idx[1] > 0 and ring_t[ring_idx[0]] <= horizon:
-        _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
+        _advance_one(x, P, xc, ring_t, ring_a, ring_R, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
                      gps_meas, gps_var, gps_flags, cfg, status, xy_aided)
     if not xy_aided:
         for i in (0, 1, 3, 4):
@@ -247,11 +262,11 @@ def position_step(t_us, a_ned, dt, x, P, xc, ring_t, ring_a, ring_dt, ring_idx,
 
 
 @njit(cache=True)
-def _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
+def _advance_one(x, P, xc, ring_t, ring_a, ring_R, ring_dt, ring_idx, baro_t, baro_h, baro_idx, gps_t,
                  gps_meas, gps_var, gps_flags, cfg, status, xy_aided):
     n = ring_t.shape[0]
     k = ring_idx[0]
-    _predict(x, P, ring_a[k], ring_dt[k], cfg)
+    _predict(x, P, ring_a[k], ring_R[k], ring_dt[k], cfg)
     t_h = ring_t[k]
     status[ST_T_HORIZON] = t_h
     ring_idx[0] = (k + 1) % n
@@ -285,14 +300,19 @@ def _advance_one(x, P, xc, ring_t, ring_a, ring_dt, ring_idx, baro_t, baro_h, ba
             ring_a[j, 0] += phe * fz
             ring_a[j, 1] += -phn * fz
             ring_a[j, 2] += phn * fy - phe * fx
+            for c in range(3):          # R <- (I + [phi x]) R, phi = (phn, phe, 0)
+                r0, r1, r2 = ring_R[j, 0, c], ring_R[j, 1, c], ring_R[j, 2, c]
+                ring_R[j, 0, c] = r0 + phe * r2
+                ring_R[j, 1, c] = r1 - phn * r2
+                ring_R[j, 2, c] = r2 - phe * r0 + phn * r1
         x[IX_PHI] = 0.0
         x[IX_PHI + 1] = 0.0
     if corrected:   # without a correction x_c already equals the delayed state propagated
-        replay_current(x, xc, ring_t, ring_a, ring_dt, ring_idx)
+        replay_current(x, xc, ring_t, ring_a, ring_R, ring_dt, ring_idx)
 
 
 @njit(cache=True)
-def replay_current(x, xc, ring_t, ring_a, ring_dt, ring_idx):
+def replay_current(x, xc, ring_t, ring_a, ring_R, ring_dt, ring_idx):
     """x_c <- the delayed state propagated through the buffered IMU samples (after a reset of
     the delayed state, so that the current state agrees with it)."""
     for i in range(N_STATES):
@@ -301,8 +321,9 @@ def replay_current(x, xc, ring_t, ring_a, ring_dt, ring_idx):
     for m in range(ring_idx[1]):
         k = (ring_idx[0] + m) % n
         dt = ring_dt[k]
+        Rk = ring_R[k]
         for i in range(3):
-            acc = ring_a[k, i] - xc[IX_B + i]
+            acc = ring_a[k, i] - _bias_ned(Rk, xc, i)
             xc[IX_P + i] += xc[IX_V + i] * dt + 0.5 * acc * dt * dt
             xc[IX_V + i] += acc * dt
 
@@ -325,6 +346,7 @@ def new_buffers() -> dict[str, np.ndarray]:
     return {
         "x": np.zeros(N_STATES), "P": np.zeros((N_STATES, N_STATES)), "xc": np.zeros(N_STATES),
         "ring_t": np.zeros(IMU_RING, dtype=np.int64), "ring_a": np.zeros((IMU_RING, 3)),
+        "ring_R": np.zeros((IMU_RING, 3, 3)),
         "ring_dt": np.zeros(IMU_RING), "ring_idx": np.zeros(2, dtype=np.int64),
         "baro_t": np.zeros(BARO_RING, dtype=np.int64), "baro_h": np.zeros(BARO_RING),
         "baro_idx": np.zeros(2, dtype=np.int64),

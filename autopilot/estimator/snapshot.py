@@ -29,7 +29,7 @@ def pack_snapshot(q, omega, xc, accel_ned, gyro_bias, P_att, P_pos, origin_lat_d
         out[V_VEL + i] = xc[3 + i]
         out[V_ACC + i] = accel_ned[i]
         out[V_GBIAS + i] = gyro_bias[i]
-        out[V_ABIAS + i] = xc[6 + i]
+        out[V_ABIAS + i] = 0.0
         out[V_POS_STD + i] = math.sqrt(max(0.0, P_pos[i, i]))
         out[V_VEL_STD + i] = math.sqrt(max(0.0, P_pos[3 + i, 3 + i]))
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -38,6 +38,8 @@ def pack_snapshot(q, omega, xc, accel_ned, gyro_bias, P_att, P_pos, origin_lat_d
     out[V_YAW] = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     R = np.empty((3, 3))
     quat_to_dcm(q, R)
+    for i in range(3):      # the filter keeps the accelerometer bias in the body frame: report it in NED
+        out[V_ABIAS + i] = R[i, 0] * xc[6] + R[i, 1] * xc[7] + R[i, 2] * xc[8]
     Pw = R @ np.ascontiguousarray(P_att[:3, :3]) @ R.T
     out[V_TILT_STD] = math.sqrt(max(0.0, max(Pw[0, 0], Pw[1, 1])))
     out[V_YAW_STD] = math.sqrt(max(0.0, Pw[2, 2]))

@@ -38,11 +38,12 @@ class Synthetic:
     """Exact (optionally noisy) sensors of a vehicle whose motion the test prescribes."""
 
     def __init__(self, est: Estimator, seed: int = 0, noise: bool = True, gyro_bias=(0.0, 0.0, 0.0),
-                 gps_delay_us: int = 110_000) -> None:
+                 gps_delay_us: int = 110_000, accel_bias=(0.0, 0.0, 0.0)) -> None:
         self.est = est
         self.rng = np.random.default_rng(seed)
         self.noise = noise
         self.gyro_bias = np.array(gyro_bias)
+        self.accel_bias = np.array(accel_bias)      # FRD, m/s^2, fixed in the body
         self.gps_delay_us = gps_delay_us
         self.history = []           # (t_us, pos, vel) for the delayed GPS
         self.t_us = 0
@@ -55,7 +56,7 @@ class Synthetic:
         self.t_us += DT_US
         R = np.empty((3, 3))
         quat_to_dcm(q, R)
-        accel = R.T @ (np.asarray(acc_ned) - np.array([0.0, 0.0, G])) + self.n(0.06)
+        accel = R.T @ (np.asarray(acc_ned) - np.array([0.0, 0.0, G])) + self.accel_bias + self.n(0.06)
         gyro = np.asarray(omega_frd) + self.gyro_bias + self.n(0.005)
         mag = R.T @ FIELD_NED_GAUSS + self.n(0.006)
         baro = hpa_at(ORIGIN.alt_m - pos_ned[2] + self.baro_offset_m + float(self.n(0.08, 1)[0]))
@@ -228,3 +229,28 @@ def test_pressure_altitude_matches_the_isa_table():
     assert pressure_altitude_m(954.61) == pytest.approx(500.0, abs=0.5)    # ICAO ISA table
     assert pressure_altitude_m(898.76) == pytest.approx(1000.0, abs=0.5)
     assert math.isnan(pressure_altitude_m(0.0)) and math.isnan(pressure_altitude_m(-3.0))
+
+
+def test_body_frame_accel_bias_survives_a_half_turn():
+    """A horizontal accelerometer bias is fixed in the body: hovering, it looks like a tilt; after a
+    180 deg turn it flips in NED. The filter keeps it in the body frame and the gravity fusion uses
+    the corrected accelerometer, so the turn neither leaves a velocity error nor a tilt error."""
+    bias = np.array([0.05, 0.25, 0.0])          # ~26 mg on y: within the simulator's 20 mg sigma
+    est = Estimator(defaults())
+    syn = Synthetic(est, seed=3, accel_bias=bias)
+    run_static(est, syn, 40.0, attitude(0.0, 0.0, 0.0))
+    rate = math.pi / 2.0                        # rad/s: the half turn takes 2 s
+    for k in range(500):
+        yaw = rate * (k + 1) * DT_US * 1e-6
+        syn.step(attitude(0.0, 0.0, yaw), np.array([0.0, 0.0, rate]), np.zeros(3), np.zeros(3), np.zeros(3))
+    worst_vel, worst_tilt = 0.0, 0.0
+    for _ in range(250 * 20):
+        syn.step(attitude(0.0, 0.0, math.pi), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
+        e = est.snapshot()
+        worst_vel = max(worst_vel, float(np.hypot(e.vel_ned_m_s[0], e.vel_ned_m_s[1])))
+    e = est.snapshot()
+    worst_tilt = max(abs(e.roll_rad), abs(e.pitch_rad))
+    body_bias = est.xc[6:9]
+    assert worst_vel < 0.12, f"horizontal velocity error up to {worst_vel:.3f} m/s in the 20 s after the turn"
+    assert worst_tilt < math.radians(0.5), f"tilt error {math.degrees(worst_tilt):.2f} deg after the turn"
+    assert np.max(np.abs(body_bias[:2] - bias[:2])) < 0.08, f"body bias {body_bias} vs {bias}"
