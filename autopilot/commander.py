@@ -5,7 +5,7 @@
     cmd.setpoint                  # what core.control flies this iteration
     cmd.request_arm(force) / request_disarm(force) / request_mode(main, sub) /
     request_takeoff(alt_amsl_m) / request_takeoff_above_home(height_m) / request_land() /
-    request_rtl() / request_hold() -> Result
+    request_rtl() / request_hold() / request_reposition(lat, lon, alt_amsl_m, speed, yaw) -> Result
     cmd.note_gcs_heartbeat(t_us); cmd.note_gps_fix(t_us, fix_type); cmd.status
 
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
@@ -285,6 +285,38 @@ class Commander:
         self._nav.start_rtl(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, self._home.pos_ned_m)
         self._set_mode(MAIN_AUTO, SUB_AUTO_RTL)
         return Result(True, "returning")
+
+    def request_reposition(self, lat_deg: float, lon_deg: float, alt_m: float = math.nan,
+                           speed_m_s: float = math.nan, yaw_rad: float = math.nan) -> Result:
+        """Fly to lat/lon (deg) and alt_m AMSL (NaN: keep the altitude) at speed_m_s (NaN or <= 0:
+        MPC_XY_CRUISE), then hold there, in AUTO.LOITER (PX4 MAV_CMD_DO_REPOSITION)."""
+        refusal = self._position_refusal("AUTO.LOITER (reposition)")
+        if refusal is not None:
+            return refusal
+        if not self.armed or self._land.landed:
+            return self._refuse("Reposition denied: not flying (take off first)", ev.WARNING)
+        est = self._core.estimate
+        origin = est.origin
+        lat, lon, alt = float(lat_deg), float(lon_deg), float(alt_m)
+        if origin is None or not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90.0 \
+                or abs(lon) > 180.0 or math.isinf(alt):
+            return self._refuse(f"Reposition denied: location {lat_deg}, {lon_deg}, {alt_m} m is not valid",
+                                ev.WARNING)
+        try:
+            target = origin.to_local(lat, lon, alt if math.isfinite(alt) else origin.alt_m)
+        except ValueError as exc:
+            return self._refuse(f"Reposition denied: {exc}", ev.WARNING)
+        if not math.isfinite(alt):
+            target = (target[0], target[1], math.nan)
+        speed = float(speed_m_s)
+        if not math.isfinite(speed) or speed <= 0.0:
+            speed = self._config.mpc_xy_cruise
+        self._nav.start_reposition(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, target, speed)
+        if (self.main_mode, self.sub_mode) != (MAIN_AUTO, SUB_AUTO_LOITER):
+            self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER)
+        self._status = None
+        self._emit(ev.INFO, f"Reposition to {lat:.7f}, {lon:.7f} at {speed:.1f} m/s", "mode")
+        return Result(True, "repositioning")
 
     def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> Result:
         """MAV_CMD_DO_SET_HOME with a given location (needs the estimator's local origin)."""

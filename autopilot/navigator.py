@@ -11,6 +11,9 @@ Tasks, started by the commander on mode entry:
             landed).
 - rtl       climb to the return altitude, fly home at MPC_XY_CRUISE, descend to
             RTL_DESCEND_ALT, wait RTL_LAND_DELAY, land at home.
+- reposition  fly to a point at a given horizontal speed (climbing or descending to its
+            altitude at MPC_Z_V_AUTO_UP / MPC_Z_V_AUTO_DN), then hold it (PX4 MAV_CMD_DO_REPOSITION
+            in Hold mode).
 
 Moving targets ("carrots") carry a velocity feed-forward, slow down to stop at their target
 braking at BRAKE_DECEL_M_S2, and never run more than CARROT_LEAD_M ahead of the vehicle, so a
@@ -41,6 +44,7 @@ RTL_RETURN = "rtl_return"
 RTL_DESCEND = "rtl_descend"
 RTL_LOITER = "rtl_loiter"
 RTL_LAND = "rtl_land"
+REPOSITION = "reposition"
 
 _LANDING_PHASES = (LAND, RTL_LAND)
 _RTL_PHASES = (RTL_CLIMB, RTL_RETURN, RTL_DESCEND, RTL_LOITER, RTL_LAND)
@@ -86,6 +90,7 @@ class Navigator:
         self._rtl_return_alt_m = math.nan               # above home
         self._loiter_until_us = -1
         self._vz_sp_down_m_s = math.nan
+        self._reposition_speed_m_s = math.nan
 
     # ------------------------------------------------------------------ configuration and state
     def apply_config(self, config: CommanderConfig) -> None:
@@ -154,6 +159,27 @@ class Navigator:
         else:
             self._start_rtl_return(pos_ned_m, home_ned_m)
 
+    def start_reposition(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, target_ned_m, speed_m_s: float) -> None:
+        """Fly to target_ned_m (down NaN: keep the altitude, that of the point held when holding)
+        at speed_m_s horizontally, then hold it. yaw_rad NaN: face the target when it is farther
+        than YAW_TOWARD_HOME_MIN_DIST_M, else keep the heading."""
+        sp = stopping_point(pos_ned_m, vel_ned_m_s)
+        if math.isfinite(target_ned_m[2]):
+            target_d = float(target_ned_m[2])
+        elif self.phase in (HOLD, REPOSITION) and math.isfinite(self._target[2]):
+            target_d = self._target[2]
+        else:
+            target_d = float(pos_ned_m[2])
+        self.phase = REPOSITION
+        self._carrot = [sp[0], sp[1], float(pos_ned_m[2])]
+        self._target = [float(target_ned_m[0]), float(target_ned_m[1]), target_d]
+        self._reposition_speed_m_s = float(speed_m_s)
+        if math.isfinite(yaw_rad):
+            self._yaw_rad = float(yaw_rad)
+        else:
+            dn, de = self._target[0] - pos_ned_m[0], self._target[1] - pos_ned_m[1]
+            self._yaw_rad = math.atan2(de, dn) if math.hypot(dn, de) > YAW_TOWARD_HOME_MIN_DIST_M else yaw_rad
+
     # ------------------------------------------------------------------ update
     def update(self, t_us: int, armed: bool, pos_ned_m, vel_ned_m_s, yaw_rad: float,
                home_ned_m, landed: bool, ground_contact: bool, maybe_landed: bool) -> Setpoint:
@@ -171,6 +197,8 @@ class Navigator:
             return self._takeoff(dt_s, pos_ned_m, yaw_rad, home_ned_m)
         if phase == LAND or phase == RTL_LAND:
             return self._land(pos_ned_m, home_ned_m, ground_contact, maybe_landed)
+        if phase == REPOSITION:
+            return self._reposition(dt_s, pos_ned_m, yaw_rad)
         return self._rtl(t_us, dt_s, pos_ned_m, home_ned_m, landed)
 
     # ------------------------------------------------------------------ tasks
@@ -217,6 +245,24 @@ class Navigator:
             self.takeoff_done = True
         return self._fill(self._target[0], self._target[1], carrot_d, 0.0, 0.0, ff_d, self._yaw_rad,
                           max_climb=speed)
+
+    def _reposition(self, dt_s: float, pos_ned_m, yaw_rad: float) -> Setpoint:
+        cfg = self._cfg
+        t, c = self._target, self._carrot
+        remaining_m = math.hypot(t[0] - c[0], t[1] - c[1])
+        speed = approach_speed_m_s(self._reposition_speed_m_s, remaining_m)
+        cn, ce, vn, ve = _advance_2d(c[0], c[1], t[0], t[1], speed, dt_s, pos_ned_m[0], pos_ned_m[1], CARROT_LEAD_M)
+        climbing = t[2] < c[2]
+        vz_max = cfg.mpc_z_v_auto_up if climbing else cfg.mpc_z_v_auto_dn
+        vz = approach_speed_m_s(vz_max, abs(t[2] - c[2]))
+        cd = _advance_1d(c[2], t[2], vz * dt_s, pos_ned_m[2], CARROT_LEAD_M)
+        c[0], c[1], c[2] = cn, ce, cd
+        if cn == t[0] and ce == t[1] and cd == t[2]:
+            self.hold_at(t, self._yaw_rad if math.isfinite(self._yaw_rad) else yaw_rad)
+            return self._fill(t[0], t[1], t[2], 0.0, 0.0, 0.0, self._yaw_rad)
+        vd = 0.0 if cd == t[2] else (-vz if climbing else vz)
+        return self._fill(cn, ce, cd, vn, ve, vd, self._yaw_rad, max_climb=cfg.mpc_z_v_auto_up,
+                          max_descent=cfg.mpc_z_v_auto_dn, max_xy=self._reposition_speed_m_s)
 
     def _land(self, pos_ned_m, home_ned_m, ground_contact: bool, maybe_landed: bool) -> Setpoint:
         if ground_contact or maybe_landed:

@@ -79,6 +79,7 @@ class CommandDispatcher:
             mavlink.MAV_CMD_NAV_TAKEOFF: self._takeoff,
             mavlink.MAV_CMD_NAV_LAND: self._land,
             mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: self._rtl,
+            mavlink.MAV_CMD_DO_REPOSITION: self._reposition,
             mavlink.MAV_CMD_DO_SET_MODE: self._set_mode_command,
             mavlink.MAV_CMD_DO_SET_HOME: self._set_home,
             mavlink.MAV_CMD_REQUEST_MESSAGE: self._request_message,
@@ -155,6 +156,31 @@ class CommandDispatcher:
     def _rtl(self, req, link, now_us):
         cmd = self._app.commander
         return self._commander_result(cmd.request_rtl, "return to launch")
+
+    def _reposition(self, req, link, now_us):
+        """DO_REPOSITION: param1 ground speed m/s (-1 default), param4 yaw deg (NaN keep), param5/6
+        lat/lon (deg, or degE7 in COMMAND_INT x/y), param7 altitude (AMSL, or above home in a
+        relative frame; NaN keep). The vehicle flies there and holds (AUTO.LOITER), as PX4."""
+        speed, yaw_deg, alt = req.params[0], req.params[3], req.params[6]
+        if req.is_int:
+            lat, lon = req.params[4] * 1e-7, req.params[5] * 1e-7
+        else:
+            lat, lon = req.params[4], req.params[5]
+        if not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90.0 or abs(lon) > 180.0:
+            return self.refuse(f"reposition: location {lat}, {lon} is not valid")
+        if math.isinf(speed) or math.isinf(yaw_deg) or math.isinf(alt):
+            return self.refuse("reposition: speed, yaw and altitude must be finite or NaN")
+        if req.is_int and req.frame in FRAMES_ABOVE_HOME and alt == alt:
+            home = self._app.commander.status.home
+            if home is None:
+                return self.refuse("reposition: altitude above home given, but there is no home position yet")
+            alt = home.alt_m + float(alt)
+        elif req.is_int and req.frame not in FRAMES_AMSL + FRAMES_ABOVE_HOME:
+            return self.refuse(f"reposition: COMMAND_INT frame {req.frame} not supported (use a global frame)")
+        yaw_rad = math.radians(yaw_deg) if yaw_deg == yaw_deg else math.nan
+        cmd = self._app.commander
+        return self._commander_result(
+            lambda: cmd.request_reposition(lat, lon, float(alt), float(speed), yaw_rad), "reposition")
 
     def _set_home(self, req, link, now_us):
         """DO_SET_HOME: param1 1 = here (the current estimate), else lat/lon/alt AMSL in param5-7."""

@@ -148,6 +148,9 @@ class FakeCommander:
     def request_rtl(self):
         return self._answer("rtl")
 
+    def request_reposition(self, lat_deg, lon_deg, alt_m=math.nan, speed_m_s=math.nan, yaw_rad=math.nan):
+        return self._answer("reposition", lat_deg, lon_deg, alt_m, speed_m_s, yaw_rad)
+
     def set_home(self, lat_deg, lon_deg, alt_m):
         r = self._answer("set_home", lat_deg, lon_deg, alt_m)
         if r.ok:

@@ -146,3 +146,25 @@ def test_takeoff_altitude_amsl_as_mav_cmd_nav_takeoff_param7():
     assert result.ok and result.reason == "takeoff to 6.0 m above home", result
     refused = rig.cmd.request_takeoff(home_alt_m - 1.0)
     assert not refused.ok and "not above home" in refused.reason, refused
+
+
+def test_reposition_refused_on_the_ground_then_flies_there_and_holds():
+    import math
+
+    from commander_fakes import HOME
+    rig = Rig().ready()
+    lat, lon, _ = HOME.to_geodetic((15.0, 0.0, 0.0))
+    refused = rig.cmd.request_reposition(lat, lon, math.nan, 5.0)
+    assert not refused.ok and refused.reason == "Reposition denied: not flying (take off first)", refused
+    assert rig.cmd.request_arm().ok and rig.cmd.request_takeoff_above_home(5.0).ok
+    rig.run_until(lambda: rig.cmd.mode_name == "AUTO.LOITER", 15.0)
+    result = rig.cmd.request_reposition(lat, lon, math.nan, 5.0)
+    assert result.ok and rig.cmd.status.nav_phase == "reposition", (result, rig.cmd.status.nav_phase)
+    assert any(t.startswith("Reposition to 47.") and len(t) <= 50 for t in rig.recorder.texts("mode")), \
+        rig.recorder.texts()      # one STATUSTEXT (50 characters)
+    rig.run_until(lambda: rig.cmd.status.nav_phase == "hold", 15.0)
+    rig.run_s(3.0)
+    pos = rig.core.vehicle.pos_ned_m
+    assert abs(pos[0] - 15.0) < 0.3 and abs(pos[1]) < 0.3 and abs(rig.altitude_m - 5.0) < 0.3, pos
+    bad = rig.cmd.request_reposition(math.nan, lon)
+    assert not bad.ok and "not valid" in bad.reason, bad

@@ -7,7 +7,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.mavlink.identity import CAPABILITIES
 from autopilot.mavlink.px4_modes import FLAG_CUSTOM_MODE_ENABLED, MAIN_AUTO, SUB_AUTO_RTL
-from mavlink_fake_app import HOME_ALT_M, Bench, of_type
+from mavlink_fake_app import HOME_ALT_M, HOME_LAT_DEG, HOME_LON_DEG, Bench, of_type
 from dataclasses import replace
 
 M = mavlink
@@ -139,8 +139,29 @@ def test_set_mode_message_gets_an_ack_too(bench):
 
 
 def test_unknown_command_is_unsupported_without_statustext(bench):
-    acks, texts, _ = command(bench, M.MAV_CMD_DO_REPOSITION)
-    assert single_ack(acks, M.MAV_CMD_DO_REPOSITION) == M.MAV_RESULT_UNSUPPORTED and not texts
+    acks, texts, _ = command(bench, M.MAV_CMD_DO_SET_SERVO, 1, 1500)
+    assert single_ack(acks, M.MAV_CMD_DO_SET_SERVO) == M.MAV_RESULT_UNSUPPORTED and not texts
+
+
+def test_reposition_long_and_int_reach_the_commander(bench):
+    lat, lon = HOME_LAT_DEG + 1e-4, HOME_LON_DEG
+    acks, _, _ = command(bench, M.MAV_CMD_DO_REPOSITION, 5.0, 1, 0, 90.0, lat, lon, HOME_ALT_M + 20.0)
+    assert single_ack(acks, M.MAV_CMD_DO_REPOSITION) == M.MAV_RESULT_ACCEPTED
+    acks, _, _ = command(bench, M.MAV_CMD_DO_REPOSITION, -1.0, 1, 0, NAN, lat * 1e7, lon * 1e7, 7.0, as_int=True,
+                         frame=M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+    assert single_ack(acks, M.MAV_CMD_DO_REPOSITION) == M.MAV_RESULT_ACCEPTED
+    calls = bench.app.commander.calls
+    assert calls[0][:5] == ("reposition", pytest.approx(lat), pytest.approx(lon), pytest.approx(HOME_ALT_M + 20.0),
+                            5.0) and calls[0][5] == pytest.approx(math.radians(90.0)), calls
+    assert calls[1][1] == pytest.approx(lat, abs=1e-7) and calls[1][3] == pytest.approx(HOME_ALT_M + 7.0), calls
+    assert calls[1][4] == -1.0 and math.isnan(calls[1][5]), calls
+
+
+def test_reposition_to_a_bad_location_is_denied_with_a_reason(bench):
+    acks, texts, _ = command(bench, M.MAV_CMD_DO_REPOSITION, 5.0, 1, 0, NAN, 95.0, 8.5, NAN)
+    assert single_ack(acks, M.MAV_CMD_DO_REPOSITION) == M.MAV_RESULT_DENIED
+    assert any("reposition" in t.text and "not valid" in t.text for t in texts), [t.text for t in texts]
+    assert bench.app.commander.calls == []
 
 
 def test_commands_for_other_systems_or_components_are_ignored_and_counted(bench):

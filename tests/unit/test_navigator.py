@@ -87,6 +87,38 @@ def test_land_holds_xy_then_idles_at_ground_contact():
     assert not sp.idle and sp.vel_ned_m_s[2] == cfg.mpc_land_speed, sp
 
 
+def test_reposition_flies_to_the_point_at_its_speed_then_holds():
+    cfg = CommanderConfig.defaults()
+    nav = Navigator(cfg)
+    start, target = (0.0, 0.0, -5.0), (15.0, 0.0, math.nan)      # altitude NaN: keep it
+    nav.start_reposition(start, (0.0, 0.0, 0.0), 0.0, target, 5.0)
+    assert nav.phase == "reposition" and nav.target_ned_m == (15.0, 0.0, -5.0), nav.target_ned_m
+    pos = list(start)
+    speeds, t_us = [], 0
+    for _ in range(1000):                                         # the vehicle sits on the carrot
+        t_us += 20_000
+        sp = _update(nav, t_us, tuple(pos))
+        if nav.phase != "reposition":
+            break
+        assert sp.max_speed_xy_m_s == 5.0 and sp.pos_ned_m[2] == -5.0, sp
+        speeds.append(float(np.hypot(sp.vel_ned_m_s[0], sp.vel_ned_m_s[1])))
+        pos[0] = float(sp.pos_ned_m[0])
+    assert nav.phase == "hold" and nav.target_ned_m == (15.0, 0.0, -5.0), (nav.phase, nav.target_ned_m)
+    assert max(speeds) == 5.0 and speeds[-1] < 1.0, (max(speeds), speeds[-1])
+    # 15 m at 5 m/s with 3 m/s^2 braking: 3 s cruise-equivalent plus the stop, well under 5 s
+    assert len(speeds) * 0.02 < 5.0, f"{len(speeds) * 0.02:.2f} s"
+
+
+def test_reposition_climbs_at_the_auto_climb_rate():
+    cfg = CommanderConfig.defaults()
+    nav = Navigator(cfg)
+    nav.start_reposition((0.0, 0.0, -5.0), (0.0, 0.0, 0.0), 0.0, (0.0, 0.0, -15.0), 5.0)
+    sp = _update(nav, 20_000, (0.0, 0.0, -5.0))
+    sp = _update(nav, 40_000, (0.0, 0.0, -5.0))
+    assert sp.vel_ned_m_s[2] < 0.0 and sp.max_climb_m_s == cfg.mpc_z_v_auto_up, sp
+    assert -5.0 - CARROT_LEAD_M <= sp.pos_ned_m[2] < -5.0, sp
+
+
 def test_rtl_return_altitude_far_and_near_home():
     cfg = CommanderConfig.defaults()       # RTL_RETURN_ALT 60 m, RTL_MIN_DIST 10 m
     nav = Navigator(cfg)
