@@ -19,6 +19,7 @@ from .airframe import N_CONTROL_CHANNELS, Airframe
 
 _MOTOR = 0
 _SERVO = 1
+_FLOAT64 = np.dtype(np.float64)   # native float64: the one dtype object such arrays carry
 
 
 @njit(cache=True, fastmath=False)
@@ -70,6 +71,8 @@ class ActuatorMap:
         self._servo_min = np.array([s.min_rad for s in airframe.servos], dtype=np.float64)
         self._servo_max = np.array([s.max_rad for s in airframe.servos], dtype=np.float64)
         self._controls = np.zeros(N_CONTROL_CHANNELS)
+        self._w_shape = (self.n_rotors,)
+        self._servo_shape = (self.n_servos,)
 
     def new_outputs(self) -> tuple[np.ndarray, np.ndarray]:
         """Zeroed (w_cmd_rad_s, servo_cmd_rad) arrays of the right sizes, to reuse."""
@@ -83,6 +86,15 @@ class ActuatorMap:
         an internal buffer). The outputs must be float64 arrays sized per rotor and per servo.
         """
         controls = controls16
+        if (type(controls) is np.ndarray and controls.dtype is _FLOAT64
+                and controls.shape == (N_CONTROL_CHANNELS,)
+                and type(out_w_cmd) is np.ndarray and out_w_cmd.dtype is _FLOAT64
+                and out_w_cmd.shape == self._w_shape
+                and type(out_servo_cmd) is np.ndarray and out_servo_cmd.dtype is _FLOAT64
+                and out_servo_cmd.shape == self._servo_shape):   # the loop's case, checked fast
+            return _map_controls(controls, bool(armed), self._ch_index, self._ch_kind,
+                                 self._ch_target, self._w_max, self._servo_min, self._servo_max,
+                                 out_w_cmd, out_servo_cmd)
         if type(controls) is not np.ndarray or controls.dtype != np.float64 or controls.ndim != 1:
             if len(controls16) != N_CONTROL_CHANNELS:
                 raise ValueError(f"ActuatorMap.apply: controls16 must hold {N_CONTROL_CHANNELS} "

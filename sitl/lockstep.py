@@ -139,6 +139,8 @@ class Simulation:
         self._next_telemetry_us = START_TIME_US
         self._next_status_us = START_TIME_US
         self._truth_seq = 0
+        self._geodetic_t_us = -1         # sim time of the cached geodetic position below
+        self._geodetic_now = (math.nan, math.nan, math.nan)
         self.times = StepTimes()
         self._run_wall_s = 0.0
         self._pace_wall_ref_s = 0.0
@@ -192,6 +194,7 @@ class Simulation:
         """Back to rest at home; sim time runs on; the next HIL_SENSOR carries the reset bit."""
         self._vehicle.reset()
         self._sensors.reset()
+        self._geodetic_t_us = -1
         self.resets += 1
         log.warning("simulation reset at sim t=%.6f s: vehicle at rest at home", self.t_us / 1e6)
 
@@ -216,17 +219,23 @@ class Simulation:
         self.times.send += clock() - t1
 
     def _pack_state(self, truth) -> bytes:
-        lat_deg, lon_deg, alt_m = self._geodetic(truth.pos_ned_m)
-        tas_m_s = float(np.linalg.norm(truth.vel_ned_m_s - self._wind_ned_m_s))
+        lat_deg, lon_deg, alt_m = self._geodetic(truth)
+        vn, ve, vd = truth.vel_ned_m_s.tolist()
+        wn, we, wd = self._wind_ned_m_s.tolist()
+        tas_m_s = math.sqrt((vn - wn) ** 2 + (ve - we) ** 2 + (vd - wd) ** 2)
         ias_m_s = equivalent_airspeed_m_s(tas_m_s, alt_m)
         return self._packer.pack_hil_state_quaternion(self.t_us, truth, lat_deg, lon_deg, alt_m,
                                                       ias_m_s, tas_m_s)
 
-    def _geodetic(self, pos_ned_m) -> tuple[float, float, float]:
-        try:
-            return ned_to_geodetic(self._home, pos_ned_m)
-        except ValueError:
-            return math.nan, math.nan, math.nan
+    def _geodetic(self, truth) -> tuple[float, float, float]:
+        """(lat_deg, lon_deg, alt_m) of this step's truth, computed once per step."""
+        if self._geodetic_t_us != self.t_us:
+            try:
+                self._geodetic_now = ned_to_geodetic(self._home, truth.pos_ned_m)
+            except ValueError:
+                self._geodetic_now = (math.nan, math.nan, math.nan)
+            self._geodetic_t_us = self.t_us
+        return self._geodetic_now
 
     def _publish(self) -> None:
         telemetry = self._telemetry
@@ -239,7 +248,7 @@ class Simulation:
         if t_us >= self._next_telemetry_us:
             self._next_telemetry_us = _next_due(self._next_telemetry_us, t_us, TELEMETRY_INTERVAL_US)
             truth = self._truth
-            telemetry.publish_truth(self._truth_seq, t_us, truth, self._geodetic(truth.pos_ned_m),
+            telemetry.publish_truth(self._truth_seq, t_us, truth, self._geodetic(truth),
                                     self._armed, self._wind_ned_m_s)
             self._truth_seq += 1
         if t_us >= self._next_status_us:

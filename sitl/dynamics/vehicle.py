@@ -26,6 +26,7 @@ from .readout import fill_truth
 from .rotor_drag import unit_drag_matrices
 
 PHYSICS_DT_S = 0.001  # s: the default physics step (1 kHz)
+_FLOAT64 = np.dtype(np.float64)  # native float64: the one dtype object such arrays carry
 
 
 class Truth(NamedTuple):
@@ -219,7 +220,7 @@ class Vehicle:
     @staticmethod
     def _array(value, name: str) -> np.ndarray:
         """value itself if it is already a 1-D contiguous float64 array, else a converted copy."""
-        if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == 1 \
+        if type(value) is np.ndarray and value.dtype is _FLOAT64 and value.ndim == 1 \
                 and value.flags.c_contiguous:
             return value
         try:

@@ -66,6 +66,7 @@ class Wind:
         self._wind = self.mean_ned_m_s + self._state
         self._last_dt_s = -1.0
         self._a = 0.0
+        self._steady = not np.any(self.turbulence_m_s)   # no turbulence: the mean, always
 
     def advance(self, dt_s: float) -> np.ndarray:
         """Wind (NED, m/s) after dt_s more seconds. Returns an internal buffer that the next
@@ -75,6 +76,9 @@ class Wind:
                 raise ValueError(f"Wind.advance: dt_s must be a positive number, got {dt_s!r}")
             self._a = math.exp(-float(dt_s) / self.correlation_time_s)
             self._last_dt_s = dt_s
+        if self._steady:       # the state stays 0: the mean (rewritten, in case a caller wrote)
+            self._wind[:] = self.mean_ned_m_s
+            return self._wind
         self._rng.standard_normal(out=self._noise)
         _advance_gauss_markov(self._state, self._noise, self.turbulence_m_s, self.mean_ned_m_s,
                               self._a, True, self._wind)

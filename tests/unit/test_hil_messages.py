@@ -166,3 +166,62 @@ def test_actuator_frame_with_bad_crc_or_from_a_stranger_is_not_applied():
     link._on_chunk(frame, ("127.0.0.1", 2))
     assert link.actuator_count == 0 and not link.controls.any(), link.controls
     assert (counters.bad_frame, counters.foreign_peer) == (1, 1), counters.as_dict()
+
+
+def pymavlink_frame(msg, seq: int) -> bytes:
+    mav = mavlink.MAVLink(None, srcSystem=SIM_SYSTEM_ID, srcComponent=SIM_COMPONENT_ID)
+    mav.seq = seq
+    return msg.pack(mav)
+
+
+@pytest.mark.parametrize("scale", [0.0, 1.0, -3.7, 1e-3])  # 0: an all-zero tail is trimmed
+def test_frames_are_byte_for_byte_pymavlinks(scale):
+    """HilPacker writes its frames itself; they must be exactly pymavlink's, trimming and CRC
+    included, for values that leave zero bytes at the payload's end and ones that do not."""
+    rng = np.random.default_rng(int(abs(scale) * 1000) + 1)
+    packer = HilPacker()
+    values = (scale * rng.standard_normal(13)).tolist()
+    fields = 7167 if scale else 0
+    sample = HilSensorSample(123456, *values, fields)
+    ours = packer.pack_hil_sensor(sample)
+    theirs = pymavlink_frame(mavlink.MAVLink_hil_sensor_message(123456, *values, fields, 0), 0)
+    assert ours == theirs, f"HIL_SENSOR\n ours   {ours.hex()}\n theirs {theirs.hex()}"
+
+    lat, lon, alt = 47.0 + scale, 8.0 - scale, 400.0 * scale
+    vel = np.array([scale, -2.0 * scale, 0.5 * scale])
+    speed = float(np.hypot(vel[0], vel[1]))
+    gps = GpsSample(time_usec=200_000, lat_deg=lat, lon_deg=lon, alt_m=alt, vel_ned_m_s=vel,
+                    ground_speed_m_s=speed, cog_rad=float(np.arctan2(vel[1], vel[0]) % (2 * np.pi)),
+                    eph_m=0.9, epv_m=1.78, fix_type=3, satellites_visible=10,
+                    measurement_time_usec=80_000)
+    ours = packer.pack_hil_gps(gps)
+    theirs = pymavlink_frame(mavlink.MAVLink_hil_gps_message(
+        200_000, 3, deg_to_degE7(lat), deg_to_degE7(lon), m_to_mm(alt), 90, 178,
+        m_s_to_cm_s_u16(speed), m_s_to_cm_s_i16(vel[0]), m_s_to_cm_s_i16(vel[1]),
+        m_s_to_cm_s_i16(vel[2]),
+        rad_to_cdeg_heading_u16(gps.cog_rad) if speed > 0 else UINT16_UNKNOWN, 10, 0, 0), 1)
+    assert ours == theirs, f"HIL_GPS\n ours   {ours.hex()}\n theirs {theirs.hex()}"
+
+    q = np.array([1.0, 0.1 * scale, -0.2 * scale, 0.05 * scale])
+    q /= np.linalg.norm(q)
+    omega, force = scale * rng.standard_normal(3), scale * rng.standard_normal(3)
+    truth = Truth(pos_ned_m=np.zeros(3), vel_ned_m_s=vel, q_ned_frd=q, omega_frd_rad_s=omega,
+                  specific_force_frd_m_s2=force, rotor_w_rad_s=np.zeros(4),
+                  servo_angle_rad=np.zeros(0), on_ground=False,
+                  mean_specific_force_frd_m_s2=force, mean_omega_frd_rad_s=omega)
+    ours = packer.pack_hil_state_quaternion(8000, truth, lat, lon, alt, 2.0 * scale, 2.1 * scale)
+    theirs = pymavlink_frame(mavlink.MAVLink_hil_state_quaternion_message(
+        8000, q.tolist(), *omega.tolist(), deg_to_degE7(lat), deg_to_degE7(lon), m_to_mm(alt),
+        *(m_s_to_cm_s_i16(v) for v in vel), m_s_to_cm_s_u16(2.0 * scale),
+        m_s_to_cm_s_u16(2.1 * scale), *(m_s2_to_mg_i16(f) for f in force)), 2)
+    assert ours == theirs, f"HIL_STATE_QUATERNION\n ours   {ours.hex()}\n theirs {theirs.hex()}"
+
+
+def test_frames_without_the_fastcrc_binding(monkeypatch):
+    """The pure-Python CRC fallback gives the same frame."""
+    import sitl.hil_messages as hil_messages
+
+    sample = sensor_sample(4000, 7167)
+    fast = HilPacker().pack_hil_sensor(sample)
+    monkeypatch.setattr(hil_messages, "_mcrf4xx", None)
+    assert HilPacker().pack_hil_sensor(sample) == fast
