@@ -141,11 +141,8 @@ class AutopilotApp:
                                 MAV_TYPES.get(self.airframe.mav_type, mavlink.MAV_TYPE_GENERIC))
         self.stats = LoopStats()
         # arrays handed to the core each iteration (no per-iteration allocation)
-        self._accel = np.zeros(3)
-        self._gyro = np.zeros(3)
-        self._mag = np.zeros(3)
         self._controls = np.zeros(16)
-        self._last_reply: bytes | None = None
+        self._last_reply = None           # the last HIL_ACTUATOR_CONTROLS (a view, valid until the next)
         # clocks
         self._t_us = 0                    # flight time of the last iteration
         self._sim_t_last: int | None = None
@@ -249,16 +246,17 @@ class AutopilotApp:
             self._next_heartbeat_wall = now
         self._wall_duties(now)
         timeout = RECEIVE_WAIT_S if not self._sensors_flowing else min(RECEIVE_WAIT_S, self.config.hil_timeout_s)
-        for msg in self.hil.receive(timeout):
-            msg_id = msg.get_msgId()
-            if msg_id == ID_HIL_SENSOR:
-                self._on_hil_sensor(msg)
-            elif msg_id == ID_HIL_GPS:
-                self._on_hil_gps(msg)
-            elif msg_id == ID_HIL_STATE_QUATERNION:
-                self._on_hil_state(msg)
-            else:
-                self.hil.counters.unhandled_message += 1
+        self.hil.receive(timeout, self._on_hil_message)
+
+    def _on_hil_message(self, msg_id: int, msg) -> None:
+        if msg_id == ID_HIL_SENSOR:
+            self._on_hil_sensor(msg)
+        elif msg_id == ID_HIL_GPS:
+            self._on_hil_gps(msg)
+        elif msg_id == ID_HIL_STATE_QUATERNION:
+            self._on_hil_state(msg)
+        else:
+            self.hil.counters.unhandled_message += 1
 
     def _wall_duties(self, now: float) -> None:
         if self._sensors_flowing and now - self._last_sensor_wall > self.config.hil_timeout_s:
@@ -316,22 +314,23 @@ class AutopilotApp:
         self._sim_t_last = sim_t
         return sim_t + self._sim_offset_us
 
-    def _on_hil_sensor(self, msg) -> None:
+    def _on_hil_sensor(self, frame) -> None:
+        """One HIL_SENSOR (hil_frames.SensorFrame, reused by the link: read it here, keep nothing)."""
         self.sensor_messages += 1
-        if msg.id != 0:              # lockstep runs on IMU 0, the primary (PX4 SimulatorMavlink)
+        if frame.sensor_id != 0:     # lockstep runs on IMU 0, the primary (PX4 SimulatorMavlink)
             return
         now = self._wall()
         self._last_sensor_wall = now
         if not self._sensors_flowing:
             if self.hil_losses:
-                self._on_link_back(now, msg.time_usec)
+                self._on_link_back(now, frame.time_usec)
             else:
                 log.info("sensors flowing from the simulator at %s (sim t=%.3f s)", self.config.hil,
-                         msg.time_usec / 1e6)
+                         frame.time_usec / 1e6)
             # the schedule clock ran on wall time while silent; keep it continuous from here
             self._schedule_offset_us += int((now - self._silent_since_wall) * 1e6)
             self._sensors_flowing = True
-        sim_t = msg.time_usec
+        sim_t = frame.time_usec
         if sim_t == self._sim_t_last and self._last_reply is not None:
             self.repeats += 1        # the simulator re-sends while paused: answer again, do not step
             self.hil.send(self._last_reply)
@@ -340,12 +339,9 @@ class AutopilotApp:
         t0 = time.perf_counter()
         t_us = self._flight_time(sim_t)
         self._t_us = t_us
-        a, g, m = self._accel, self._gyro, self._mag
-        a[0], a[1], a[2] = msg.xacc, msg.yacc, msg.zacc
-        g[0], g[1], g[2] = msg.xgyro, msg.ygyro, msg.zgyro
-        m[0], m[1], m[2] = msg.xmag, msg.ymag, msg.zmag
         core, cmd = self.core, self.commander
-        core.on_sensor(t_us, a, g, m, msg.abs_pressure, msg.temperature, msg.fields_updated)
+        core.on_sensor(t_us, frame.accel_frd, frame.gyro_frd, frame.mag_frd, frame.abs_pressure_hpa,
+                       frame.temperature_c, frame.fields_updated)
         t1 = time.perf_counter()
         cmd.update(t_us)
         t2 = time.perf_counter()

@@ -21,6 +21,10 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.hil_frames import (
+    SensorFrame, decode_hil_gps, decode_hil_sensor, decode_hil_state_quaternion, frame_message_id,
+)
+
 log = logging.getLogger("autopilot.hil_link")
 
 DEFAULT_HIL_PORT = 4560          # PX4 simulator port of instance 0 (PX4 SimulatorMavlink)
@@ -102,7 +106,11 @@ def _new_parser() -> mavlink.MAVLink:
 
 
 class HilLink:
-    """Client side of the HIL link. receive() returns the simulator's messages (pymavlink objects)."""
+    """Client side of the HIL link. receive(timeout, on_message) hands each message of the
+    simulator to on_message(msg_id, msg): HIL_SENSOR as the link's one reused SensorFrame,
+    HIL_GPS / HIL_STATE_QUATERNION as objects with pymavlink's attribute names, anything else as
+    the pymavlink message. A UDP datagram with one well-formed HIL frame is decoded directly
+    (autopilot/hil_frames.py); everything else goes through pymavlink."""
 
     def __init__(self, address: HilAddress, clock: Callable[[], float] = time.monotonic) -> None:
         self.address = address
@@ -114,6 +122,8 @@ class HilLink:
         self._next_connect_s = 0.0
         self._waiting_logged = False
         self._parser = _new_parser()
+        self.sensor_frame = SensorFrame()  # HIL_SENSOR as delivered (reused, valid during on_message)
+        self.fast_frames = 0             # datagrams decoded directly (without pymavlink)
         self._wait_list: list = []
         self._out = bytearray()          # TCP bytes not yet taken by the socket
         if address.kind == "udp":
@@ -229,36 +239,39 @@ class HilLink:
             out += data[sent:]
         return True
 
-    def receive(self, timeout_s: float) -> list:
-        """Messages that arrived; busy-polls BUSY_POLL_S, then blocks up to timeout_s for the first."""
-        msgs = self._drain()
-        if msgs or timeout_s <= 0.0 or self._sock is None:
-            return msgs
+    def receive(self, timeout_s: float, on_message) -> int:
+        """Hand the messages that arrived to on_message(msg_id, msg); busy-polls BUSY_POLL_S, then
+        blocks up to timeout_s for the first. Returns how many were handed over."""
+        n = self._drain(on_message)
+        if n or timeout_s <= 0.0 or self._sock is None:
+            return n
         busy_end = time.perf_counter() + min(BUSY_POLL_S, timeout_s)
         while time.perf_counter() < busy_end:
-            msgs = self._drain()
-            if msgs or self._sock is None:
-                return msgs
+            n = self._drain(on_message)
+            if n or self._sock is None:
+                return n
             os.sched_yield()   # on a shared core, let the simulator run instead of spinning against it
         remaining = timeout_s - BUSY_POLL_S
         if remaining > 0.0 and self._sock is not None:
             try:
                 select.select(self._wait_list, [], [], remaining)
             except (OSError, ValueError):
-                return []
-            return self._drain()
-        return []
+                return 0
+            return self._drain(on_message)
+        return 0
 
-    def _drain(self) -> list:
+    def _drain(self, on_message) -> int:
         sock = self._sock
         if sock is None:
-            return []
+            return 0
         if self._out:
             self._send_tcp(sock, b"")
             sock = self._sock
             if sock is None:
-                return []
+                return 0
         out: list = []
+        count = 0
+        udp = not self.is_tcp
         for _ in range(_MAX_CHUNKS_PER_RECEIVE):
             try:
                 data = sock.recv(_RECV_BYTES)
@@ -275,8 +288,38 @@ class HilLink:
                 if self.is_tcp:
                     self._drop_tcp("closed by the simulator")
                 break
+            if udp and self._deliver_fast(data, on_message):
+                count += 1
+                continue
             self._parse(data, out)
-        return out
+            for msg in out:
+                msg_id = msg.get_msgId()
+                if msg_id == ID_HIL_SENSOR:
+                    self.sensor_frame.fill_from_message(msg)
+                    msg = self.sensor_frame
+                on_message(msg_id, msg)
+            count += len(out)
+            out.clear()
+        return count
+
+    def _deliver_fast(self, data: bytes, on_message) -> bool:
+        """One well-formed HIL frame decoded directly; False: leave the datagram to pymavlink."""
+        msg_id = frame_message_id(data)
+        if msg_id == ID_HIL_SENSOR:
+            if not decode_hil_sensor(data, self.sensor_frame):
+                return False
+            msg = self.sensor_frame
+        elif msg_id == ID_HIL_GPS:
+            msg = decode_hil_gps(data)
+        elif msg_id == ID_HIL_STATE_QUATERNION:
+            msg = decode_hil_state_quaternion(data)
+        else:
+            return False
+        if msg is None:
+            return False
+        self.fast_frames += 1
+        on_message(msg_id, msg)
+        return True
 
     def _parse(self, data: bytes, out: list) -> None:
         parser = self._parser

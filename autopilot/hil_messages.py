@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.hil_frames import ActuatorPacker
+
 # HIL_ACTUATOR_CONTROLS.mode bits as PX4 sets them (SimulatorMavlink: mode_flag_custom = 1,
 # mode_flag_armed = 128, i.e. MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and MAV_MODE_FLAG_SAFETY_ARMED).
 MODE_FLAG_CUSTOM = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -96,27 +98,35 @@ def ground_truth_from_hil_state(msg) -> GroundTruth:
 
 # ---------------------------------------------------------------- outgoing
 class HilPacker:
-    """Packs the autopilot's messages to the simulator with its own MAVLink sequence numbers."""
+    """Packs the autopilot's messages to the simulator with its own MAVLink sequence numbers
+    (one counter for every message of the link)."""
 
     def __init__(self, system_id: int, component_id: int, mav_type: int) -> None:
         self._mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self._mav_type = mav_type
+        self._actuators = ActuatorPacker(self._mav, system_id, component_id)
+
+    def _packed(self, msg) -> bytes:
+        mav = self._mav
+        data = msg.pack(mav)            # pymavlink stamps mav.seq but does not advance it
+        mav.seq = (mav.seq + 1) % 256
+        return data
 
     def heartbeat(self, armed: bool, custom_mode: int = 0) -> bytes:
         """HEARTBEAT as PX4's SimulatorMavlink sends it: autopilot PX4, base mode with the armed bit."""
         base = MODE_FLAG_CUSTOM | (MODE_FLAG_ARMED if armed else 0)
         state = mavlink.MAV_STATE_ACTIVE if armed else mavlink.MAV_STATE_STANDBY
-        return self._mav.heartbeat_encode(self._mav_type, mavlink.MAV_AUTOPILOT_PX4, base, custom_mode,
-                                          state).pack(self._mav)
+        return self._packed(self._mav.heartbeat_encode(self._mav_type, mavlink.MAV_AUTOPILOT_PX4, base, custom_mode,
+                                                       state))
 
-    def actuator_controls(self, time_usec: int, controls16, armed: bool) -> bytes:
-        """HIL_ACTUATOR_CONTROLS answering the HIL_SENSOR of time_usec (lockstep flag set)."""
+    def actuator_controls(self, time_usec: int, controls16, armed: bool) -> memoryview:
+        """HIL_ACTUATOR_CONTROLS answering the HIL_SENSOR of time_usec (lockstep flag set): a view
+        of one reused buffer, valid until the next call (hil_frames.ActuatorPacker)."""
         mode = MODE_FLAG_CUSTOM | (MODE_FLAG_ARMED if armed else 0)
-        values = controls16.tolist() if hasattr(controls16, "tolist") else controls16   # floats pack faster
-        return self._mav.hil_actuator_controls_encode(time_usec, values, mode, FLAGS_LOCKSTEP).pack(self._mav)
+        return self._actuators.pack(time_usec, controls16, mode, FLAGS_LOCKSTEP)
 
     def set_message_interval(self, message_id: int, interval_us: int) -> bytes:
         """COMMAND_LONG MAV_CMD_SET_MESSAGE_INTERVAL (param1 message id, param2 interval in us)."""
-        return self._mav.command_long_encode(
+        return self._packed(self._mav.command_long_encode(
             0, 0, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
-            float(message_id), float(interval_us), 0.0, 0.0, 0.0, 0.0, 0.0).pack(self._mav)
+            float(message_id), float(interval_us), 0.0, 0.0, 0.0, 0.0, 0.0))
