@@ -74,6 +74,7 @@ class Allocator:
         self._eta_floor = np.zeros(self.n_rotors)    # linearisation floor for tilted rotors
         self.B = np.zeros((self.n_rows, self.n_act))
         self.M = np.zeros((self.n_act, self.n_rows))
+        self._matrices_ready = False
         self.achieved = np.zeros(self.n_rows)        # [torque (3), thrust, in-plane forces] as allocated
         self.force_frd_n = np.zeros(3)               # total rotor force of the last allocation, body FRD
         self.flags = np.zeros(3, dtype=np.bool_)     # roll/pitch reduced, thrust shifted, yaw reduced
@@ -97,6 +98,7 @@ class Allocator:
         if not _right_pinv_into(self.B, self.M):
             raise ValueError("effectiveness matrix is rank deficient: the airframe cannot control "
                              "roll, pitch, yaw and thrust independently")
+        self._matrices_ready = True
 
     def _trim(self, hover_thrust_n: float) -> None:
         """Hover solution (zero torque, weight-sized thrust): the servos' trim tilt and a floor for
@@ -113,7 +115,7 @@ class Allocator:
     def allocate(self, demand: np.ndarray) -> None:
         """demand = [roll, pitch, yaw torque (N m), collective thrust (N)] -> self.eta, self.tilt_rad,
         self.motor_u, self.servo_u, self.achieved, self.flags."""
-        if self.n_servos or not self.M.any():
+        if self.n_servos or not self._matrices_ready:   # servos move the linearisation point
             self._update_matrices()
         _allocate_kernel(self.B, self.M, demand, self.n_rotors, self.tilt_rad, self._tilt_min, self._tilt_max,
                          self.eta, self.achieved, self.flags, self.motor_u)

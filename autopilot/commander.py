@@ -176,7 +176,7 @@ class Commander:
         self._status = None
         if self._config_dirty:
             self.apply_params()
-        est = self._core.estimate
+        est = self._core.state
         self._update_land_detector(t_us, est)
         self._update_home(est)
         self._check_auto_disarm(t_us)
@@ -200,7 +200,7 @@ class Commander:
             failing = first_failure(self._checks)
             if failing is not None:
                 return self._refuse(refusal_text(failing), ev.CRITICAL)
-        est = self._core.estimate
+        est = self._core.state
         if est.flags.position_ok and math.isfinite(est.lat_deg) and math.isfinite(est.alt_m):
             self._set_home_from(est, announce=False)   # PX4 sets home at arming
         self.armed = True
@@ -236,7 +236,7 @@ class Commander:
         refusal = self._position_refusal(name)
         if refusal is not None:
             return refusal
-        est = self._core.estimate
+        est = self._core.state
         self._nav.start_hold(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
         self._set_mode(main, sub)
         return Result(True, f"mode {name}")
@@ -261,7 +261,7 @@ class Commander:
         refusal = self._position_refusal("AUTO.TAKEOFF", need_home=True)
         if refusal is not None:
             return refusal
-        est = self._core.estimate
+        est = self._core.state
         current_m = self._home.pos_ned_m[2] - est.pos_ned_m[2]
         target_m = height_m if self._land.landed else max(height_m, current_m)
         self._nav.start_takeoff(target_m)
@@ -272,7 +272,7 @@ class Commander:
         refusal = self._position_refusal("AUTO.LAND")
         if refusal is not None:
             return refusal
-        est = self._core.estimate
+        est = self._core.state
         self._nav.start_land(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
         self._set_mode(MAIN_AUTO, SUB_AUTO_LAND)
         return Result(True, "landing")
@@ -281,7 +281,7 @@ class Commander:
         refusal = self._position_refusal("AUTO.RTL", need_home=True)
         if refusal is not None:
             return refusal
-        est = self._core.estimate
+        est = self._core.state
         self._nav.start_rtl(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, self._home.pos_ned_m)
         self._set_mode(MAIN_AUTO, SUB_AUTO_RTL)
         return Result(True, "returning")
@@ -295,7 +295,7 @@ class Commander:
             return refusal
         if not self.armed or self._land.landed:
             return self._refuse("Reposition denied: not flying (take off first)", ev.WARNING)
-        est = self._core.estimate
+        est = self._core.state
         origin = est.origin
         lat, lon, alt = float(lat_deg), float(lon_deg), float(alt_m)
         if origin is None or not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90.0 \
@@ -320,7 +320,7 @@ class Commander:
 
     def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> Result:
         """MAV_CMD_DO_SET_HOME with a given location (needs the estimator's local origin)."""
-        origin = self._core.estimate.origin
+        origin = self._core.state.origin
         values = (lat_deg, lon_deg, alt_m)
         if origin is None or not all(math.isfinite(float(v)) for v in values):
             return self._refuse("Set home denied: no local origin or bad location", ev.WARNING)
@@ -345,7 +345,7 @@ class Commander:
 
     def _update_land_detector(self, t_us: int, est) -> None:
         was_landed = self._land.landed
-        thrust = self._core.outputs.collective_thrust if self.armed else 0.0
+        thrust = self._core.collective_thrust if self.armed else 0.0
         a = est.accel_ned_m_s2
         specific_force_ned = (a[0], a[1], a[2] - GRAVITY_M_S2)
         self._land.update(t_us, self.armed, est.vel_ned_m_s, est.omega_frd_rad_s, specific_force_ned,
@@ -434,12 +434,12 @@ class Commander:
         self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER, " (takeoff complete)")
 
     def _enter_hold_after_landing(self) -> None:
-        est = self._core.estimate
+        est = self._core.state
         self._nav.start_hold(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
         self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER, " (landed)")
 
     def _position_refusal(self, name: str, need_home: bool = False) -> Result | None:
-        est = self._core.estimate
+        est = self._core.state
         if not est.flags.position_ok or not math.isfinite(est.pos_ned_m[0]):
             return self._refuse(f"Mode {name} denied: no valid position estimate", ev.WARNING)
         if need_home and self._home is None:
@@ -460,7 +460,7 @@ class Commander:
         self._emit(ev.INFO, f"Disarmed ({why})", "arming")
 
     def _refresh_checks(self) -> None:
-        est = self._core.estimate
+        est = self._core.state
         # a fix noted after the last step (the commander steps at 50 Hz) counts as age 0
         age_us = max(0, self._t_us - self._gps_fix_t_us) if self._gps_fix_t_us >= 0 else -1
         limits = AttitudeLimits(float(self._config.fd_fail_r), float(self._config.fd_fail_p))

@@ -6,7 +6,8 @@ No sockets, no MAVLink, no clock: time is the t_us the caller passes (the HIL_SE
     core.on_sensor(t_us, accel, gyro, mag, abs_pressure_hpa, temperature_c, fields_updated)
     core.on_gps(t_us, lat_deg, lon_deg, alt_m, vel_ned_m_s, eph_m, epv_m, fix_type, satellites)
     core.control(t_us, setpoint, armed, out_controls)   # fills HIL_ACTUATOR_CONTROLS.controls[16]
-    core.estimate, core.outputs                         # snapshots for telemetry and the commander
+    core.estimate, core.outputs                         # snapshots (copies)
+    core.state, core.collective_thrust                  # cheap live reads for the loop
 
 Parameters: ``params`` maps parameter names to values; names FlightCore does not own are
 ignored, names it owns but missing take the airframe's ``[params]`` default, then the
@@ -26,6 +27,7 @@ from autopilot.control.params import CONTROL_PARAMS
 from autopilot.estimator.estimate import Estimate
 from autopilot.estimator.estimator import Estimator
 from autopilot.estimator.params import ESTIMATOR_PARAMS
+from autopilot.estimator.view import EstimateView
 from autopilot.param_def import ParamDef
 from autopilot.setpoint import Setpoint
 
@@ -73,6 +75,7 @@ class FlightCore:
         self._allocator = Allocator(airframe)
         self._cascade = ControlCascade(airframe, self._allocator, self._params)
         self._estimate_cache: Estimate | None = None
+        self._view = EstimateView(self._estimator)
 
     # ------------------------------------------------------------------ configuration
     @property
@@ -120,6 +123,12 @@ class FlightCore:
         self._estimate_cache = None
 
     @property
+    def state(self) -> EstimateView:
+        """The current estimate read in place (estimator/view.py): no copy, valid until the next
+        sensor sample; for the loop's readers (commander, MAVLink, Zenoh). `estimate` is the snapshot."""
+        return self._view
+
+    @property
     def estimate(self) -> Estimate:
         if self._estimate_cache is None:
             self._estimate_cache = self._estimator.snapshot()
@@ -136,7 +145,14 @@ class FlightCore:
 
     @property
     def outputs(self) -> ControlOutputs:
+        """A snapshot of every control output (copies; for telemetry and tests)."""
         return self._cascade.snapshot()
+
+    @property
+    def collective_thrust(self) -> float:
+        """The last collective thrust command, 0..1 of the maximum (idle: the idle thrust): a
+        cheap read for the land detector and VFR_HUD."""
+        return self._cascade.collective_thrust
 
     def reset_control(self) -> None:
         """Zero the integrators and filters of the cascade (call on arming)."""

@@ -20,6 +20,7 @@ import threading
 from dataclasses import fields
 
 from autopilot import keys
+from autopilot.estimator.estimate import EstimatorFlags
 
 log = logging.getLogger("autopilot.telemetry")
 
@@ -70,8 +71,11 @@ def encode_status(seq: int, status) -> bytes:
     return json.dumps(payload, separators=(",", ":"), allow_nan=True).encode()
 
 
+_FLAG_NAMES = tuple(f.name for f in fields(EstimatorFlags))
+
+
 def encode_estimate(seq: int, est) -> bytes:
-    """The `autopilot/{i}/estimate` payload from a FlightCore Estimate."""
+    """The `autopilot/{i}/estimate` payload from a FlightCore Estimate or its live view (core.state)."""
     flags = est.flags
     payload = {
         "seq": seq,
@@ -84,7 +88,7 @@ def encode_estimate(seq: int, est) -> bytes:
         "lat_deg": float(est.lat_deg),
         "lon_deg": float(est.lon_deg),
         "alt_m": float(est.alt_m),
-        "flags": {f.name: bool(getattr(flags, f.name)) for f in fields(flags)},
+        "flags": {name: bool(getattr(flags, name)) for name in _FLAG_NAMES},
     }
     # allow_nan: an unset value is shown as NaN rather than raising in the loop
     return json.dumps(payload, separators=(",", ":"), allow_nan=True).encode()
@@ -122,7 +126,7 @@ class AutopilotTelemetry:
             return
         if t_us >= self._next_estimate_us:
             self._next_estimate_us = _next_due(self._next_estimate_us, t_us, ESTIMATE_INTERVAL_US)
-            self._put(self._estimate_pub, lambda: encode_estimate(self.estimate_seq, core.estimate), "estimate")
+            self._put(self._estimate_pub, lambda: encode_estimate(self.estimate_seq, core.state), "estimate")
             self.estimate_seq += 1
         if t_us >= self._next_status_us:
             self._next_status_us = _next_due(self._next_status_us, t_us, STATUS_INTERVAL_US)

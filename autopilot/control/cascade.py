@@ -182,6 +182,10 @@ class ControlCascade:
         self._servo_u[:] = alloc.servo_u
         alloc.write_controls(out_controls, self._motor_u, self._servo_u)
 
+    @property
+    def collective_thrust(self) -> float:
+        return float(self._out[O_COLLECTIVE])
+
     def snapshot(self) -> ControlOutputs:
         o = self._out
         q = o[O_Q_SP:O_Q_SP + 4].copy()

@@ -97,6 +97,7 @@ class Estimator:
 
     def _reset_state(self) -> None:
         p = self._params
+        self.revision = 0                  # counts updates: views cache derived values per revision
         self.t_us = 0
         self._t_last: int | None = None
         self.aligned = False
@@ -138,6 +139,7 @@ class Estimator:
         """Replace the estimate by the simulator's truth (debugging: flying without the filters).
         The first call sets the origin at the truth position; from then on on_sensor only keeps
         the time and the IMU health, and every flag reports the truth as valid."""
+        self.revision += 1
         try:
             q = np.array([float(v) for v in q_ned_frd])
             omega = [float(v) for v in omega_frd_rad_s]
@@ -167,6 +169,7 @@ class Estimator:
         self.aligned = self.mag_aligned = True
 
     def on_sensor(self, t_us: int, accel, gyro, mag, abs_pressure_hpa, temperature_c) -> None:
+        self.revision += 1
         if self._t_last is not None:
             dt_us = t_us - self._t_last
             if dt_us <= 0:
@@ -319,6 +322,7 @@ class Estimator:
 
     def on_gps(self, t_us: int, lat_deg, lon_deg, alt_m, vel_ned_m_s, eph_m, epv_m, fix_type: int,
                satellites: int) -> None:
+        self.revision += 1
         try:
             lat, lon, alt = float(lat_deg), float(lon_deg), float(alt_m)
             vn, ve, vd = float(vel_ned_m_s[0]), float(vel_ned_m_s[1]), float(vel_ned_m_s[2])
@@ -408,6 +412,12 @@ class Estimator:
         self._replay_current()
 
     # ------------------------------------------------------------------ outputs
+    @property
+    def height_reference_m(self) -> float:
+        """Altitude AMSL of local down = 0 (the baro datum, or the GPS one with EKF2_HGT_REF 1);
+        NaN until set."""
+        return self._h_ref_gps if self._pf["cfg"][pf.CFG_HGT_REF_GPS] > 0.5 else self._h_ref_baro
+
     @property
     def yaw_rad(self) -> float:
         q = self.q

@@ -51,6 +51,12 @@ def pack_snapshot(q, omega, xc, accel_ned, gyro_bias, P_att, P_pos, origin_lat_d
 
 
 @njit(cache=True)
+def reproject_into(lat0_deg, lon0_deg, north_m, east_m, out):
+    """out[V_LAT], out[V_LON] of a local north/east offset from the origin (lat0, lon0 in deg)."""
+    _reproject(lat0_deg, lon0_deg, north_m, east_m, out)
+
+
+@njit(cache=True)
 def _reproject(lat0_deg, lon0_deg, north_m, east_m, out):
     """Inverse azimuthal equidistant projection (as local_frame.local_to_geodetic)."""
     x = north_m / EARTH_RADIUS_M

@@ -185,7 +185,7 @@ class CommandDispatcher:
     def _set_home(self, req, link, now_us):
         """DO_SET_HOME: param1 1 = here (the current estimate), else lat/lon/alt AMSL in param5-7."""
         if req.params[0] == 1:
-            est = self._app.core.estimate
+            est = self._app.core.state
             lat, lon, alt = est.lat_deg, est.lon_deg, est.alt_m
         elif req.is_int:
             if req.frame not in FRAMES_AMSL:

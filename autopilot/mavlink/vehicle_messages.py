@@ -2,10 +2,10 @@
 
 What is read (the contract, see docs/architecture.md "What the MAVLink interface reads"):
   app.airframe.mav_type
-  app.core.estimate (Estimate): q_ned_frd, roll_rad, pitch_rad, yaw_rad, omega_frd_rad_s,
+  app.core.state (EstimateView, the estimate read in place): q_ned_frd, roll_rad, pitch_rad, yaw_rad, omega_frd_rad_s,
       pos_ned_m, vel_ned_m_s, lat_deg, lon_deg, alt_m (AMSL), flags.attitude_ok,
       flags.position_xy_ok, flags.position_z_ok, flags.position_ok
-  app.core.outputs (ControlOutputs): collective_thrust (0..1)
+  app.core.collective_thrust (0..1)
   app.gps: the last HIL_GPS fix or None, with time_us, fix_type, lat_deg, lon_deg, alt_m,
       vel_ned_m_s, eph_m, epv_m, satellites
   app.commander.status (VehicleStatus): armed, main_mode, sub_mode, landed_state, checks, home
@@ -93,7 +93,7 @@ class VehicleMessages:
         """SYS_STATUS (present, enabled, health)."""
         app = self._app
         st = app.commander.status
-        est = app.core.estimate
+        est = app.core.state
         present = SENSORS | CONTROLS | PREARM
         enabled = SENSORS | PREARM | (CONTROLS if st.armed else 0)
         health = present
@@ -122,21 +122,21 @@ class VehicleMessages:
         return m.extended_sys_state(self._enc, self._app.commander.status.landed_state)
 
     def attitude(self, t_us: int):
-        est = self._app.core.estimate
+        est = self._app.core.state
         return m.attitude(self._enc, t_us, est.roll_rad, est.pitch_rad, est.yaw_rad, est.omega_frd_rad_s)
 
     def attitude_quaternion(self, t_us: int):
-        est = self._app.core.estimate
+        est = self._app.core.state
         return m.attitude_quaternion(self._enc, t_us, est.q_ned_frd, est.omega_frd_rad_s)
 
     def local_position_ned(self, t_us: int):
-        est = self._app.core.estimate
+        est = self._app.core.state
         if not (est.flags.position_xy_ok or est.flags.position_z_ok):
             return None
         return m.local_position_ned(self._enc, t_us, est.pos_ned_m, est.vel_ned_m_s)
 
     def global_position_int(self, t_us: int):
-        est = self._app.core.estimate
+        est = self._app.core.state
         if not _global_valid(est):
             return None
         home = self._app.commander.status.home
@@ -159,7 +159,7 @@ class VehicleMessages:
         return m.home_position(self._enc, t_us, home.lat_deg, home.lon_deg, home.alt_m, home.pos_ned_m)
 
     def vfr_hud(self, t_us: int):
-        est = self._app.core.estimate
+        est = self._app.core.state
         alt_m = est.alt_m if _global_valid(est) else -est.pos_ned_m[2]
         return m.vfr_hud(self._enc, est.vel_ned_m_s, est.yaw_rad, self._throttle(), alt_m)
 
@@ -172,7 +172,7 @@ class VehicleMessages:
                                 b.remaining, b.charge_state)
 
     def altitude(self, t_us: int):
-        est = self._app.core.estimate
+        est = self._app.core.state
         home = self._app.commander.status.home
         amsl = est.alt_m if _global_valid(est) else math.nan
         above_home = -(est.pos_ned_m[2] - home.pos_ned_m[2]) if home is not None else math.nan
@@ -183,7 +183,7 @@ class VehicleMessages:
         """Collective thrust demand, 0..1 (VFR_HUD.throttle, as PX4 reports it); 0 disarmed."""
         if not self._app.commander.status.armed:
             return 0.0
-        return self._app.core.outputs.collective_thrust
+        return self._app.core.collective_thrust
 
     def _errors_comm(self) -> int:
         """Broken frames received on all links (SYS_STATUS.errors_comm)."""

@@ -134,6 +134,15 @@ class FakeCore:
             vel_std_ned_m_s=np.full(3, 0.1), tilt_std_rad=0.01, yaw_std_rad=0.02, flags=self.flags,
             test_ratios=TestRatios(0.1, 0.1, 0.1, 0.1, 0.1))
 
+    @property
+    def state(self) -> Estimate:
+        """The live view the real core offers (here the same values as the snapshot)."""
+        return self.estimate
+
+    @property
+    def collective_thrust(self) -> float:
+        return self.outputs.collective_thrust
+
     def reset_control(self) -> None:
         self.reset_count += 1
 

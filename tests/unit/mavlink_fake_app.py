@@ -67,6 +67,14 @@ class FakeCore:
     estimate: Estimate = field(default_factory=estimate)
     outputs: FakeOutputs = field(default_factory=FakeOutputs)
 
+    @property
+    def state(self) -> Estimate:        # the real core's live view has the same attributes
+        return self.estimate
+
+    @property
+    def collective_thrust(self) -> float:
+        return self.outputs.collective_thrust
+
 
 @dataclass
 class GpsFix:

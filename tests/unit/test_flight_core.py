@@ -206,3 +206,27 @@ def test_gps_with_unknown_accuracy_is_used():
         if t % 100_000 == 0:
             core.on_gps(t, 47.397742, 8.545594, 488.0, (0.0, 0.0, 0.0), math.nan, math.nan, 3, 10)
     assert core.estimate.flags.gps_ok and core.estimate.flags.position_ok
+
+
+def test_live_state_view_matches_the_snapshot_and_is_read_only():
+    core = FlightCore(load_autopilot_airframe("quad_x"), {})
+    view = core.state
+    assert view is core.state, "one view for the core's life"
+    t = 0
+    for _ in range(3):
+        t = feed(core, t, 1500, Setpoint.hold([0.0, 0.0, -2.0]), armed=True)
+        snap = core.estimate
+        for name in ("q_ned_frd", "omega_frd_rad_s", "pos_ned_m", "vel_ned_m_s", "accel_ned_m_s2"):
+            assert np.array_equal(getattr(view, name), getattr(snap, name)), name
+        for name in ("t_us", "roll_rad", "pitch_rad", "yaw_rad", "lat_deg", "lon_deg", "alt_m"):
+            a, b = getattr(view, name), getattr(snap, name)
+            assert a == pytest.approx(b, abs=1e-12) or (math.isnan(a) and math.isnan(b)), (name, a, b)
+        assert view.flags == snap.flags and view.origin == snap.origin
+    assert snap.flags.converged and math.isfinite(view.lat_deg), snap.flags
+    with pytest.raises(ValueError):
+        view.pos_ned_m[0] = 1.0                  # a reader cannot write the estimator's state
+    before = view.vel_ned_m_s.copy()
+    for k in range(1, 26):                       # 0.1 s of 1 m/s^2 upward specific force surplus
+        core.on_sensor(t + 4000 * k, (0.0, 0.0, -G - 1.0), (0.0, 0.0, 0.0), MAG_GAUSS, 955.0, 15.0, ALL_FIELDS)
+    assert view.vel_ned_m_s[2] < before[2] - 0.05, ("the view reads the live state", before, view.vel_ned_m_s)
+    assert core.collective_thrust == core.outputs.collective_thrust
