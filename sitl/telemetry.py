@@ -6,9 +6,14 @@ endpoint (normally the router `sitl up` runs). A peer rather than a client becau
 retrying the connection in the background, so the simulator starts and runs whether or not the
 router is up yet, and joins it when it appears; a client refuses to open without its router.
 
-The session is opened on a background thread; until it is open, and after any failure (logged
-once, then telemetry is off for the rest of the run), publishing is a no-op. The publishers use
-congestion control DROP, so a slow subscriber can never stall the loop.
+The session opens synchronously in `start()`: with zenoh's peer-discovery wait (scouting/delay,
+500 ms by default) set to 0 it takes a few milliseconds, even towards a router that is not up
+(zenoh retries that connection on its own threads), and never more than
+OPEN_CONNECT_TIMEOUT_MS. No Python thread is ever left inside
+`zenoh.open` when the process exits (which aborts it: "FATAL: exception not rethrown"). A session
+that fails to open, or a failed put, is logged once and turns telemetry off for the rest of the
+run; the simulation runs on. The publishers use congestion control DROP, so a slow subscriber can
+never stall the loop.
 
 Payloads are JSON objects (UTF-8); the fields are documented in docs/hil.md. The session also
 subscribes to `sitl/{i}/reset`: a put there raises a flag the loop reads between steps.
@@ -20,12 +25,14 @@ import json
 import logging
 import math
 import threading
+import time
 
 from sitl import keys
 
 log = logging.getLogger("sitl.telemetry")
 
 LOOPBACK_LISTEN = "tcp/127.0.0.1:0"   # Zenoh listen endpoint: loopback only, any free port
+OPEN_CONNECT_TIMEOUT_MS = 1000       # bound on zenoh.open's wait for --zenoh-connect's endpoint
 
 
 def zenoh_config(connect_endpoint: str | None):
@@ -35,6 +42,9 @@ def zenoh_config(connect_endpoint: str | None):
     config = zenoh.Config()
     config.insert_json5("mode", json.dumps("peer"))
     config.insert_json5("scouting/multicast/enabled", "false")
+    config.insert_json5("scouting/delay", "0")   # ms: open at once, connect in the background
+    # ms: the longest open waits for the connect endpoint; after it zenoh keeps retrying alone
+    config.insert_json5("connect/timeout_ms", json.dumps(OPEN_CONNECT_TIMEOUT_MS))
     config.insert_json5("listen/endpoints", json.dumps([LOOPBACK_LISTEN]))
     if connect_endpoint:
         config.insert_json5("connect/endpoints", json.dumps([connect_endpoint]))
@@ -115,24 +125,27 @@ class ZenohTelemetry:
         self._status_pub = None
         self._disabled = False
         self._lock = threading.Lock()
-        self._thread = threading.Thread(target=self._open, name="zenoh-open", daemon=True)
         self._reset_subscriber = None
         self._reset_requested = threading.Event()
         self.published = 0
 
-    def start(self) -> None:
-        self._thread.start()
-
-    def wait_open(self, timeout_s: float) -> bool:
-        """True once the session is open (for callers that want to know); never needed to publish."""
-        self._thread.join(timeout_s)
+    @property
+    def is_open(self) -> bool:
         return self._truth_pub is not None
 
-    def _open(self) -> None:
+    def start(self) -> bool:
+        """Open the session now (a few ms; see the module docstring); False if it failed, which
+        is logged once and leaves telemetry off."""
+        started_s = time.monotonic()
         try:
             import zenoh
 
             session = zenoh.open(zenoh_config(self.connect_endpoint))
+        except Exception as exc:  # zenoh raises its own error types; any failure disables
+            self._disable(f"cannot open the Zenoh session (connect "
+                          f"{self.connect_endpoint or 'none'}): {exc}")
+            return False
+        try:
             drop = zenoh.CongestionControl.DROP    # never block the loop on a slow subscriber
             truth_pub = session.declare_publisher(keys.truth_key(self.instance),
                                                   congestion_control=drop)
@@ -140,19 +153,20 @@ class ZenohTelemetry:
                                                    congestion_control=drop)
             reset_subscriber = session.declare_subscriber(keys.reset_key(self.instance),
                                                           self._on_reset)
-        except Exception as exc:  # zenoh raises its own error types; any failure disables
-            self._disable(f"cannot open the Zenoh session: {exc}")
-            return
+        except Exception as exc:
+            session.close()
+            self._disable(f"cannot declare the Zenoh publishers: {exc}")
+            return False
         with self._lock:
-            if self._disabled:           # closed while opening
-                session.close()
-                return
             self._session = session
             self._reset_subscriber = reset_subscriber
             self._status_pub = status_pub
             self._truth_pub = truth_pub
-        where = f"connecting to {self.connect_endpoint}" if self.connect_endpoint else "peer, loopback only"
-        log.info("zenoh telemetry on %s (%s)", keys.truth_key(self.instance), where)
+        where = (f"connecting to {self.connect_endpoint}" if self.connect_endpoint
+                 else "peer, loopback only")
+        log.info("zenoh telemetry on %s (%s), opened in %.0f ms", keys.truth_key(self.instance),
+                 where, (time.monotonic() - started_s) * 1e3)
+        return True
 
     def _on_reset(self, _sample) -> None:     # on a Zenoh thread: only raise the flag
         self._reset_requested.set()

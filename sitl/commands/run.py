@@ -194,7 +194,7 @@ def build(args):
     telemetry = None
     if not args.no_zenoh:
         telemetry = ZenohTelemetry(args.instance, args.zenoh_connect)
-        telemetry.start()
+        telemetry.start()       # synchronous, a few ms; a failure only turns telemetry off
     sim = Simulation(config, vehicle, actuators, sensors, wind, home, link, packer, telemetry)
     return sim, link, telemetry, airframe.name
 

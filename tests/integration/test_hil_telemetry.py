@@ -1,18 +1,27 @@
-"""Ground truth over Zenoh: sitl/{i}/truth at 50 Hz of sim time, status, and a failing session."""
+"""Ground truth over Zenoh: sitl/{i}/truth at 50 Hz of sim time, status, a failing session,
+clean stops."""
 
 import json
 import math
+import signal
 import threading
 import time
 
+import pytest
 import zenoh
 
 from conftest import free_tcp_port_number
 from scripted_autopilot import ScriptedAutopilot, throttle_script
 
 TRUTH_INTERVAL_US = 20_000          # 50 Hz of sim time
-TRUTH_FIELDS = ("seq", "time_usec", "pos_ned_m", "vel_ned_m_s", "q_wxyz", "omega_frd_rad_s",
-                "lat_deg", "lon_deg", "alt_m", "rotor_rad_s", "armed")
+# docs/hil.md, sitl/{i}/truth: field -> (type, length of a list or None); 4 rotors, no servo
+TRUTH_FIELDS = {
+    "seq": (int, None), "time_usec": (int, None), "pos_ned_m": (list, 3),
+    "vel_ned_m_s": (list, 3), "q_wxyz": (list, 4), "omega_frd_rad_s": (list, 3),
+    "specific_force_frd_m_s2": (list, 3), "lat_deg": (float, None), "lon_deg": (float, None),
+    "alt_m": (float, None), "rotor_rad_s": (list, 4), "servo_rad": (list, 0),
+    "wind_ned_m_s": (list, 3), "on_ground": (bool, None), "armed": (bool, None),
+}
 HOME_LAT_DEG, HOME_LON_DEG, HOME_ALT_M = 47.397742, 8.545594, 488.0   # PX4 SITL default home
 
 
@@ -61,9 +70,19 @@ def test_truth_published_at_50_hz_of_sim_time(sitl_process, free_udp_port):
         subscriber.undeclare()
         router.close()
 
+    check_truth_stream(truth)
+    assert status, "no sitl/3/status sample"
+    assert status[-1]["phase"] == "lockstep" and set(status[-1]["counters"].values()) == {0}, status[-1]
+
+
+def check_truth_stream(truth: list[dict]) -> None:
+    """2 s of sim time, full throttle armed from 1 s: 50 Hz of sim time, every documented field."""
     assert len(truth) >= 95, f"{len(truth)} truth samples for 2 s of sim time at 50 Hz"
-    missing = [f for f in TRUTH_FIELDS if f not in truth[0]]
-    assert not missing, f"truth lacks {missing}: {truth[0]}"
+    for t in truth:
+        bad = {f: t.get(f) for f, (kind, length) in TRUTH_FIELDS.items()
+               if type(t.get(f)) is not kind or (length is not None and len(t[f]) != length)}
+        assert not bad, f"fields missing or of the wrong type/length {bad} in {t}"
+        assert not set(t) - set(TRUTH_FIELDS), f"undocumented fields {set(t) - set(TRUTH_FIELDS)}"
     seqs = [t["seq"] for t in truth]
     steps = {b["time_usec"] - a["time_usec"] for a, b in zip(truth, truth[1:])}
     assert seqs == list(range(seqs[0], seqs[0] + len(seqs))), f"seq not consecutive: {seqs[:10]}..."
@@ -74,11 +93,30 @@ def test_truth_published_at_50_hz_of_sim_time(sitl_process, free_udp_port):
     first, last = truth[0], truth[-1]
     assert abs(first["lat_deg"] - HOME_LAT_DEG) < 1e-7 and abs(first["lon_deg"] - HOME_LON_DEG) < 1e-7
     assert abs(first["alt_m"] - (HOME_ALT_M - first["pos_ned_m"][2])) < 1e-9, first
+    assert first["on_ground"] and abs(first["specific_force_frd_m_s2"][2] + 9.80665) < 1e-3, first
     assert len(last["rotor_rad_s"]) == 4 and min(last["rotor_rad_s"]) > 500.0, last["rotor_rad_s"]
     assert last["pos_ned_m"][2] < -1.0 and last["vel_ned_m_s"][2] < -1.0, \
         f"full throttle from 1 s: down {last['pos_ned_m'][2]:.2f} m, vd {last['vel_ned_m_s'][2]:.2f} m/s"
-    assert status, "no sitl/3/status sample"
-    assert status[-1]["phase"] == "lockstep" and set(status[-1]["counters"].values()) == {0}, status[-1]
+    assert not last["on_ground"] and last["specific_force_frd_m_s2"][2] < -12.0, last
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.25, 0.5])
+def test_sigterm_at_once_with_a_dead_router_exits_cleanly(sitl_process, free_udp_port, delay_s):
+    """--zenoh-connect to an endpoint nobody listens on, SIGTERM right after start: exit 0 with
+    the summary line, no abort ("FATAL: exception not rethrown", exit -6, when a Python thread
+    was still inside zenoh.open at exit). The session opens before the ready line (no thread)."""
+    dead_endpoint = f"tcp/127.0.0.1:{free_tcp_port_number()}"
+    sim = sitl_process("--hil-port", str(free_udp_port()), "--zenoh-connect", dead_endpoint)
+    opened = [i for i, line in enumerate(sim.lines) if "zenoh telemetry on sitl/0/truth" in line]
+    ready = [i for i, line in enumerate(sim.lines) if "sitl ready:" in line]
+    assert opened and ready and opened[0] < ready[0], \
+        f"the session must be open before the ready line:\n{sim.text()}"
+    time.sleep(delay_s)
+    status = sim.stop(signal.SIGTERM)
+    text = sim.text()
+    assert status == 0 and "FATAL" not in text and "not rethrown" not in text, \
+        f"exit status {status} after SIGTERM {delay_s} s after start:\n{text[-3000:]}"
+    assert sim.find_line(r"sitl stopped: .*\(on SIGTERM\)"), text[-3000:]
 
 
 def test_failing_zenoh_session_disables_telemetry_only(sitl_process, free_udp_port):
