@@ -1,10 +1,14 @@
 """Ground truth and link status over Zenoh, without ever blocking or crashing the loop.
 
-Session: a Zenoh *peer* with multicast scouting off, listening on loopback only
-(tcp/127.0.0.1, port chosen by the OS). With `--zenoh-connect ENDPOINT` it also connects to that
-endpoint (normally the router `sitl up` runs). A peer rather than a client because a peer keeps
-retrying the connection in the background, so the simulator starts and runs whether or not the
-router is up yet, and joins it when it appears; a client refuses to open without its router.
+Session: a Zenoh *peer* with multicast scouting off.
+- Standalone (no `--zenoh-connect`): it listens on `tcp/127.0.0.1:{7450 + instance}`
+  (`standalone_listen_endpoint`), where any subscriber connects, e.g. a Zenoh client with
+  `connect/endpoints = ["tcp/127.0.0.1:7450"]` subscribing to `sitl/0/truth` (docs/hil.md).
+- Joining a router (`--zenoh-connect ENDPOINT`, normally the one `sitl up` runs on
+  tcp/127.0.0.1:7447): it listens on an OS-chosen loopback port; subscribers go through the
+  router. A peer rather than a client because a peer keeps retrying the connection in the
+  background, so the simulator starts and runs whether or not the router is up yet.
+`--zenoh-listen ENDPOINT` replaces the listen endpoint in both cases.
 
 The session opens synchronously in `start()`: with zenoh's peer-discovery wait (scouting/delay,
 500 ms by default) set to 0 it takes a few milliseconds, even towards a router that is not up
@@ -31,11 +35,22 @@ from sitl import keys
 
 log = logging.getLogger("sitl.telemetry")
 
-LOOPBACK_LISTEN = "tcp/127.0.0.1:0"   # Zenoh listen endpoint: loopback only, any free port
+STANDALONE_LISTEN_BASE_PORT = 7450   # tcp/127.0.0.1:7450+instance; 7447 is the router's (zenoh's default)
+ROUTED_LISTEN = "tcp/127.0.0.1:0"    # with a router to meet at: loopback only, any free port
 OPEN_CONNECT_TIMEOUT_MS = 1000       # bound on zenoh.open's wait for --zenoh-connect's endpoint
 
 
-def zenoh_config(connect_endpoint: str | None):
+def standalone_listen_endpoint(instance: int) -> str:
+    """Where a simulator without --zenoh-connect listens: tcp/127.0.0.1:7450+instance."""
+    return f"tcp/127.0.0.1:{STANDALONE_LISTEN_BASE_PORT + instance}"
+
+
+def default_listen_endpoint(instance: int, connect_endpoint: str | None) -> str:
+    """The listen endpoint without --zenoh-listen (see the module docstring)."""
+    return ROUTED_LISTEN if connect_endpoint else standalone_listen_endpoint(instance)
+
+
+def zenoh_config(listen_endpoint: str, connect_endpoint: str | None):
     """The zenoh.Config of the simulator's session (see the module docstring)."""
     import zenoh
 
@@ -45,7 +60,7 @@ def zenoh_config(connect_endpoint: str | None):
     config.insert_json5("scouting/delay", "0")   # ms: open at once, connect in the background
     # ms: the longest open waits for the connect endpoint; after it zenoh keeps retrying alone
     config.insert_json5("connect/timeout_ms", json.dumps(OPEN_CONNECT_TIMEOUT_MS))
-    config.insert_json5("listen/endpoints", json.dumps([LOOPBACK_LISTEN]))
+    config.insert_json5("listen/endpoints", json.dumps([listen_endpoint]))
     if connect_endpoint:
         config.insert_json5("connect/endpoints", json.dumps([connect_endpoint]))
     return config
@@ -117,9 +132,11 @@ def encode_truth(seq: int, t_us: int, truth, geodetic: tuple[float, float, float
 class ZenohTelemetry:
     """Publishes `sitl/{instance}/truth` and `sitl/{instance}/status` for one simulator."""
 
-    def __init__(self, instance: int, connect_endpoint: str | None = None):
+    def __init__(self, instance: int, connect_endpoint: str | None = None,
+                 listen_endpoint: str | None = None):
         self.instance = instance
         self.connect_endpoint = connect_endpoint
+        self.listen_endpoint = listen_endpoint or default_listen_endpoint(instance, connect_endpoint)
         self._session = None
         self._truth_pub = None
         self._status_pub = None
@@ -140,10 +157,12 @@ class ZenohTelemetry:
         try:
             import zenoh
 
-            session = zenoh.open(zenoh_config(self.connect_endpoint))
+            session = zenoh.open(zenoh_config(self.listen_endpoint, self.connect_endpoint))
         except Exception as exc:  # zenoh raises its own error types; any failure disables
-            self._disable(f"cannot open the Zenoh session (connect "
-                          f"{self.connect_endpoint or 'none'}): {exc}")
+            hint = ("; another simulator of this --instance? choose another --instance, "
+                    "--zenoh-listen ENDPOINT or --no-zenoh") if "in use" in str(exc) else ""
+            self._disable(f"cannot open the Zenoh session (listen {self.listen_endpoint}, connect "
+                          f"{self.connect_endpoint or 'none'}): {exc}{hint}")
             return False
         try:
             drop = zenoh.CongestionControl.DROP    # never block the loop on a slow subscriber
@@ -163,9 +182,10 @@ class ZenohTelemetry:
             self._status_pub = status_pub
             self._truth_pub = truth_pub
         where = (f"connecting to {self.connect_endpoint}" if self.connect_endpoint
-                 else "peer, loopback only")
-        log.info("zenoh telemetry on %s (%s), opened in %.0f ms", keys.truth_key(self.instance),
-                 where, (time.monotonic() - started_s) * 1e3)
+                 else "standalone peer")
+        log.info("zenoh telemetry on %s: listening on %s (%s), opened in %.0f ms",
+                 keys.truth_key(self.instance), self.listen_endpoint, where,
+                 (time.monotonic() - started_s) * 1e3)
         return True
 
     def _on_reset(self, _sample) -> None:     # on a Zenoh thread: only raise the flag

@@ -93,8 +93,12 @@ def register(subparsers) -> None:
     parser.add_argument("--hil-port", type=_port, default=None, metavar="PORT",
                         help="HIL port (default 4560 + instance)")
     parser.add_argument("--zenoh-connect", default=None, metavar="ENDPOINT",
-                        help="Zenoh endpoint to join, e.g. tcp/127.0.0.1:7447 (peer mode; "
-                             "without it: a loopback-only peer with multicast scouting off)")
+                        help="Zenoh router to join, e.g. tcp/127.0.0.1:7447 (sitl up's); "
+                             "subscribers then go through it")
+    parser.add_argument("--zenoh-listen", default=None, metavar="ENDPOINT",
+                        help="Zenoh endpoint to listen on; default tcp/127.0.0.1:7450+instance "
+                             "standalone (subscribers connect there), an OS-chosen loopback "
+                             "port with --zenoh-connect")
     parser.add_argument("--no-zenoh", action="store_true", help="publish nothing over Zenoh")
     add_log_level_option(parser)
     parser.set_defaults(handler=run)
@@ -130,7 +134,7 @@ def run(args) -> int:
                  *link.transport.local_address, args.physics_hz,
                  "unthrottled" if args.speed == 0 else f"{args.speed:g}x",
                  "no lockstep" if args.no_lockstep else "lockstep", args.seed,
-                 "off" if telemetry is None else (args.zenoh_connect or "peer"))
+                 "off" if telemetry is None else _zenoh_description(telemetry))
         gc.freeze()     # start-up objects live for the whole run: keep them out of GC passes
         sim.run(stop.is_set)
     except Exception as exc:
@@ -145,6 +149,15 @@ def run(args) -> int:
         if telemetry is not None:
             telemetry.close()
     return 0
+
+
+def _zenoh_description(telemetry) -> str:
+    if not telemetry.is_open:
+        return "off (failed to open)"
+    where = f"listening on {telemetry.listen_endpoint}"
+    if telemetry.connect_endpoint:
+        return f"{where}, connecting to {telemetry.connect_endpoint}"
+    return where
 
 
 def build(args):
@@ -193,7 +206,7 @@ def build(args):
     link = HilLink(transport, counters, packer)
     telemetry = None
     if not args.no_zenoh:
-        telemetry = ZenohTelemetry(args.instance, args.zenoh_connect)
+        telemetry = ZenohTelemetry(args.instance, args.zenoh_connect, args.zenoh_listen)
         telemetry.start()       # synchronous, a few ms; a failure only turns telemetry off
     sim = Simulation(config, vehicle, actuators, sensors, wind, home, link, packer, telemetry)
     return sim, link, telemetry, airframe.name

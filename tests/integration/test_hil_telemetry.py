@@ -1,9 +1,11 @@
-"""Ground truth over Zenoh: sitl/{i}/truth at 50 Hz of sim time, status, a failing session,
-clean stops."""
+"""Ground truth over Zenoh: sitl/{i}/truth at 50 Hz of sim time (through a router and straight
+from a standalone simulator's documented endpoint), status, a failing session, clean stops."""
 
 import json
 import math
+import random
 import signal
+import socket
 import threading
 import time
 
@@ -22,6 +24,7 @@ TRUTH_FIELDS = {
     "alt_m": (float, None), "rotor_rad_s": (list, 4), "servo_rad": (list, 0),
     "wind_ned_m_s": (list, 3), "on_ground": (bool, None), "armed": (bool, None),
 }
+STANDALONE_BASE_PORT = 7450          # docs/hil.md: a standalone sitl i listens on 7450 + i
 HOME_LAT_DEG, HOME_LON_DEG, HOME_ALT_M = 47.397742, 8.545594, 488.0   # PX4 SITL default home
 
 
@@ -98,6 +101,50 @@ def check_truth_stream(truth: list[dict]) -> None:
     assert last["pos_ned_m"][2] < -1.0 and last["vel_ned_m_s"][2] < -1.0, \
         f"full throttle from 1 s: down {last['pos_ned_m'][2]:.2f} m, vd {last['vel_ned_m_s'][2]:.2f} m/s"
     assert not last["on_ground"] and last["specific_force_frd_m_s2"][2] < -12.0, last
+
+
+def free_standalone_instance() -> int:
+    """An instance whose documented Zenoh port 7450 + i is free on loopback just now."""
+    rng = random.Random()
+    for _ in range(50):
+        instance = rng.randrange(100, 1000)
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+            try:
+                probe.bind(("127.0.0.1", STANDALONE_BASE_PORT + instance))
+            except OSError:
+                continue
+        return instance
+    raise AssertionError("no free port in 7550..8449 for a standalone sitl instance")
+
+
+def test_standalone_truth_on_the_documented_endpoint(sitl_process, free_udp_port):
+    """No --zenoh-connect: a subscriber that knows only the instance number connects to
+    tcp/127.0.0.1:7450+i and receives sitl/i/truth."""
+    instance = free_standalone_instance()
+    port = free_udp_port()
+    sim = sitl_process("--hil-port", str(port), "--speed", "0", "--instance", str(instance))
+    endpoint = f"tcp/127.0.0.1:{STANDALONE_BASE_PORT + instance}"
+    assert sim.find_line(f"sitl ready: instance {instance}.*zenoh listening on {endpoint}"), sim.text()
+    config = zenoh.Config()
+    config.insert_json5("mode", '"client"')
+    config.insert_json5("connect/endpoints", json.dumps([endpoint]))
+    subscriber_session = zenoh.open(config)
+    collector = Collector()
+    subscriber = subscriber_session.declare_subscriber(f"sitl/{instance}/truth", collector)
+    try:
+        time.sleep(0.5)                      # let the subscription reach the simulator
+        ap = ScriptedAutopilot(port, throttle_script(1.0, armed=True, start_us=1_000_000))
+        try:
+            ap.run_until(2_000_000, wall_timeout_s=30.0)
+        finally:
+            ap.close()
+        time.sleep(0.3)                      # deliveries in flight
+        truth = collector.of(f"sitl/{instance}/truth")
+    finally:
+        subscriber.undeclare()
+        subscriber_session.close()
+    check_truth_stream(truth)
+    assert sim.stop() == 0
 
 
 @pytest.mark.parametrize("delay_s", [0.0, 0.25, 0.5])
