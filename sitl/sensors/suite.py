@@ -55,10 +55,11 @@ def _floats(values, count: int, name: str) -> list[float]:
     return out
 
 
-def _all_finite(*groups) -> bool:
-    """True if every value is a finite number; False for NaN, inf or a non-number."""
+def _all_finite(a, b, c, d) -> bool:
+    """True if every value of the four lists is a finite number; False for NaN, inf or a
+    non-number (the sum of all is finite exactly then, short of an overflow to inf)."""
     try:
-        return math.isfinite(sum(sum(group) for group in groups))
+        return math.isfinite(sum(a) + sum(b) + sum(c) + sum(d))
     except TypeError:
         return False
 
@@ -184,6 +185,6 @@ class SensorSuite:
         t = _time_us(t_us)
         pos = _floats(truth.pos_ned_m, 3, "pos_ned_m")
         vel = _floats(truth.vel_ned_m_s, 3, "vel_ned_m_s")
-        if not _all_finite(pos, vel):
+        if not _all_finite(pos, vel, (), ()):
             raise ValueError(f"truth has non-finite or non-numeric position or velocity at t_us {t}: {pos}, {vel}")
         return self._gps.record(t, pos, vel)
