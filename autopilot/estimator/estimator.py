@@ -12,6 +12,7 @@ from typing import Mapping
 import numpy as np
 
 from autopilot.estimator import attitude_filter as af
+from autopilot.estimator import imu_step as ims
 from autopilot.estimator import position_filter as pf
 from autopilot.estimator.baro import pressure_altitude_m
 from autopilot.estimator.estimate import Estimate, EstimatorFlags, TestRatios
@@ -53,6 +54,9 @@ class Estimator:
         self._R = np.eye(3)                # body FRD -> NED of the attitude the sample was rotated with
         self._accel = np.zeros(3)
         self._accel_corr = np.zeros(3)     # accelerometer minus the estimated body-frame bias
+        self._in_accel = np.zeros(3)       # inputs given as sequences, as float64 arrays
+        self._in_gyro = np.zeros(3)
+        self._in_mag = np.zeros(3)
         self._gyro = np.zeros(3)
         self._mag = np.zeros(3)
         self._att_cfg = np.zeros(af.CFG_SIZE)
@@ -178,10 +182,51 @@ class Estimator:
             dt = min(dt_us * 1e-6, MAX_IMU_PERIOD_S)
         else:
             dt = NOMINAL_IMU_PERIOD_S
+        if not self.aligned or self.truth_mode:
+            self._on_sensor_unaligned(t_us, accel, gyro, mag)
+            return
+        a = accel if type(accel) is np.ndarray and accel.dtype == np.float64 else self._vector(accel, self._in_accel)
+        g = gyro if type(gyro) is np.ndarray and gyro.dtype == np.float64 else self._vector(gyro, self._in_gyro)
+        if a is None or g is None or a.shape != (3,) or g.shape != (3,):
+            self._bad_imu(t_us)
+            return
+        m = self._in_mag
+        mag_mode = ims.MAG_NONE
+        if mag is not None:
+            m = mag if type(mag) is np.ndarray and mag.dtype == np.float64 and mag.shape == (3,) \
+                else self._vector(mag, self._in_mag)
+            if m is None:
+                m = self._in_mag
+                self._have_mag = False
+            else:
+                mag_mode = ims.MAG_FUSE if self.mag_aligned else ims.MAG_CHECK
+        h_rel = self._baro_height_rel(t_us, abs_pressure_hpa)
+        b = self._pf
+        result = ims.imu_step(
+            t_us, dt, a, g, m, mag_mode, MAG_RANGE_GAUSS[0], MAG_RANGE_GAUSS[1], self._mag_strength_ref,
+            self._params["EKF2_MAG_CHK_STR"], h_rel, t_us - self._baro_delay_us, ACCEL_RANGE_M_S2 ** 2,
+            GYRO_RANGE_RAD_S ** 2, self.q, self.bias_gyro, self.P_att, self._att_cfg, self._att_status,
+            self.omega_frd, self._accel, self._gyro, self._mag, self._accel_corr, self.accel_ned, self._a_ned_raw,
+            self._R, b["x"], b["P"], b["xc"], b["ring_t"], b["ring_a"], b["ring_R"], b["ring_dt"], b["ring_idx"],
+            b["baro_t"], b["baro_h"], b["baro_idx"], b["gps_t"], b["gps_meas"], b["gps_var"], b["gps_flags"],
+            b["cfg"], b["status"])
+        if result & ims.BAD_IMU:
+            self._bad_imu(t_us)
+            return
+        self._imu_ok = True
+        self._t_last = t_us
+        self.t_us = t_us
+        if mag_mode != ims.MAG_NONE:
+            self._have_mag = bool(result & ims.HAVE_MAG)
+            if self._have_mag:
+                self._after_heading(t_us, mag_mode, bool(result & ims.HEADING_FUSED))
+        if result & ims.GPS_DONE:
+            self._check_gps_resets()
+
+    def _on_sensor_unaligned(self, t_us: int, accel, gyro, mag) -> None:
+        """Before alignment (and in ground-truth mode): read and check the sample, align."""
         if not self._read_imu(accel, gyro):
-            self.bad_imu_samples += 1
-            self._imu_ok = False
-            self._t_last = t_us
+            self._bad_imu(t_us)
             return
         self._imu_ok = True
         self._t_last = t_us
@@ -190,30 +235,53 @@ class Estimator:
             return
         if mag is not None:
             self._read_mag(mag)
-        if not self.aligned:
-            self._accumulate_alignment()
-            return
-        self._attitude_update(t_us, dt, mag is not None)
-        if abs_pressure_hpa is not None:
-            self._baro_sample(t_us, abs_pressure_hpa)
-        b = self._pf
-        R = self._R
-        af.quat_to_dcm(self.q, R)
-        pf.position_step(t_us, self._a_ned_raw, R, dt, b["x"], b["P"], b["xc"], b["ring_t"], b["ring_a"],
-                         b["ring_R"], b["ring_dt"], b["ring_idx"], b["baro_t"], b["baro_h"], b["baro_idx"], b["gps_t"],
-                         b["gps_meas"], b["gps_var"], b["gps_flags"], b["cfg"], b["status"])
-        st = b["status"]
-        if st[pf.ST_TILT_N] != 0.0 or st[pf.ST_TILT_E] != 0.0:   # GPS-observed tilt error
-            af.rotate_world(self.q, st[pf.ST_TILT_N], st[pf.ST_TILT_E], 0.0)
-            st[pf.ST_TILT_N] = 0.0
-            st[pf.ST_TILT_E] = 0.0
-        xc = b["xc"]
-        for i in range(3):   # kinematic acceleration: minus the body-frame bias seen in NED
-            self.accel_ned[i] = self._a_ned_raw[i] - (R[i, 0] * xc[pf.IX_B] + R[i, 1] * xc[pf.IX_B + 1]
-                                                      + R[i, 2] * xc[pf.IX_B + 2])
-        if b["status"][pf.ST_GPS_DONE]:
-            b["status"][pf.ST_GPS_DONE] = 0.0
-            self._check_gps_resets()
+        self._accumulate_alignment()
+
+    def _bad_imu(self, t_us: int) -> None:
+        self.bad_imu_samples += 1
+        self._imu_ok = False
+        self._t_last = t_us
+
+    @staticmethod
+    def _vector(values, out: np.ndarray) -> np.ndarray | None:
+        """A sequence of three numbers as `out` (float64); None if it is not one."""
+        try:
+            out[0], out[1], out[2] = float(values[0]), float(values[1]), float(values[2])
+        except (TypeError, ValueError, IndexError):
+            return None
+        return out
+
+    def _baro_height_rel(self, t_us: int, abs_pressure_hpa) -> float:
+        """Baro height above the baro datum (NaN: no usable sample); sets the datum at the first."""
+        if abs_pressure_hpa is None:
+            return math.nan
+        try:
+            h = pressure_altitude_m(float(abs_pressure_hpa))
+        except (TypeError, ValueError):
+            return math.nan
+        if not math.isfinite(h):
+            return math.nan
+        if math.isnan(self._h_ref_baro):
+            self._h_ref_baro = h
+        self._t_baro = t_us
+        return h - self._h_ref_baro
+
+    def _after_heading(self, t_us: int, mag_mode: int, fused: bool) -> None:
+        """Heading bookkeeping after the compiled step: first alignment, or the rejection timer."""
+        if mag_mode == ims.MAG_CHECK:          # heading not aligned yet: align it to this sample
+            af.fuse_heading(self.q, self.bias_gyro, self.P_att, self._mag, self._att_cfg, self._att_status, True)
+            self._set_yaw_variance(self._params["EKF2_HEAD_NOISE"] ** 2)
+            self._mag_strength_ref = float(np.linalg.norm(self._mag))
+            self.mag_aligned = True
+            self._t_mag_ok = t_us
+        elif fused:
+            self._t_mag_ok = t_us
+            self._t_head_reject = None
+        elif self._t_head_reject is None:
+            self._t_head_reject = t_us
+        elif t_us - self._t_head_reject > HEADING_RESET_TIMEOUT_US:
+            af.fuse_heading(self.q, self.bias_gyro, self.P_att, self._mag, self._att_cfg, self._att_status, True)
+            self._t_head_reject = None
 
     def _read_imu(self, accel, gyro) -> bool:
         try:
@@ -278,47 +346,6 @@ class Estimator:
         self.P_att[:3, :3] = R.T @ Pw @ R
         self.P_att[:3, 3:] -= np.outer(d, d @ self.P_att[:3, 3:])
         self.P_att[3:, :3] = self.P_att[:3, 3:].T
-
-    def _attitude_update(self, t_us: int, dt: float, mag_updated: bool) -> None:
-        af.attitude_predict(self.q, self.bias_gyro, self.P_att, self._gyro, dt, self._att_cfg, self.omega_frd)
-        # gravity direction from the bias-corrected accelerometer: the position filter's body-frame
-        # bias, so a bias is not also read as a tilt (the two would correct the same error twice)
-        xc, f = self._pf["xc"], self._accel_corr
-        for i in range(3):
-            f[i] = self._accel[i] - xc[pf.IX_B + i]
-        af.fuse_gravity(self.q, self.bias_gyro, self.P_att, f, self.accel_ned, self._att_cfg, self._att_status)
-        if mag_updated and self._have_mag:
-            if not self.mag_aligned:
-                af.fuse_heading(self.q, self.bias_gyro, self.P_att, self._mag, self._att_cfg, self._att_status, True)
-                self._set_yaw_variance(self._params["EKF2_HEAD_NOISE"] ** 2)
-                self._mag_strength_ref = float(np.linalg.norm(self._mag))
-                self.mag_aligned = True
-                self._t_mag_ok = t_us
-            elif af.fuse_heading(self.q, self.bias_gyro, self.P_att, self._mag, self._att_cfg,
-                                 self._att_status, False):
-                self._t_mag_ok = t_us
-                self._t_head_reject = None
-            else:
-                if self._t_head_reject is None:
-                    self._t_head_reject = t_us
-                elif t_us - self._t_head_reject > HEADING_RESET_TIMEOUT_US:
-                    af.fuse_heading(self.q, self.bias_gyro, self.P_att, self._mag, self._att_cfg,
-                                    self._att_status, True)
-                    self._t_head_reject = None
-        af.specific_force_to_ned(self.q, self._accel, self._a_ned_raw)
-
-    def _baro_sample(self, t_us: int, abs_pressure_hpa) -> None:
-        try:
-            h = pressure_altitude_m(float(abs_pressure_hpa))
-        except (TypeError, ValueError):
-            return
-        if not math.isfinite(h):
-            return
-        if math.isnan(self._h_ref_baro):
-            self._h_ref_baro = h
-        self._t_baro = t_us
-        b = self._pf
-        pf.push_baro(t_us - self._baro_delay_us, h - self._h_ref_baro, b["baro_t"], b["baro_h"], b["baro_idx"])
 
     def on_gps(self, t_us: int, lat_deg, lon_deg, alt_m, vel_ned_m_s, eph_m, epv_m, fix_type: int,
                satellites: int) -> None:
