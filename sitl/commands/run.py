@@ -227,4 +227,4 @@ def _warm_up(airframe, physics_hz: int) -> None:
     ActuatorMap(airframe).apply(np.zeros(16), False, w_cmd_rad_s, servo_cmd_rad)
     scratch.step_n(1, 1.0 / physics_hz, w_cmd_rad_s, servo_cmd_rad, np.zeros(3))
     scratch.truth_view()
-    Wind((0.0, 0.0, 0.0), 0.0).advance(1.0 / physics_hz)
+    Wind((0.0, 0.0, 0.0), 1.0).advance(1.0 / physics_hz)   # turbulent: its kernel runs
