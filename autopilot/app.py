@@ -56,6 +56,8 @@ SILENT_POLL_PERIOD_S = 0.02       # wall, GCS endpoint polling while the HIL lin
 RECEIVE_WAIT_S = 0.05             # longest block in one receive (keeps wall-time duties on time)
 MAX_SIM_STEP_US = 1_000_000       # a larger forward leap of sim time counts as a new simulation
 GROUND_TRUTH_INTERVAL_US = 4000   # HIL_STATE_QUATERNION once per HIL_SENSOR (PX4 asks 5000 us)
+BATTERY_PERIOD_US = 20_000        # battery model steps at 50 Hz of sim time (the charge integrates the
+                                  # current held over the step; PX4's battery_status runs at ~100 Hz)
 WARM_UP_STEPS = 3500              # scratch iterations before the link opens: 14 s of sim time, past
                                   # EKF2_REQ_GPS_H (10 s) so the GPS fusion kernels run too
 MAV_TYPES = {"QUADROTOR": mavlink.MAV_TYPE_QUADROTOR, "HEXAROTOR": mavlink.MAV_TYPE_HEXAROTOR,
@@ -142,6 +144,8 @@ class AutopilotApp:
         self.stats = LoopStats()
         # arrays handed to the core each iteration (no per-iteration allocation)
         self._controls = np.zeros(16)
+        self._next_battery_us = 0
+        self._battery_t_us = 0
         self._last_reply = None           # the last HIL_ACTUATOR_CONTROLS (a view, valid until the next)
         # clocks
         self._t_us = 0                    # flight time of the last iteration
@@ -352,7 +356,10 @@ class AutopilotApp:
         self._last_reply = reply
         self.hil.send(reply)
         t4 = time.perf_counter()
-        self.battery.update(t_us, self._controls, armed)
+        if t_us >= self._next_battery_us or t_us < self._battery_t_us:
+            self._battery_t_us = t_us
+            self._next_battery_us = t_us + BATTERY_PERIOD_US
+            self.battery.update(t_us, self._controls, armed)
         self.iface.poll(t_us, t_us + self._schedule_offset_us)
         if self.telemetry is not None:
             self.telemetry.maybe_publish(t_us, cmd, core)

@@ -15,6 +15,7 @@ Payloads are JSON objects (UTF-8, SI units, frames in the names); docs/commander
 from __future__ import annotations
 
 import json
+import math
 import logging
 import threading
 from dataclasses import fields
@@ -43,10 +44,6 @@ def zenoh_config(connect_endpoint: str | None):
     return config
 
 
-def _floats(values) -> list[float]:
-    return [float(v) for v in values]
-
-
 def encode_status(seq: int, status) -> bytes:
     """The `autopilot/{i}/status` payload from a commander VehicleStatus."""
     home = status.home
@@ -72,25 +69,28 @@ def encode_status(seq: int, status) -> bytes:
 
 
 _FLAG_NAMES = tuple(f.name for f in fields(EstimatorFlags))
+# The estimate payload at 50 Hz is formatted directly (json.dumps of the dict costs ~25 us a call
+# in the loop): the same JSON json.dumps writes for these types; a value that is not finite (NaN
+# lat/lon before the origin is set) takes the json.dumps path, which writes NaN / Infinity.
+_ESTIMATE_FORMAT = (
+    '{"seq":%d,"time_usec":%d,"pos_ned_m":[%r,%r,%r],"vel_ned_m_s":[%r,%r,%r],"q_wxyz":[%r,%r,%r,%r],'
+    '"omega_frd_rad_s":[%r,%r,%r],"yaw_rad":%r,"lat_deg":%r,"lon_deg":%r,"alt_m":%r,"flags":{'
+    + ",".join(f'"{name}":%s' for name in _FLAG_NAMES) + "}}")
 
 
 def encode_estimate(seq: int, est) -> bytes:
     """The `autopilot/{i}/estimate` payload from a FlightCore Estimate or its live view (core.state)."""
     flags = est.flags
-    payload = {
-        "seq": seq,
-        "time_usec": int(est.t_us),
-        "pos_ned_m": _floats(est.pos_ned_m),
-        "vel_ned_m_s": _floats(est.vel_ned_m_s),
-        "q_wxyz": _floats(est.q_ned_frd),
-        "omega_frd_rad_s": _floats(est.omega_frd_rad_s),
-        "yaw_rad": float(est.yaw_rad),
-        "lat_deg": float(est.lat_deg),
-        "lon_deg": float(est.lon_deg),
-        "alt_m": float(est.alt_m),
-        "flags": {name: bool(getattr(flags, name)) for name in _FLAG_NAMES},
-    }
-    # allow_nan: an unset value is shown as NaN rather than raising in the loop
+    floats = (*est.pos_ned_m.tolist(), *est.vel_ned_m_s.tolist(), *est.q_ned_frd.tolist(),
+              *est.omega_frd_rad_s.tolist(), float(est.yaw_rad), float(est.lat_deg), float(est.lon_deg),
+              float(est.alt_m))
+    if math.isfinite(math.fsum(floats)):
+        return (_ESTIMATE_FORMAT % ((int(seq), int(est.t_us)) + floats + tuple(
+            "true" if getattr(flags, name) else "false" for name in _FLAG_NAMES))).encode()
+    payload = {"seq": int(seq), "time_usec": int(est.t_us), "pos_ned_m": list(floats[0:3]),
+               "vel_ned_m_s": list(floats[3:6]), "q_wxyz": list(floats[6:10]), "omega_frd_rad_s": list(floats[10:13]),
+               "yaw_rad": floats[13], "lat_deg": floats[14], "lon_deg": floats[15], "alt_m": floats[16],
+               "flags": {name: bool(getattr(flags, name)) for name in _FLAG_NAMES}}
     return json.dumps(payload, separators=(",", ":"), allow_nan=True).encode()
 
 
