@@ -35,6 +35,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.airframe import load_autopilot_airframe
 from autopilot.battery import Battery, motor_max_power_w
 from autopilot.commander import Commander
+from autopilot.core_steering import SendTimer
 from autopilot.events import EventBus
 from autopilot.flight_core import FLIGHT_CORE_PARAMS, FlightCore
 from autopilot.hil_link import (
@@ -142,6 +143,7 @@ class AutopilotApp:
         self.packer = HilPacker(self.system_id, mavlink.MAV_COMP_ID_AUTOPILOT1,
                                 MAV_TYPES.get(self.airframe.mav_type, mavlink.MAV_TYPE_GENERIC))
         self.stats = LoopStats()
+        self.send_timer = SendTimer()     # keeps the process off the simulator's core (core_steering.py)
         # arrays handed to the core each iteration (no per-iteration allocation)
         self._controls = np.zeros(16)
         self._next_battery_us = 0
@@ -366,6 +368,7 @@ class AutopilotApp:
         t5 = time.perf_counter()
         self.iterations += 1
         stats.add(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)
+        self.send_timer.note(t4 - t3)
         stats.mark(t_us)
 
     def _on_hil_gps(self, msg) -> None:
@@ -398,5 +401,6 @@ class AutopilotApp:
 
     def summary(self) -> str:
         return (f"iterations={self.iterations} sensor_messages={self.sensor_messages} repeats={self.repeats} "
-                f"hil_losses={self.hil_losses} time_jumps={self.time_jumps} sim_t={self._t_us / 1e6:.3f} s "
+                f"hil_losses={self.hil_losses} time_jumps={self.time_jumps} cpu_moves={self.send_timer.moves} "
+                f"fast_frames={self.hil.fast_frames} sim_t={self._t_us / 1e6:.3f} s "
                 f"hil_counters={self.hil.counters.as_dict()} loop: {self.stats.summary(self._t_us)}")
