@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import select
 import socket
 import struct
@@ -388,6 +389,9 @@ def _reset_parser(parser: mavlink.MAVLink) -> None:
 CommandHandler = Callable[[object], int]   # COMMAND_LONG message -> MAV_RESULT
 
 
+_yield_cpu = getattr(os, "sched_yield", lambda: None)   # Linux; elsewhere a plain busy poll
+
+
 class HilLink:
     """Receives and dispatches the autopilot's messages; sends the simulator's frames to the peer.
 
@@ -454,6 +458,7 @@ class HilLink:
             count = receive(on_chunk, 0.0)
             if count:
                 return count
+            _yield_cpu()   # lets an autopilot that shares this core run its reply
         remaining_s = timeout_s - BUSY_POLL_S
         return receive(on_chunk, remaining_s) if remaining_s > 0.0 else 0
 
