@@ -5,11 +5,9 @@ it flies, the simulator's ground truth (Zenoh `sitl/{i}/truth`) and the autopilo
 LOCAL_POSITION_NED are recorded; the figures are computed from ground truth when it arrived,
 else from LOCAL_POSITION_NED. Used by `sitl demo`, the flight-quality tests and the benchmark.
 
-Clocks: the step times are vehicle time (the autopilot's time_boot_ms, its interface time), which
-runs ahead of the simulation time by the wall duration of HIL outages (the wait for the simulator
-at start among them). The offset is measured by overlaying LOCAL_POSITION_NED (vehicle time) on
-the autopilot's Zenoh estimate (`autopilot/{i}/estimate`, simulation time): the same estimated
-positions under two clocks (sitl.clock_alignment). Ground truth is then read at step - offset.
+Clocks: the step times are vehicle time (the autopilot's time_boot_ms), which in lockstep is the
+simulation time of the HIL_SENSOR behind it (docs/commander.md "Time"), the clock of the ground
+truth's time_usec; so ground truth is read at the step times as they are.
 """
 
 from __future__ import annotations
@@ -22,16 +20,15 @@ import numpy as np
 
 from gcs_scripts.common import MAV, ScriptError, Vehicle, connect
 from gcs_scripts.takeoff_hover_land import FlightTimeline, fly
-from sitl.clock_alignment import AlignmentError, clock_offset_s
 from sitl.flight_metrics import FlightMetrics, MetricsError, StepTimes, compute_flight_metrics
 from sitl.stack import Stack
-from sitl.truth_recorder import EstimateRecorder, PositionRecorder, TruthRecorder
+from sitl.truth_recorder import PositionRecorder, TruthRecorder
 
 TRUTH_TAIL_WAIT_S = 3.0  # wall seconds to wait for the truth samples up to the disarm to arrive
 MIN_TRUTH_SAMPLES = 100  # fewer than this (2 s at 50 Hz) and ground truth is not used
-LOCAL_POSITION_RATE_HZ = 50.0  # asked of the autopilot (its GCS default is 1 Hz, as PX4's)
-MAX_CLOCK_OFFSET_S = 300.0  # largest vehicle-minus-simulation clock offset searched for
-MAX_ALIGNMENT_RMS_M = 0.05  # LOCAL_POSITION_NED and the Zenoh estimate are the same numbers
+# asked of the autopilot (its GCS default is 1 Hz, as PX4's): the own-estimate figures (and the
+# fallback ones without ground truth) need the hover window sampled as densely as the truth
+LOCAL_POSITION_RATE_HZ = 50.0
 
 
 class LocalPositionRecorder:
@@ -62,7 +59,6 @@ class DemoResult:
     disarmed: bool
     flight_vehicle_s: float  # connection to disarm, vehicle time
     flight_wall_s: float  # the same span, wall time
-    clock_offset_s: float | None  # vehicle time - simulation time; None when not measured
 
     @property
     def real_time_factor(self) -> float:
@@ -76,8 +72,6 @@ class DemoResult:
                 f"autopilot's own estimate (LOCAL_POSITION_NED): hover RMS horizontal {lm.hover_rms_horizontal_m:.3f} m, "
                 f"vertical {lm.hover_rms_vertical_m:.3f} m, landing distance {lm.landing_distance_m:.3f} m"
             )
-        if self.clock_offset_s is not None:
-            lines.append(f"vehicle clock ahead of the simulation by {self.clock_offset_s:.3f} s (HIL waits)")
         lines.append(f"disarmed after landing: {'yes' if self.disarmed else 'no'}")
         lines.append(
             f"real-time factor: {self.real_time_factor:.1f}x ({self.flight_vehicle_s:.1f} s of flight in "
@@ -86,13 +80,13 @@ class DemoResult:
         return lines
 
 
-def step_times(timeline: FlightTimeline, offset_s: float = 0.0) -> StepTimes:
-    """The flight's step times on a clock that is `offset_s` behind the vehicle's."""
+def step_times(timeline: FlightTimeline) -> StepTimes:
+    """The flight's step times, s of vehicle time (= simulation time)."""
     return StepTimes(
-        takeoff_command_s=timeline.takeoff_command_ms / 1000.0 - offset_s,
-        hover_start_s=timeline.hover_start_ms / 1000.0 - offset_s,
-        hover_end_s=timeline.hover_end_ms / 1000.0 - offset_s,
-        land_command_s=timeline.land_command_ms / 1000.0 - offset_s,
+        takeoff_command_s=timeline.takeoff_command_ms / 1000.0,
+        hover_start_s=timeline.hover_start_ms / 1000.0,
+        hover_end_s=timeline.hover_end_ms / 1000.0,
+        land_command_s=timeline.land_command_ms / 1000.0,
     )
 
 
@@ -105,22 +99,9 @@ def _wait_recorded_until(recorder: PositionRecorder, t_us: int) -> None:
         time.sleep(0.02)
 
 
-def vehicle_clock_offset_s(timeline: FlightTimeline, local: LocalPositionRecorder,
-                           estimate: EstimateRecorder) -> float:
-    """Vehicle time - simulation time, from LOCAL_POSITION_NED against the Zenoh estimate."""
-    local_t, local_pos = local.arrays()
-    flight = (local_t >= timeline.takeoff_command_ms / 1000.0) & (local_t <= timeline.disarmed_ms / 1000.0)
-    est_t, est_pos, _ = estimate.arrays()
-    offset_s, rms_m = clock_offset_s(local_t[flight], local_pos[flight], est_t, est_pos, MAX_CLOCK_OFFSET_S)
-    if rms_m > MAX_ALIGNMENT_RMS_M:
-        raise AlignmentError(f"LOCAL_POSITION_NED and the Zenoh estimate differ by {rms_m:.3f} m RMS at the best "
-                             f"clock offset ({offset_s:.3f} s)")
-    return offset_s
-
-
-def measure(timeline: FlightTimeline, alt_m: float, truth: TruthRecorder | None, estimate: EstimateRecorder | None,
-            local: LocalPositionRecorder) -> tuple[FlightMetrics, FlightMetrics | None, float | None]:
-    """(preferred metrics, LOCAL_POSITION_NED metrics or None, vehicle clock offset s or None).
+def measure(timeline: FlightTimeline, alt_m: float, truth: TruthRecorder | None,
+            local: LocalPositionRecorder) -> tuple[FlightMetrics, FlightMetrics | None]:
+    """(preferred metrics, LOCAL_POSITION_NED metrics or None).
 
     ScriptError if the flight can be measured neither from ground truth nor from LOCAL_POSITION_NED.
     """
@@ -133,29 +114,24 @@ def measure(timeline: FlightTimeline, alt_m: float, truth: TruthRecorder | None,
         except MetricsError as exc:
             local_error = str(exc)
     truth_error = f"only {0 if truth is None else truth.count} ground-truth samples received"
-    if truth is not None and estimate is not None and truth.count >= MIN_TRUTH_SAMPLES:
+    if truth is not None and truth.count >= MIN_TRUTH_SAMPLES:
         try:
-            offset_s = vehicle_clock_offset_s(timeline, local, estimate)
-            _wait_recorded_until(truth, int((timeline.disarmed_ms / 1000.0 - offset_s) * 1e6))
+            _wait_recorded_until(truth, timeline.disarmed_ms * 1000)
             t_s, pos, _ = truth.arrays()
-            metrics = compute_flight_metrics(t_s, pos, step_times(timeline, offset_s), alt_m,
-                                             f"ground truth ({truth.key})")
-            return metrics, local_metrics, offset_s
-        except (AlignmentError, MetricsError) as exc:
+            metrics = compute_flight_metrics(t_s, pos, step_times(timeline), alt_m, f"ground truth ({truth.key})")
+            return metrics, local_metrics
+        except MetricsError as exc:
             truth_error = str(exc)
     if local_metrics is None:
         raise ScriptError(f"cannot measure the flight: ground truth: {truth_error}; LOCAL_POSITION_NED: {local_error}")
     print(f"ground truth not usable ({truth_error}); figures from LOCAL_POSITION_NED", flush=True)
-    return local_metrics, local_metrics, None
+    return local_metrics, local_metrics
 
 
 def fly_measured(stack: Stack, alt_m: float, hover_s: float, instance: int = 0,
                  url: str | None = None) -> DemoResult:
     """Connect to vehicle `instance` of the stack, fly, measure. ScriptError on any failure."""
-    truth = estimate = None
-    if stack.session is not None:
-        truth = TruthRecorder(stack.session, instance)
-        estimate = EstimateRecorder(stack.session, instance)
+    truth = TruthRecorder(stack.session, instance) if stack.session is not None else None
     try:
         gcs_url = url or f"udpin:127.0.0.1:{stack.config.ports.gcs}"
         vehicle: Vehicle = connect(gcs_url, sysid=1 + instance)
@@ -171,10 +147,8 @@ def fly_measured(stack: Stack, alt_m: float, hover_s: float, instance: int = 0,
             disarmed = not vehicle.armed
         finally:
             vehicle.conn.close()
-        metrics, local_metrics, offset_s = measure(timeline, alt_m, truth, estimate, local)
+        metrics, local_metrics = measure(timeline, alt_m, truth, local)
     finally:
-        for recorder in (truth, estimate):
-            if recorder is not None:
-                recorder.close()
-    return DemoResult(alt_m, hover_s, timeline, metrics, local_metrics, disarmed, flight_vehicle_s, flight_wall_s,
-                      offset_s)
+        if truth is not None:
+            truth.close()
+    return DemoResult(alt_m, hover_s, timeline, metrics, local_metrics, disarmed, flight_vehicle_s, flight_wall_s)

@@ -78,9 +78,3 @@ class TruthRecorder(PositionRecorder):
     def __init__(self, session: Any, instance: int):
         super().__init__(session, keys.truth_key(instance))
 
-
-class EstimateRecorder(PositionRecorder):
-    """Position estimate of autopilot `instance` (autopilot/{instance}/estimate)."""
-
-    def __init__(self, session: Any, instance: int):
-        super().__init__(session, AUTOPILOT_ESTIMATE_KEY.format(instance=int(instance)))
