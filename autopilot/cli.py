@@ -9,44 +9,15 @@ from __future__ import annotations
 import argparse
 import logging
 import math
-import signal
 import sys
-import threading
 from pathlib import Path
+
+from mavsitl_common.cli_support import (EXIT_INTERNAL_ERROR, LOG_LEVELS, CliError, StopRequest,
+                                        instance_number, port_number, run_main)
 
 log = logging.getLogger("autopilot.run")
 
-LOG_LEVELS = ("debug", "info", "warning", "error")
-LOG_FORMAT = "%(asctime)s.%(msecs)03d %(name)s %(levelname)s: %(message)s"
-LOG_DATE_FORMAT = "%H:%M:%S"
-EXIT_USAGE = 2
-EXIT_INTERNAL_ERROR = 1
-MAX_INSTANCE = 1000        # keeps every per-instance port (4560+i, 14540+i, 18570+i) valid
 DEFAULT_HIL_PORT = 4560    # PX4 simulator port of instance 0
-
-
-class CliError(Exception):
-    """A problem the user can fix; main() prints it as one line and exits 2."""
-
-
-def _instance(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if not 0 <= value <= MAX_INSTANCE:
-        raise argparse.ArgumentTypeError(f"instance must be within 0..{MAX_INSTANCE}, got {value}")
-    return value
-
-
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
-    if not 0 < value < 65536:
-        raise argparse.ArgumentTypeError(f"port must be within 1..65535, got {value}")
-    return value
 
 
 def _positive_seconds(text: str) -> float:
@@ -73,15 +44,15 @@ def build_parser() -> argparse.ArgumentParser:
                     "PX4 SITL (14550 and 14540+i), status and estimate over Zenoh. Stop with Ctrl-C "
                     "or SIGTERM. Behaviour: docs/commander.md.")
     run.add_argument("--airframe", default="quad_x", help="airframe name or path to a .toml file")
-    run.add_argument("--instance", type=_instance, default=0,
+    run.add_argument("--instance", type=instance_number, default=0,
                      help="instance i: MAVLink system id 1+i, HIL port 4560+i, API port 14540+i")
     run.add_argument("--hil", default=None, metavar="udp:HOST:PORT|tcp:HOST:PORT",
                      help="the simulator (default udp:127.0.0.1:4560+i); tcp connects as a client, "
                           "as PX4 does toward jMAVSim and Gazebo")
-    run.add_argument("--gcs-remote-port", type=_port, default=14550, help="GCS link: send to this port")
-    run.add_argument("--gcs-bind-port", type=_port, default=None, help="GCS link: local port (default 18570+i)")
-    run.add_argument("--api-remote-port", type=_port, default=None, help="API link: send to this port (default 14540+i)")
-    run.add_argument("--api-bind-port", type=_port, default=None, help="API link: local port (default 14580+i)")
+    run.add_argument("--gcs-remote-port", type=port_number, default=14550, help="GCS link: send to this port")
+    run.add_argument("--gcs-bind-port", type=port_number, default=None, help="GCS link: local port (default 18570+i)")
+    run.add_argument("--api-remote-port", type=port_number, default=None, help="API link: send to this port (default 14540+i)")
+    run.add_argument("--api-bind-port", type=port_number, default=None, help="API link: local port (default 14580+i)")
     run.add_argument("--mavlink-remote-host", default="127.0.0.1", help="host the GCS and API links send to")
     run.add_argument("--mavlink-bind-host", default="127.0.0.1", help="address the GCS and API links bind")
     run.add_argument("--state-dir", type=Path, default=None,
@@ -99,25 +70,6 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--log-level", choices=LOG_LEVELS, default="info", help="log verbosity on stderr")
     run.set_defaults(handler=cmd_run)
     return parser
-
-
-class StopRequest:
-    """Set by SIGINT / SIGTERM; the loop checks it at least every RECEIVE_WAIT_S."""
-
-    def __init__(self) -> None:
-        self._event = threading.Event()
-        self.signal_name = ""
-
-    def install(self) -> None:
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(signum, self._on_signal)
-
-    def _on_signal(self, signum, _frame) -> None:
-        self.signal_name = signal.Signals(signum).name
-        self._event.set()
-
-    def is_set(self) -> bool:
-        return self._event.is_set()
 
 
 def build_app(args):
@@ -184,22 +136,8 @@ def _link_ports(app) -> tuple:
     return tuple(out)
 
 
-def configure_logging(level: str) -> None:
-    logging.basicConfig(level=getattr(logging, level.upper()), format=LOG_FORMAT,
-                        datefmt=LOG_DATE_FORMAT, stream=sys.stderr, force=True)
-
-
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    configure_logging(getattr(args, "log_level", "info"))
-    try:
-        return int(args.handler(args) or 0)
-    except CliError as exc:
-        print(f"autopilot {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        return 0
+    return run_main("autopilot", build_parser(), argv)
 
 
 if __name__ == "__main__":

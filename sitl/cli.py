@@ -14,32 +14,21 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import logging
 import pkgutil
 import sys
 
 import sitl.commands
+from mavsitl_common.cli_support import (EXIT_INTERNAL_ERROR, EXIT_USAGE, LOG_LEVELS, CliError,
+                                        configure_logging, run_main)
 
-LOG_LEVELS = ("debug", "info", "warning", "error")
-LOG_FORMAT = "%(asctime)s.%(msecs)03d %(name)s %(levelname)s: %(message)s"
-LOG_DATE_FORMAT = "%H:%M:%S"
-EXIT_USAGE = 2
-EXIT_INTERNAL_ERROR = 1
-
-
-class CliError(Exception):
-    """A problem the user can fix; main() prints it as one line and exits 2."""
+__all__ = ["CliError", "EXIT_INTERNAL_ERROR", "EXIT_USAGE", "add_log_level_option",
+           "build_parser", "command_modules", "configure_logging", "main"]
 
 
 def add_log_level_option(parser: argparse.ArgumentParser) -> None:
     """The --log-level option every subcommand shares."""
     parser.add_argument("--log-level", choices=LOG_LEVELS, default="info",
                         help="log verbosity on stderr (default: info)")
-
-
-def configure_logging(level: str) -> None:
-    logging.basicConfig(level=getattr(logging, level.upper()), format=LOG_FORMAT,
-                        datefmt=LOG_DATE_FORMAT, stream=sys.stderr, force=True)
 
 
 def command_modules() -> list:
@@ -61,16 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    configure_logging(getattr(args, "log_level", "info"))
-    try:
-        return int(args.handler(args) or 0)
-    except CliError as exc:
-        print(f"sitl {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        return 0
+    return run_main("sitl", build_parser(), argv)
 
 
 if __name__ == "__main__":

@@ -6,14 +6,11 @@ import argparse
 import gc
 import logging
 import math
-import signal
-import threading
 
+from mavsitl_common.cli_support import EXIT_INTERNAL_ERROR, StopRequest, instance_number, port_number
 from sitl.hil_link import DEFAULT_BASE_PORT
 
 log = logging.getLogger("sitl.run")
-
-MAX_INSTANCE = 1000   # keeps 4560+instance a valid, unprivileged port range
 
 
 def _vector3(text: str) -> tuple[float, float, float]:
@@ -37,26 +34,6 @@ def _non_negative_float(text: str) -> float:
     return value
 
 
-def _instance(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if not 0 <= value <= MAX_INSTANCE:
-        raise argparse.ArgumentTypeError(f"instance must be within 0..{MAX_INSTANCE}, got {value}")
-    return value
-
-
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
-    if not 0 < value < 65536:
-        raise argparse.ArgumentTypeError(f"port must be within 1..65535, got {value}")
-    return value
-
-
 def register(subparsers) -> None:
     from sitl.cli import add_log_level_option
 
@@ -71,7 +48,7 @@ def register(subparsers) -> None:
                     "Stop with Ctrl-C or SIGTERM. Protocol: docs/hil.md.")
     parser.add_argument("--airframe", default="quad_x",
                         help="bundled airframe name (see `sitl airframes`) or path to a .toml file")
-    parser.add_argument("--instance", type=_instance, default=0,
+    parser.add_argument("--instance", type=instance_number, default=0,
                         help="instance number i: HIL port 4560+i, Zenoh keys sitl/i/*")
     parser.add_argument("--speed", type=_non_negative_float, default=1.0,
                         help="1 = real time, k = k x real time, 0 = as fast as the autopilot replies")
@@ -90,7 +67,7 @@ def register(subparsers) -> None:
     parser.add_argument("--physics-hz", type=int, default=1000,
                         help="physics substep rate, a multiple of the 250 Hz sensor rate")
     parser.add_argument("--no-noise", action="store_true", help="exact sensor readings (no noise, no bias)")
-    parser.add_argument("--hil-port", type=_port, default=None, metavar="PORT",
+    parser.add_argument("--hil-port", type=port_number, default=None, metavar="PORT",
                         help="HIL port (default 4560 + instance)")
     parser.add_argument("--zenoh-connect", default=None, metavar="ENDPOINT",
                         help="Zenoh router to join, e.g. tcp/127.0.0.1:7447 (sitl up's); "
@@ -102,25 +79,6 @@ def register(subparsers) -> None:
     parser.add_argument("--no-zenoh", action="store_true", help="publish nothing over Zenoh")
     add_log_level_option(parser)
     parser.set_defaults(handler=run)
-
-
-class StopRequest:
-    """Set by SIGINT / SIGTERM; the loop polls it between steps and in every bounded wait."""
-
-    def __init__(self):
-        self._event = threading.Event()
-        self.signal_name = ""
-
-    def install(self) -> None:
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(signum, self._on_signal)
-
-    def _on_signal(self, signum, _frame) -> None:
-        self.signal_name = signal.Signals(signum).name
-        self._event.set()
-
-    def is_set(self) -> bool:
-        return self._event.is_set()
 
 
 def run(args) -> int:
@@ -141,7 +99,7 @@ def run(args) -> int:
         log.error("simulation stopped by an internal error at sim t=%.6f s: %s: %s",
                   sim.t_us / 1e6, type(exc).__name__, exc)
         log.debug("internal error", exc_info=True)
-        return 1
+        return EXIT_INTERNAL_ERROR
     finally:
         log.info("sitl stopped: %s%s", sim.summary(),
                  f" (on {stop.signal_name})" if stop.signal_name else "")

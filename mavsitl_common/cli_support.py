@@ -1,0 +1,82 @@
+"""Command-line pieces `sitl` and `autopilot` share: argument types, logging, stop signals and
+the main() that turns a CliError into one line on stderr and exit status 2."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+import threading
+
+LOG_LEVELS = ("debug", "info", "warning", "error")
+LOG_FORMAT = "%(asctime)s.%(msecs)03d %(name)s %(levelname)s: %(message)s"
+LOG_DATE_FORMAT = "%H:%M:%S"
+EXIT_USAGE = 2
+EXIT_INTERNAL_ERROR = 1
+MAX_INSTANCE = 1000   # keeps every per-instance port (4560+i, 14540+i, 18570+i) valid, unprivileged
+
+
+class CliError(Exception):
+    """A problem the user can fix; run_main() prints it as one line and exits 2."""
+
+
+def instance_number(text: str) -> int:
+    """argparse type: an instance number within 0..MAX_INSTANCE."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 0 <= value <= MAX_INSTANCE:
+        raise argparse.ArgumentTypeError(f"instance must be within 0..{MAX_INSTANCE}, got {value}")
+    return value
+
+
+def port_number(text: str) -> int:
+    """argparse type: a UDP / TCP port within 1..65535."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
+    if not 0 < value < 65536:
+        raise argparse.ArgumentTypeError(f"port must be within 1..65535, got {value}")
+    return value
+
+
+def configure_logging(level: str) -> None:
+    """Log lines on stderr at `level` (one of LOG_LEVELS), with millisecond wall times."""
+    logging.basicConfig(level=getattr(logging, level.upper()), format=LOG_FORMAT,
+                        datefmt=LOG_DATE_FORMAT, stream=sys.stderr, force=True)
+
+
+class StopRequest:
+    """Set by SIGINT / SIGTERM once install() ran; loops poll is_set() in every bounded wait."""
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+        self.signal_name = ""
+
+    def install(self) -> None:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, self._on_signal)
+
+    def _on_signal(self, signum, _frame) -> None:
+        self.signal_name = signal.Signals(signum).name
+        self._event.set()
+
+    def is_set(self) -> bool:
+        return self._event.is_set()
+
+
+def run_main(prog: str, parser: argparse.ArgumentParser, argv: list[str] | None) -> int:
+    """Parse argv, set up logging from --log-level and call the chosen subcommand's `handler`:
+    its status, EXIT_USAGE with one stderr line for a CliError, 0 on KeyboardInterrupt."""
+    args = parser.parse_args(argv)
+    configure_logging(getattr(args, "log_level", "info"))
+    try:
+        return int(args.handler(args) or 0)
+    except CliError as exc:
+        print(f"{prog} {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        return 0
