@@ -22,10 +22,10 @@ from dataclasses import fields
 
 from autopilot import keys
 from autopilot.estimator.estimate import EstimatorFlags
+from mavsitl_common.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
 
 log = logging.getLogger("autopilot.telemetry")
 
-LOOPBACK_LISTEN = "tcp/127.0.0.1:0"   # Zenoh listen endpoint: loopback only, any free port
 STATUS_INTERVAL_US = 100_000          # 10 Hz of sim time
 ESTIMATE_INTERVAL_US = 20_000         # 50 Hz of sim time
 CLOSE_JOIN_TIMEOUT_S = 5.0            # wall: longest wait for a session still opening at close
@@ -33,15 +33,8 @@ CLOSE_JOIN_TIMEOUT_S = 5.0            # wall: longest wait for a session still o
 
 def zenoh_config(connect_endpoint: str | None):
     """The zenoh.Config of the autopilot's session (see the module docstring)."""
-    import zenoh
-
-    config = zenoh.Config()
-    config.insert_json5("mode", json.dumps("peer"))
-    config.insert_json5("scouting/multicast/enabled", "false")
-    config.insert_json5("listen/endpoints", json.dumps([LOOPBACK_LISTEN]))
-    if connect_endpoint:
-        config.insert_json5("connect/endpoints", json.dumps([connect_endpoint]))
-    return config
+    return session_config("peer", listen=[LOOPBACK_ANY_PORT],
+                          connect=[connect_endpoint] if connect_endpoint else [])
 
 
 def encode_status(seq: int, status) -> bytes:
@@ -143,11 +136,7 @@ class AutopilotTelemetry:
             self._thread.join(CLOSE_JOIN_TIMEOUT_S)
         with self._lock:
             session, self._session = self._session, None
-        if session is not None:
-            try:
-                session.close()
-            except Exception:  # closing at exit must not raise
-                pass
+        close_session(session)   # closing at exit must not raise; an error there changes nothing
 
     def _put(self, pub, encode, what: str) -> None:
         if pub is None:

@@ -31,12 +31,13 @@ import math
 import threading
 import time
 
+from mavsitl_common.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
 from sitl import keys
 
 log = logging.getLogger("sitl.telemetry")
 
 STANDALONE_LISTEN_BASE_PORT = 7450   # tcp/127.0.0.1:7450+instance; 7447 is the router's (zenoh's default)
-ROUTED_LISTEN = "tcp/127.0.0.1:0"    # with a router to meet at: loopback only, any free port
+ROUTED_LISTEN = LOOPBACK_ANY_PORT    # with a router to meet at: loopback only, any free port
 OPEN_CONNECT_TIMEOUT_MS = 1000       # bound on zenoh.open's wait for --zenoh-connect's endpoint
 
 
@@ -51,19 +52,12 @@ def default_listen_endpoint(instance: int, connect_endpoint: str | None) -> str:
 
 
 def zenoh_config(listen_endpoint: str, connect_endpoint: str | None):
-    """The zenoh.Config of the simulator's session (see the module docstring)."""
-    import zenoh
-
-    config = zenoh.Config()
-    config.insert_json5("mode", json.dumps("peer"))
-    config.insert_json5("scouting/multicast/enabled", "false")
-    config.insert_json5("scouting/delay", "0")   # ms: open at once, connect in the background
-    # ms: the longest open waits for the connect endpoint; after it zenoh keeps retrying alone
-    config.insert_json5("connect/timeout_ms", json.dumps(OPEN_CONNECT_TIMEOUT_MS))
-    config.insert_json5("listen/endpoints", json.dumps([listen_endpoint]))
-    if connect_endpoint:
-        config.insert_json5("connect/endpoints", json.dumps([connect_endpoint]))
-    return config
+    """The zenoh.Config of the simulator's session (see the module docstring): scouting/delay 0
+    opens at once, connecting in the background; open waits at most OPEN_CONNECT_TIMEOUT_MS for
+    the connect endpoint, after which zenoh keeps retrying alone."""
+    return session_config("peer", listen=[listen_endpoint],
+                          connect=[connect_endpoint] if connect_endpoint else [],
+                          scouting_delay_ms=0, connect_timeout_ms=OPEN_CONNECT_TIMEOUT_MS)
 
 
 def _floats(values) -> list[float]:
@@ -235,8 +229,6 @@ class ZenohTelemetry:
             self._truth_pub = None
             self._status_pub = None
             self._disabled = True
-        if session is not None:
-            try:
-                session.close()
-            except Exception as exc:
-                log.debug("closing the Zenoh session: %s", exc)
+        error = close_session(session)
+        if error is not None:
+            log.debug("closing the Zenoh session: %s", error)

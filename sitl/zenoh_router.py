@@ -8,8 +8,9 @@ the launcher itself (readiness, the demo's ground-truth subscription).
 
 from __future__ import annotations
 
-import json
 import socket
+
+from mavsitl_common.zenoh_session import session_config as shared_session_config
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"  # Zenoh's default router port, loopback only
 
@@ -57,14 +58,7 @@ def free_tcp_endpoint(host: str = "127.0.0.1") -> str:
 
 def session_config(mode: str, listen: list[str] | None = None, connect: list[str] | None = None):
     """A zenoh.Config: mode 'router' or 'client', the given endpoints, multicast scouting off."""
-    import zenoh
-
-    config = zenoh.Config()
-    config.insert_json5("mode", json.dumps(mode))
-    config.insert_json5("listen/endpoints", json.dumps(list(listen or [])))
-    config.insert_json5("connect/endpoints", json.dumps(list(connect or [])))
-    config.insert_json5("scouting/multicast/enabled", "false")
-    return config
+    return shared_session_config(mode, listen=list(listen or []), connect=list(connect or []))
 
 
 def open_router(listen: str = DEFAULT_LISTEN):
