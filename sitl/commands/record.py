@@ -1,0 +1,112 @@
+"""`sitl record`: every Zenoh sample of the chosen keys into a JSON Lines recording.
+
+Stops on Ctrl-C, SIGTERM or after --duration wall seconds; flushes, prints per-key samples and
+seq gaps (dropped samples), exit 0. File format: docs/recording.md.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from sitl.zenoh_router import DEFAULT_LISTEN
+
+PROGRESS_INTERVAL_S = 5.0   # wall seconds between progress lines
+POLL_S = 0.1                # wall seconds: longest wait for a sample before checking for a stop
+
+
+def register(subparsers) -> None:
+    from sitl.cli import add_log_level_option
+    from sitl.recording.session import DEFAULT_KEYS
+
+    parser = subparsers.add_parser(
+        "record", help="record Zenoh telemetry to a JSON Lines file",
+        description="Subscribe to Zenoh key expressions and write every sample to FILE (JSON Lines, "
+                    "docs/recording.md) until Ctrl-C, SIGTERM or --duration; print a summary "
+                    "with the samples and seq gaps (dropped samples) per key.")
+    add_log_level_option(parser)
+    parser.add_argument("--out", type=Path, required=True, metavar="FILE", help="recording to write")
+    parser.add_argument("--zenoh-connect", metavar="ENDPOINT", default=DEFAULT_LISTEN,
+                        help="the Zenoh router to join (default %(default)s, `sitl up`'s)")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="stop after S wall seconds (default: until Ctrl-C / SIGTERM)")
+    parser.add_argument("--keys", default=DEFAULT_KEYS,
+                        help="comma-separated key expressions (default %(default)s)")
+    parser.set_defaults(handler=run)
+
+
+def _progress_line(writer, started_s: float) -> str:
+    elapsed_s = time.monotonic() - started_s
+    rates = ", ".join(f"{key} {c.samples / elapsed_s:.0f} Hz"
+                      for key, c in sorted(writer.sequences.keys.items()))
+    return (f"sitl record: {elapsed_s:5.1f} s, {writer.sequences.total_samples} samples, "
+            f"dropped {writer.sequences.total_dropped}; {rates or 'nothing received yet'}")
+
+
+def _record_until_stopped(samples, writer, stop, duration_s: float | None) -> float:
+    """Write samples until stop / duration; the wall seconds recorded."""
+    started_s = time.monotonic()
+    next_progress_s = started_s + PROGRESS_INTERVAL_S
+    while not stop.is_set():
+        now_s = time.monotonic()
+        if duration_s is not None and now_s - started_s >= duration_s:
+            break
+        if now_s >= next_progress_s:
+            print(_progress_line(writer, started_s), flush=True)
+            next_progress_s += PROGRESS_INTERVAL_S
+        item = samples.get(POLL_S)
+        if item is not None:
+            writer.write(*item)
+        else:
+            writer.flush()
+    return time.monotonic() - started_s
+
+
+def run(args) -> int:
+    from mavsitl_common.cli_support import StopRequest
+    from sitl.cli import CliError
+    from sitl.recording.session import SampleQueue, parse_key_list
+    from sitl.recording.writer import RecordingWriteError, RecordingWriter
+    from sitl.zenoh_router import ZenohError, open_client
+
+    if args.duration is not None and not args.duration > 0:
+        raise CliError(f"--duration must be a positive number of seconds, got {args.duration:g}")
+    try:
+        key_expressions = parse_key_list(args.keys)
+    except ValueError as exc:
+        raise CliError(f"--keys: {exc}") from None
+    stop = StopRequest()
+    stop.install()
+    try:
+        session = open_client(args.zenoh_connect)
+    except ZenohError as exc:
+        raise CliError(str(exc)) from None
+    samples = SampleQueue()
+    try:
+        with RecordingWriter(args.out, key_expressions) as writer:
+            try:
+                samples.subscribe(session, key_expressions)
+            except Exception as exc:  # zenoh rejects a malformed key expression
+                raise CliError(f"--keys: cannot subscribe to {args.keys!r}: {exc}") from None
+            print(f"sitl record: recording {', '.join(key_expressions)} from {args.zenoh_connect} "
+                  f"to {args.out}", flush=True)
+            elapsed_s = _record_until_stopped(samples, writer, stop, args.duration)
+            samples.close()
+            for item in samples.drain():
+                writer.write(*item)
+    except RecordingWriteError as exc:
+        raise CliError(str(exc)) from None
+    finally:
+        samples.close()
+        try:
+            session.close()
+        except Exception:  # closing on the way out: nothing more to do
+            pass
+    why = f"{stop.signal_name} received" if stop.is_set() else "duration reached"
+    print(f"sitl record: {why}; {writer.sequences.total_samples} samples in {elapsed_s:.1f} s "
+          f"to {args.out}, dropped {writer.sequences.total_dropped}", flush=True)
+    for line in writer.sequences.summary_lines(elapsed_s):
+        print(f"  {line}", flush=True)
+    if writer.undecodable:
+        print(f"  {writer.undecodable} payloads were not JSON (kept as text)", flush=True)
+    return 0
