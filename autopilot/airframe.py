@@ -11,17 +11,17 @@ Every problem found raises AirframeConfigError naming the file and the field.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
+from mavsitl_common.toml_fields import TomlFieldReader, frozen, read_toml_file
+
 AIRFRAME_DIR = Path(__file__).resolve().parent / "airframes"
 MAV_TYPES = ("QUADROTOR", "HEXAROTOR", "OCTOROTOR", "TRICOPTER")
 N_CONTROL_CHANNELS = 16  # HIL_ACTUATOR_CONTROLS.controls[16] (MAVLink common.xml)
-_AXIS_TOLERANCE = 1e-3   # accepted |norm - 1| of a written unit vector
 
 _TOP_KEYS = {"name", "description", "mav_type", "body", "rotor_defaults", "rotors", "servos",
              "channels", "params"}
@@ -108,13 +108,7 @@ def load_autopilot_airframe(name_or_path: str | Path) -> AutopilotAirframe:
     if not path.is_file():
         raise AirframeConfigError(
             f"{path}: no such airframe file (packaged: {', '.join(list_autopilot_airframes())})")
-    try:
-        with path.open("rb") as handle:
-            data = tomllib.load(handle)
-    except tomllib.TOMLDecodeError as exc:
-        raise AirframeConfigError(f"{path}: not valid TOML: {exc}") from None
-    except OSError as exc:
-        raise AirframeConfigError(f"{path}: cannot be read: {exc}") from None
+    data = read_toml_file(path, AirframeConfigError)
     airframe = autopilot_airframe_from_dict(data, source=str(path))
     if not is_path and airframe.name != text:
         raise AirframeConfigError(f"{path}: field 'name' is {airframe.name!r}, expected {text!r}")
@@ -124,14 +118,10 @@ def load_autopilot_airframe(name_or_path: str | Path) -> AutopilotAirframe:
 def autopilot_airframe_from_dict(data: Mapping[str, Any], source: str = "<memory>") -> AutopilotAirframe:
     """Validate a dict with the file layout into an AutopilotAirframe."""
     check = _Checker(source)
-    if not isinstance(data, Mapping):
-        check.fail("", f"must be a table, got {type(data).__name__}")
-    check.known_keys(data, _TOP_KEYS, "")
-    mav_type = check.string(data, "mav_type", "")
-    if mav_type not in MAV_TYPES:
-        check.fail("mav_type", f"{mav_type!r} is not one of {', '.join(MAV_TYPES)}")
+    check.document(data, _TOP_KEYS)
+    mav_type = check.choice(data, "mav_type", "", MAV_TYPES)
     body = check.table(data, "body", "")
-    check.known_keys(body, _BODY_KEYS, "body")
+    check.no_unknown_keys(body, _BODY_KEYS, "body")
     servos = _servos(check, data)
     rotors = _rotors(check, data, len(servos))
     channels = _channels(check, data, len(rotors), len(servos))
@@ -148,14 +138,14 @@ def _inertia(check: "_Checker", body: Mapping) -> np.ndarray:
         check.fail("body.inertia_frd_kg_m2", "must be symmetric")
     if np.linalg.eigvalsh(inertia)[0] <= 0.0:
         check.fail("body.inertia_frd_kg_m2", "must be positive definite")
-    return _frozen(inertia)
+    return frozen(inertia)
 
 
 def _servos(check: "_Checker", data: Mapping) -> tuple[ServoGeometry, ...]:
     servos = []
     for i, row in enumerate(check.array_of_tables(data, "servos", required=False)):
         ctx = f"servos[{i}]"
-        check.known_keys(row, _SERVO_KEYS, ctx)
+        check.no_unknown_keys(row, _SERVO_KEYS, ctx)
         min_rad = check.number(row, "min_rad", ctx)
         max_rad = check.number(row, "max_rad", ctx)
         if not min_rad < max_rad:
@@ -169,16 +159,9 @@ def _servos(check: "_Checker", data: Mapping) -> tuple[ServoGeometry, ...]:
 
 
 def _rotors(check: "_Checker", data: Mapping, n_servos: int) -> tuple[RotorGeometry, ...]:
-    defaults = check.table(data, "rotor_defaults", "", required=False)
-    check.known_keys(defaults, _ROTOR_KEYS - {"name", "position_frd_m", "servo"}, "rotor_defaults")
-    rows = check.array_of_tables(data, "rotors", required=True)
-    if not rows:
-        check.fail("rotors", "needs at least one rotor")
     rotors = []
-    for i, own in enumerate(rows):
-        ctx = f"rotors[{i}]"
-        check.known_keys(own, _ROTOR_KEYS, ctx)
-        row = {**defaults, **own}
+    for ctx, row in check.rows_with_defaults(data, "rotors", "rotor_defaults", _ROTOR_KEYS,
+                                             _ROTOR_KEYS - {"name", "position_frd_m", "servo"}):
         spin = check.integer(row, "spin", ctx)
         if spin not in (-1, 1):
             check.fail(f"{ctx}.spin", f"must be +1 or -1, got {spin}")
@@ -202,7 +185,7 @@ def _channels(check: "_Checker", data: Mapping, n_rotors: int, n_servos: int) ->
     used_target: set[tuple[str, int]] = set()
     for i, row in enumerate(check.array_of_tables(data, "channels", required=True)):
         ctx = f"channels[{i}]"
-        check.known_keys(row, _CHANNEL_KEYS, ctx)
+        check.no_unknown_keys(row, _CHANNEL_KEYS, ctx)
         index = check.integer(row, "index", ctx)
         if not 0 <= index < N_CONTROL_CHANNELS or index in used_index:
             check.fail(f"{ctx}.index", f"{index} is out of 0..{N_CONTROL_CHANNELS - 1} or used twice")
@@ -235,85 +218,22 @@ def _params(check: "_Checker", data: Mapping) -> Mapping[str, float]:
     return values
 
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array.setflags(write=False)
-    return array
-
-
-class _Checker:
+class _Checker(TomlFieldReader):
     """Typed field access raising AirframeConfigError with the source and field path."""
 
-    def __init__(self, source: str) -> None:
-        self.source = source
+    error_type = AirframeConfigError
+    table_type = Mapping
 
-    def fail(self, field: str, problem: str):
-        raise AirframeConfigError(f"{self.source}: {'field ' + repr(field) if field else 'top level'}: {problem}")
-
-    def _get(self, table: Mapping, key: str, ctx: str) -> Any:
-        if key not in table:
-            self.fail(f"{ctx}.{key}" if ctx else key, "missing")
-        return table[key]
-
-    def known_keys(self, table: Mapping, allowed: set[str], ctx: str) -> None:
-        for key in table:
-            if key not in allowed:
-                self.fail(f"{ctx}.{key}" if ctx else key, f"unknown field (allowed: {', '.join(sorted(allowed))})")
-
-    def table(self, data: Mapping, key: str, ctx: str, required: bool = True) -> Mapping:
-        if key not in data and not required:
-            return {}
-        value = self._get(data, key, ctx)
-        if not isinstance(value, Mapping):
-            self.fail(key, f"must be a table, got {type(value).__name__}")
-        return value
-
-    def array_of_tables(self, data: Mapping, key: str, required: bool) -> list:
-        if key not in data and not required:
-            return []
-        value = self._get(data, key, "")
-        if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
-            self.fail(key, f"must be an array of tables ([[{key}]] sections)")
-        return value
-
-    def string(self, table: Mapping, key: str, ctx: str) -> str:
-        value = self._get(table, key, ctx)
-        if not isinstance(value, str) or not value.strip():
-            self.fail(f"{ctx}.{key}" if ctx else key, f"must be a non-empty string, got {value!r}")
-        return value
-
-    def integer(self, table: Mapping, key: str, ctx: str) -> int:
-        value = self._get(table, key, ctx)
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(f"{ctx}.{key}", f"must be an integer, got {value!r}")
-        return value
-
-    def number(self, table: Mapping, key: str, ctx: str, positive: bool = False,
-               non_negative: bool = False) -> float:
-        return self._number(self._get(table, key, ctx), f"{ctx}.{key}", positive, non_negative)
-
-    def _number(self, value: Any, field: str, positive: bool = False, non_negative: bool = False) -> float:
+    def _as_number(self, value: Any, field: str, positive: bool = False, non_negative: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             self.fail(field, f"must be a finite number, got {value!r}")
         if (positive and value <= 0.0) or (non_negative and value < 0.0):
             self.fail(field, f"must be {'positive' if positive else 'non-negative'}, got {value}")
         return float(value)
 
-    def vector(self, table: Mapping, key: str, ctx: str) -> np.ndarray:
-        value = self._get(table, key, ctx)
-        if not isinstance(value, list) or len(value) != 3:
-            self.fail(f"{ctx}.{key}", f"must be a list of 3 numbers, got {value!r}")
-        return _frozen(np.array([self._number(v, f"{ctx}.{key}") for v in value]))
-
-    def unit_vector(self, table: Mapping, key: str, ctx: str) -> np.ndarray:
-        vector = np.array(self.vector(table, key, ctx))
-        norm = float(np.linalg.norm(vector))
-        if abs(norm - 1.0) > _AXIS_TOLERANCE:
-            self.fail(f"{ctx}.{key}", f"must be a unit vector, has norm {norm:.6g}")
-        return _frozen(vector / norm)
-
     def matrix(self, table: Mapping, key: str, ctx: str, rows: int, columns: int) -> np.ndarray:
         value = self._get(table, key, ctx)
         if not (isinstance(value, list) and len(value) == rows
                 and all(isinstance(r, list) and len(r) == columns for r in value)):
             self.fail(f"{ctx}.{key}", f"must be {rows} rows of {columns} numbers")
-        return _frozen(np.array([[self._number(v, f"{ctx}.{key}") for v in r] for r in value]))
+        return frozen(np.array([[self._as_number(v, f"{ctx}.{key}") for v in r] for r in value]))

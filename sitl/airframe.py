@@ -11,19 +11,19 @@ Every problem found in a file raises `AirframeError` naming the file and the fie
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from mavsitl_common.toml_fields import TomlFieldReader, frozen, read_toml_file
+
 AIRFRAME_DIR = Path(__file__).resolve().parent / "airframes"
 
 MAV_TYPES = ("QUADROTOR", "HEXAROTOR", "OCTOROTOR", "TRICOPTER")
 CHANNEL_KINDS = ("motor", "servo")
 N_CONTROL_CHANNELS = 16  # HIL_ACTUATOR_CONTROLS.controls[16] (MAVLink common.xml)
-UNIT_AXIS_TOLERANCE = 1e-3  # accepted |norm - 1| of a written axis before it is renormalised
 
 _TOP_KEYS = {"name", "description", "mav_type", "body", "ground", "rotor_defaults", "rotors",
              "servos", "channels"}
@@ -127,13 +127,7 @@ def load_airframe(name_or_path: str) -> Airframe:
     if not path.is_file():
         known = ", ".join(p.stem for p in sorted(AIRFRAME_DIR.glob("*.toml")))
         raise AirframeError(f"{path}: no such airframe file (packaged airframes: {known})")
-    try:
-        with path.open("rb") as handle:
-            data = tomllib.load(handle)
-    except tomllib.TOMLDecodeError as exc:
-        raise AirframeError(f"{path}: not valid TOML: {exc}") from None
-    except OSError as exc:
-        raise AirframeError(f"{path}: cannot be read: {exc}") from None
+    data = read_toml_file(path, AirframeError)
     airframe = airframe_from_dict(data, source=str(path))
     if not looks_like_path and airframe.name != text:
         raise AirframeError(f"{path}: field 'name': is {airframe.name!r} but the file is "
@@ -144,16 +138,12 @@ def load_airframe(name_or_path: str) -> Airframe:
 def airframe_from_dict(data: dict[str, Any], source: str = "<memory>") -> Airframe:
     """Validate a dict with the file layout of docs/airframes.md into an `Airframe`."""
     check = _Checker(source)
-    if not isinstance(data, dict):
-        check.fail("", f"must be a table, got {type(data).__name__}")
-    check.no_unknown_keys(data, _TOP_KEYS, "")
+    check.document(data, _TOP_KEYS)
     name = check.string(data, "name", "")
     if not name.replace("_", "").replace("-", "").isalnum():
         check.fail("name", f"{name!r} must contain only letters, digits, '_' and '-'")
     description = check.string(data, "description", "")
-    mav_type = check.string(data, "mav_type", "")
-    if mav_type not in MAV_TYPES:
-        check.fail("mav_type", f"{mav_type!r} is not one of {', '.join(MAV_TYPES)}")
+    mav_type = check.choice(data, "mav_type", "", MAV_TYPES)
 
     body = check.table(data, "body", "")
     check.no_unknown_keys(body, _BODY_KEYS, "body")
@@ -192,7 +182,7 @@ def _parse_inertia(check: _Checker, body: dict) -> np.ndarray:
     if e[0] + e[1] < e[2] * (1.0 - 1e-9):
         check.fail(field, f"principal moments {e.tolist()} violate the triangle inequality "
                           "(no rigid body has them)")
-    return _frozen(inertia)
+    return frozen(inertia)
 
 
 def _parse_servos(check: _Checker, data: dict) -> tuple[Servo, ...]:
@@ -214,16 +204,9 @@ def _parse_servos(check: _Checker, data: dict) -> tuple[Servo, ...]:
 
 
 def _parse_rotors(check: _Checker, data: dict, n_servos: int) -> tuple[Rotor, ...]:
-    defaults = check.table(data, "rotor_defaults", "", required=False)
-    check.no_unknown_keys(defaults, _ROTOR_DEFAULTABLE, "rotor_defaults")
-    rows = check.array_of_tables(data, "rotors", required=True)
-    if not rows:
-        check.fail("rotors", "needs at least one rotor")
     rotors = []
-    for i, own in enumerate(rows):
-        ctx = f"rotors[{i}]"
-        check.no_unknown_keys(own, _ROTOR_KEYS, ctx)
-        row = {**defaults, **own}
+    for ctx, row in check.rows_with_defaults(data, "rotors", "rotor_defaults", _ROTOR_KEYS,
+                                             _ROTOR_DEFAULTABLE):
         spin = check.integer(row, "spin", ctx)
         if spin not in (-1, 1):
             check.fail(f"{ctx}.spin", f"must be +1 or -1, got {spin}")
@@ -265,9 +248,7 @@ def _parse_channels(check: _Checker, data: dict, n_rotors: int,
             check.fail(f"{ctx}.index", f"duplicate channel {index} "
                                        f"(also channels[{seen_index[index]}])")
         seen_index[index] = i
-        kind = check.string(row, "kind", ctx)
-        if kind not in CHANNEL_KINDS:
-            check.fail(f"{ctx}.kind", f"{kind!r} is not one of {', '.join(CHANNEL_KINDS)}")
+        kind = check.choice(row, "kind", ctx, CHANNEL_KINDS)
         target = check.integer(row, "target", ctx)
         limit = n_rotors if kind == "motor" else n_servos
         if not 0 <= target < limit:
@@ -286,70 +267,11 @@ def _parse_channels(check: _Checker, data: dict, n_rotors: int,
 
 # ----------------------------------------------------------------------------- checking
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array.setflags(write=False)
-    return array
-
-
-class _Checker:
+class _Checker(TomlFieldReader):
     """Typed field access that raises AirframeError naming the source and the field."""
 
-    def __init__(self, source: str) -> None:
-        self.source = source
-
-    def fail(self, field: str, problem: str):
-        where = f"field '{field}'" if field else "top level"
-        raise AirframeError(f"{self.source}: {where}: {problem}")
-
-    @staticmethod
-    def _path(ctx: str, key: str) -> str:
-        return f"{ctx}.{key}" if ctx else key
-
-    def _get(self, table: dict, key: str, ctx: str) -> Any:
-        if key not in table:
-            self.fail(self._path(ctx, key), "missing")
-        return table[key]
-
-    def no_unknown_keys(self, table: dict, allowed: set[str], ctx: str) -> None:
-        for key in table:
-            if key not in allowed:
-                self.fail(self._path(ctx, key), f"unknown field (allowed: {', '.join(sorted(allowed))})")
-
-    def table(self, data: dict, key: str, ctx: str, required: bool = True) -> dict:
-        if key not in data and not required:
-            return {}
-        value = self._get(data, key, ctx)
-        if not isinstance(value, dict):
-            self.fail(self._path(ctx, key), f"must be a table, got {type(value).__name__}")
-        return value
-
-    def array_of_tables(self, data: dict, key: str, required: bool) -> list[dict]:
-        if key not in data and not required:
-            return []
-        value = self._get(data, key, "")
-        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-            self.fail(key, "must be an array of tables ([[%s]] sections)" % key)
-        return value
-
-    def string(self, table: dict, key: str, ctx: str) -> str:
-        value = self._get(table, key, ctx)
-        if not isinstance(value, str) or not value.strip():
-            self.fail(self._path(ctx, key), f"must be a non-empty string, got {value!r}")
-        return value
-
-    def integer(self, table: dict, key: str, ctx: str) -> int:
-        value = self._get(table, key, ctx)
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(self._path(ctx, key), f"must be an integer, got {value!r}")
-        return value
-
-    def number(self, table: dict, key: str, ctx: str, positive: bool = False,
-               non_negative: bool = False, missing: float | None = None) -> float:
-        """The number at key; `missing` (if given) when the key is absent."""
-        if missing is not None and key not in table:
-            return missing
-        value = self._get(table, key, ctx)
-        return self._as_number(value, self._path(ctx, key), positive, non_negative)
+    error_type = AirframeError
+    table_type = dict
 
     def _as_number(self, value: Any, field: str, positive: bool = False,
                    non_negative: bool = False) -> float:
@@ -364,22 +286,6 @@ class _Checker:
             self.fail(field, f"must not be negative, got {number}")
         return number
 
-    def vector(self, table: dict, key: str, ctx: str, length: int,
-               non_negative: bool = False) -> np.ndarray:
-        field = self._path(ctx, key)
-        value = self._get(table, key, ctx)
-        if not isinstance(value, list) or len(value) != length:
-            self.fail(field, f"must be a list of {length} numbers, got {value!r}")
-        numbers = [self._as_number(v, field, non_negative=non_negative) for v in value]
-        return _frozen(np.array(numbers, dtype=np.float64))
-
-    def unit_vector(self, table: dict, key: str, ctx: str) -> np.ndarray:
-        vector = np.array(self.vector(table, key, ctx, 3))
-        norm = float(np.linalg.norm(vector))
-        if abs(norm - 1.0) > UNIT_AXIS_TOLERANCE:
-            self.fail(self._path(ctx, key), f"must be a unit vector, has norm {norm:.6g}")
-        return _frozen(vector / norm)
-
     def matrix(self, table: dict, key: str, ctx: str, columns: int, min_rows: int,
                max_rows: int | None = None) -> np.ndarray:
         field = self._path(ctx, key)
@@ -390,4 +296,4 @@ class _Checker:
             shape = f"{min_rows}" if max_rows == min_rows else f"at least {min_rows}"
             self.fail(field, f"must be a list of {shape} rows of {columns} numbers, got {value!r}")
         numbers = [[self._as_number(v, field) for v in row] for row in value]
-        return _frozen(np.array(numbers, dtype=np.float64))
+        return frozen(np.array(numbers, dtype=np.float64))
