@@ -7,25 +7,14 @@ line, bounded waits that show the log when they fail, and a guaranteed stop.
 """
 from __future__ import annotations
 
-import os
 import re
-import signal
-import socket
-import subprocess
-import sys
-import threading
-import time
-from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-STOP_TIMEOUT_S = 10.0
+from child_process import REPO_ROOT, STOP_TIMEOUT_S, free_port
+from child_process import ChildProcess as _Child
+
+__all__ = ["REPO_ROOT", "STOP_TIMEOUT_S", "ChildProcess", "Processes", "free_port", "mavlink_port_args"]
+
 SUMMARY_PATTERN = r"autopilot stopped: "
-
-
-def free_port(kind: int = socket.SOCK_DGRAM) -> int:
-    with socket.socket(socket.AF_INET, kind) as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 def mavlink_port_args() -> list[str]:
@@ -34,89 +23,17 @@ def mavlink_port_args() -> list[str]:
             "--api-remote-port", str(free_port()), "--api-bind-port", str(free_port())]
 
 
-class ChildProcess:
-    """A Python module run as a child with its stderr collected by a reader thread."""
+class ChildProcess(_Child):
+    """A `python -m autopilot|sitl run` child; text() shows the last 60 lines by default."""
 
-    def __init__(self, module_args: list[str], name: str) -> None:
-        self.name = name
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", *module_args], cwd=REPO_ROOT, stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=dict(os.environ),
-            start_new_session=True)
-        self.lines: list[str] = []
-        self._changed = threading.Condition()
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
+    TAIL_LINES = 60
 
-    def _read(self) -> None:
-        for line in self.proc.stderr:
-            with self._changed:
-                self.lines.append(line.rstrip("\n"))
-                self._changed.notify_all()
-        with self._changed:
-            self._changed.notify_all()
-
-    def text(self, last: int = 60) -> str:
-        with self._changed:
-            return "\n".join(self.lines[-last:])
-
-    def count(self, pattern: str) -> int:
-        regex = re.compile(pattern)
-        with self._changed:
-            return sum(1 for line in self.lines if regex.search(line))
-
-    def wait_for_line(self, pattern: str, timeout_s: float, after: int = 0) -> str:
-        """The first stderr line (index >= after) matching pattern; AssertionError with the log."""
-        regex = re.compile(pattern)
-        deadline = time.monotonic() + timeout_s
-        seen = after
-        with self._changed:
-            while True:
-                for line in self.lines[seen:]:
-                    if regex.search(line):
-                        return line
-                seen = max(seen, len(self.lines))
-                remaining = deadline - time.monotonic()
-                exited = self.proc.poll() is not None and not self._reader.is_alive()
-                if remaining <= 0 or exited:
-                    state = f"exited with {self.proc.returncode}" if exited else "still running"
-                    raise AssertionError(f"{self.name}: no stderr line matching {pattern!r} within "
-                                         f"{timeout_s} s ({state}); last lines:\n{self.text()}")
-                self._changed.wait(min(remaining, 0.2))
-
-    @property
-    def line_count(self) -> int:
-        with self._changed:
-            return len(self.lines)
-
-    def stop(self, signum: int = signal.SIGTERM, timeout_s: float = STOP_TIMEOUT_S) -> int:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signum)
-        try:
-            self.proc.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            self.kill()
-            raise AssertionError(f"{self.name} did not exit within {timeout_s} s of signal {signum}; "
-                                 f"last lines:\n{self.text()}")
-        self._reader.join(timeout_s)
-        return self.proc.returncode
-
-    def kill(self) -> None:
-        if self.proc.poll() is None:
-            try:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-        try:
-            self.proc.wait(timeout=STOP_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            pass
-        self._reader.join(STOP_TIMEOUT_S)
+    def text(self, last: int | None = TAIL_LINES) -> str:
+        return super().text(last)
 
     def summary_value(self, name: str) -> int:
         """An integer `name=value` of the autopilot's exit summary line."""
-        with self._changed:
-            line = next((l for l in self.lines if re.search(SUMMARY_PATTERN, l)), None)
+        line = self.find_line(SUMMARY_PATTERN)
         if line is None:
             raise AssertionError(f"{self.name}: no summary line; last lines:\n{self.text()}")
         match = re.search(rf"\b{name}=(\d+)", line)
@@ -147,10 +64,4 @@ class Processes:
 
     def __exit__(self, *exc) -> None:
         for child in self.children:
-            if child.proc.poll() is None:
-                child.proc.send_signal(signal.SIGTERM)
-                try:
-                    child.proc.wait(STOP_TIMEOUT_S)
-                except subprocess.TimeoutExpired:
-                    pass
-            child.kill()
+            child.clean_up()
