@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import socket
 from dataclasses import dataclass, field, replace
+from typing import Iterator
 
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
@@ -257,6 +258,17 @@ class Bench:
         self.iface.close()
         self.client.close()
         self.other.close()
+
+
+def stepped_bench() -> Iterator[Bench]:
+    """Fixture body: a Bench after one poll (the interface has sent its first HEARTBEAT), closed
+    afterwards. Use as `bench = pytest.fixture(stepped_bench, name="bench")`."""
+    bench = Bench()
+    try:
+        bench.step(1)
+        yield bench
+    finally:
+        bench.close()
 
 
 def of_type(msgs, name: str) -> list:

@@ -7,17 +7,12 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.mavlink.framing import RxCounters, decode_datagram
 from autopilot.mavlink.interface import MAX_DATAGRAMS_PER_POLL
-from mavlink_fake_app import Bench, of_type
+from mavlink_fake_app import Bench, of_type, stepped_bench
 
 M = mavlink
 
 
-@pytest.fixture
-def bench():
-    b = Bench()
-    b.step(1)
-    yield b
-    b.close()
+bench = pytest.fixture(stepped_bench, name="bench")
 
 
 def arm_frame(mav1: bool = False) -> bytes:

@@ -3,17 +3,12 @@ without STATUSTEXT noise (QGroundControl itself cannot run here: no display)."""
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavlink_fake_app import Bench, of_type
+from mavlink_fake_app import of_type, stepped_bench
 
 M = mavlink
 
 
-@pytest.fixture
-def bench():
-    b = Bench()
-    b.step(1)
-    yield b
-    b.close()
+bench = pytest.fixture(stepped_bench, name="bench")
 
 
 def test_qgroundcontrol_like_connect_sequence(bench):

@@ -2,17 +2,12 @@
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavlink_fake_app import Bench, of_type
+from mavlink_fake_app import of_type, stepped_bench
 
 M = mavlink
 
 
-@pytest.fixture
-def bench():
-    b = Bench()
-    b.step(1)
-    yield b
-    b.close()
+bench = pytest.fixture(stepped_bench, name="bench")
 
 
 @pytest.mark.parametrize("mission_type", [M.MAV_MISSION_TYPE_MISSION, M.MAV_MISSION_TYPE_FENCE,
