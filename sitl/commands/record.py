@@ -64,6 +64,7 @@ def _record_until_stopped(samples, writer, stop, duration_s: float | None) -> fl
 
 def run(args) -> int:
     from mavsitl_common.cli_support import StopRequest
+    from mavsitl_common.zenoh_session import close_session
     from sitl.cli import CliError
     from sitl.recording.session import SampleQueue, parse_key_list
     from sitl.recording.writer import RecordingWriteError, RecordingWriter
@@ -75,6 +76,8 @@ def run(args) -> int:
         key_expressions = parse_key_list(args.keys)
     except ValueError as exc:
         raise CliError(f"--keys: {exc}") from None
+    if not args.out.parent.is_dir():
+        raise CliError(f"--out {args.out}: directory {args.out.parent} does not exist")
     stop = StopRequest()
     stop.install()
     try:
@@ -98,10 +101,7 @@ def run(args) -> int:
         raise CliError(str(exc)) from None
     finally:
         samples.close()
-        try:
-            session.close()
-        except Exception:  # closing on the way out: nothing more to do
-            pass
+        close_session(session)   # on the way out: an error closing changes nothing recorded
     why = f"{stop.signal_name} received" if stop.is_set() else "duration reached"
     print(f"sitl record: {why}; {writer.sequences.total_samples} samples in {elapsed_s:.1f} s "
           f"to {args.out}, dropped {writer.sequences.total_dropped}", flush=True)

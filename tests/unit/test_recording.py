@@ -98,3 +98,21 @@ def test_writer_counts_gaps_like_the_reader(tmp_path):
     written = writer.sequences.keys["sitl/0/truth"]
     reread = read_recording(path).sequences().keys["sitl/0/truth"]
     assert written.dropped == reread.dropped == 4, (written, reread)
+
+
+def test_samples_reach_the_disk_within_the_flush_interval_before_close(tmp_path):
+    import time
+
+    from sitl.recording.writer import FLUSH_INTERVAL_S
+
+    path = tmp_path / "rec.jsonl"
+    writer = RecordingWriter(path, ["sitl/**"])
+    try:
+        writer.write("sitl/0/truth", 1.0, truth_bytes(0, 0))
+        time.sleep(FLUSH_INTERVAL_S + 0.05)
+        writer.write("sitl/0/truth", 2.0, truth_bytes(1, 20_000))   # triggers the due flush
+        on_disk = read_recording(path)                              # file still open
+        assert len(on_disk.samples) == 2 and not on_disk.truncated_last_line, on_disk.samples
+    finally:
+        writer.close()
+    assert FLUSH_INTERVAL_S <= 1.0, FLUSH_INTERVAL_S
