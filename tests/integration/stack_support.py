@@ -5,7 +5,7 @@ test's: slot k shifts every port of the default layout by 3000 + 100 k. With 100
 ranges of one stack (HIL 4560+i, API 14540+i, GCS 14550, local 14580+i and 18570+i, i < 10)
 never reach the next slot's, and every port stays below Linux's ephemeral range (32768+).
 
-Slots in use: test_stack_up 0-5 and 8-9, test_stack_demo 6-7, test_gcs_scripts 10-19, test_flight_* 20-49, test_autopilot_* 50-54.
+Slots in use: test_stack_up 0-5 and 8-9, test_stack_demo 6-7, test_gcs_scripts 10-19, test_flight_* 20-49, test_autopilot_* 50-54, test_record_plot 55, test_monitor 56-59.
 """
 
 from __future__ import annotations
