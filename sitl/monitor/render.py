@@ -17,7 +17,9 @@ HEADER = (" id mode         arm  north_m  east_m  down_m   alt_m  gs_m_s  bat")
 
 
 def _num(value: float | None, width: int, decimals: int) -> str:
-    return f"{value:>{width}.{decimals}f}" if value is not None else f"{'-':>{width}}"
+    if value is None:
+        return f"{'-':>{width}}"
+    return f"{round(value, decimals) + 0.0:>{width}.{decimals}f}"  # + 0.0: no "-0.0" for -1e-17
 
 
 def _armed(value: bool | None) -> str:

@@ -36,3 +36,10 @@ def test_lines_fit_and_show_state():
 def test_empty_fleet_says_so():
     text = render(Fleet().snapshot(0.0), "t")
     assert "no vehicle seen yet" in text, text
+
+
+def test_tiny_negative_numbers_show_without_sign():
+    fleet = Fleet()
+    fleet.ingest("sitl/0/truth", b'{"pos_ned_m": [1.9e-17, -5.5e-17, -0.04], "vel_ned_m_s": [0, 0, 0]}', 0.0)
+    line = render(fleet.snapshot(0.0), "t").splitlines()[2]
+    assert "-0.0" not in line and line.count(" 0.0") == 4, line
