@@ -79,11 +79,11 @@ def quat_to_dcm(q, R):
 
 
 @njit(cache=True)
-def _rotate_body(q, rx, ry, rz):
-    """q <- q * exp([rx, ry, rz]) (rotation vector in the body frame), renormalised."""
+def _rotation_quat(rx, ry, rz, small_angle_rad):
+    """exp([rx, ry, rz]) as a unit quaternion [w, x, y, z]; first order below small_angle_rad."""
     angle = math.sqrt(rx * rx + ry * ry + rz * rz)
     dq = np.empty(4)
-    if angle > 1e-9:
+    if angle > small_angle_rad:
         s = math.sin(0.5 * angle) / angle
         dq[0] = math.cos(0.5 * angle)
     else:
@@ -92,13 +92,25 @@ def _rotate_body(q, rx, ry, rz):
     dq[1] = rx * s
     dq[2] = ry * s
     dq[3] = rz * s
-    out = np.empty(4)
-    quat_multiply(q, dq, out)
+    return dq
+
+
+@njit(cache=True)
+def _store_normalised(out, q):
+    """q <- out / |out| with a non-negative scalar part."""
     n = math.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2 + out[3] ** 2)
     if out[0] < 0.0:
         n = -n
     for i in range(4):
         q[i] = out[i] / n
+
+
+@njit(cache=True)
+def _rotate_body(q, rx, ry, rz):
+    """q <- q * exp([rx, ry, rz]) (rotation vector in the body frame), renormalised."""
+    out = np.empty(4)
+    quat_multiply(q, _rotation_quat(rx, ry, rz, 1e-9), out)
+    _store_normalised(out, q)
 
 
 @njit(cache=True)
@@ -289,24 +301,9 @@ def _rotate_world_z(q, angle):
 @njit(cache=True)
 def rotate_world(q, rx, ry, rz):
     """q <- exp([rx, ry, rz]) * q: a rotation vector in the NED frame applied to the attitude."""
-    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
-    dq = np.empty(4)
-    if angle > 1e-12:
-        s = math.sin(0.5 * angle) / angle
-        dq[0] = math.cos(0.5 * angle)
-    else:
-        s = 0.5
-        dq[0] = 1.0
-    dq[1] = rx * s
-    dq[2] = ry * s
-    dq[3] = rz * s
     out = np.empty(4)
-    quat_multiply(dq, q, out)
-    n = math.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2 + out[3] ** 2)
-    if out[0] < 0.0:
-        n = -n
-    for i in range(4):
-        q[i] = out[i] / n
+    quat_multiply(_rotation_quat(rx, ry, rz, 1e-12), q, out)
+    _store_normalised(out, q)
 
 
 @njit(cache=True)
