@@ -5,7 +5,8 @@ test's: slot k shifts every port of the default layout by 3000 + 100 k. With 100
 ranges of one stack (HIL 4560+i, API 14540+i, GCS 14550, local 14580+i and 18570+i, i < 10)
 never reach the next slot's, and every port stays below Linux's ephemeral range (32768+).
 
-Slots in use: test_stack_up 0-5 and 8-9, test_stack_demo 6-7, test_gcs_scripts 10-19, test_flight_* 20-49, test_autopilot_* 50-54, test_record_plot 55, test_monitor 56-59.
+Slots in use: test_stack_up 0-5 and 8-9, test_stack_demo 6-7, test_gcs_scripts 10-19, test_flight_* 20-49, test_autopilot_* 50-54, test_record_plot 55, test_monitor 56-59,
+test_docker_files 60-61, test_mavlink_bridge 62-63, test_fleet_routers 64-65, test_record_reconnect 66-67.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from sitl.zenoh_router import free_tcp_endpoint
 
 PORT_OFFSET_BASE = 3000
 PORT_OFFSET_STEP = 100
-MAX_SLOT = 60  # 18570 + 3000 + 100*60 + 9 = 27579 < 32768
+MAX_SLOT = 100  # 18570 + 3000 + 100*100 + 9 = 31579 < 32768
 
 
 def port_offset(slot: int) -> int:
