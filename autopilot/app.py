@@ -45,6 +45,7 @@ from autopilot.hil_messages import HilPacker, gps_fix_from_hil_gps, ground_truth
 from autopilot.mavlink.endpoints import EndpointConfig
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.params import ParamStore, all_param_defs
+from autopilot.mavlink.zenoh_endpoint import ZenohMavlinkEndpoint
 from autopilot.mavlink.px4_modes import encode_custom_mode
 from autopilot.navigator import Navigator
 from autopilot.loop_stats import LoopStats
@@ -78,6 +79,7 @@ class AppConfig:
     use_ground_truth: bool = False
     zenoh: bool = True
     zenoh_connect: str | None = None
+    zenoh_mavlink: bool = True        # with zenoh: a MAVLink link on mavlink/{i}/out and /in
     hil_timeout_s: float = 1.0
     stats_period_s: float = 0.0       # > 0: log loop statistics this often (wall)
 
@@ -137,8 +139,14 @@ class AutopilotApp:
         self.battery = self._make_battery()
         self.params.subscribe(self._on_param_change)
         self.gps = None
-        self.iface = MavlinkInterface(self, config.endpoints, system_id=self.system_id)
         self.telemetry = AutopilotTelemetry(config.instance, config.zenoh_connect) if config.zenoh else None
+        zenoh_links = ()
+        if self.telemetry is not None:
+            self.events.subscribe(self._publish_event)
+            if config.zenoh_mavlink:
+                zenoh_links = (ZenohMavlinkEndpoint(self.telemetry),)
+        self.iface = MavlinkInterface(self, config.endpoints, system_id=self.system_id,
+                                      extra_endpoints=zenoh_links)
         self.hil = HilLink(config.hil, clock=wall_clock)
         self.packer = HilPacker(self.system_id, mavlink.MAV_COMP_ID_AUTOPILOT1,
                                 MAV_TYPES.get(self.airframe.mav_type, mavlink.MAV_TYPE_GENERIC))
@@ -216,6 +224,9 @@ class AutopilotApp:
                 channels.append(ch.index)
                 powers.append(motor_max_power_w(rotor.km_nm_s2, rotor.w_max_rad_s))
         return Battery(self.params, channels, powers)
+
+    def _publish_event(self, event) -> None:
+        self.telemetry.publish_event(self._t_us, event)
 
     def _on_param_change(self, name: str, value: float) -> None:
         if name in self._core_param_names:
@@ -364,7 +375,7 @@ class AutopilotApp:
             self.battery.update(t_us, self._controls, armed)
         self.iface.poll(t_us, t_us + self._schedule_offset_us)
         if self.telemetry is not None:
-            self.telemetry.maybe_publish(t_us, cmd, core)
+            self.telemetry.maybe_publish(t_us, cmd, core, self._controls)
         t5 = time.perf_counter()
         self.iterations += 1
         stats.add(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)

@@ -65,6 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="Zenoh endpoint to join, e.g. tcp/127.0.0.1:7447 (without it: a "
                           "loopback-only peer with multicast scouting off)")
     run.add_argument("--no-zenoh", action="store_true", help="publish nothing over Zenoh")
+    run.add_argument("--no-zenoh-mavlink", action="store_true",
+                     help="no MAVLink link over Zenoh (mavlink/{i}/out and mavlink/{i}/in); telemetry stays")
     run.add_argument("--stats", type=float, default=0.0, metavar="S", nargs="?", const=5.0,
                      help="log the loop cost every S wall seconds (always printed on exit)")
     run.add_argument("--log-level", choices=LOG_LEVELS, default="info", help="log verbosity on stderr")
@@ -96,7 +98,7 @@ def build_app(args):
     config = AppConfig(
         airframe=args.airframe, instance=args.instance, hil=hil, endpoints=tuple(endpoints),
         state_dir=args.state_dir, use_ground_truth=args.use_ground_truth, zenoh=not args.no_zenoh,
-        zenoh_connect=args.zenoh_connect, hil_timeout_s=args.hil_timeout, stats_period_s=args.stats or 0.0)
+        zenoh_mavlink=not args.no_zenoh_mavlink, zenoh_connect=args.zenoh_connect, hil_timeout_s=args.hil_timeout, stats_period_s=args.stats or 0.0)
     try:
         return AutopilotApp(config)
     except AirframeConfigError as exc:

@@ -62,13 +62,16 @@ class MavlinkInterface:
         system_id: int,
         component_id: int = COMPONENT_ID,
         unix_time_us: Callable[[], int] | None = None,
+        extra_endpoints: Sequence = (),
     ) -> None:
+        """endpoints: UDP links to open; extra_endpoints: links already made that behave as a
+        UdpEndpoint does (the Zenoh link, zenoh_endpoint.py), served after the UDP ones."""
         if not 1 <= system_id <= 255:
             raise ValueError(f"MAVLink system id must be 1..255, got {system_id}")
         self._app = app
         self.system_id = system_id
         self.component_id = component_id
-        for cfg in endpoints:
+        for cfg in (*endpoints, *(ep.config for ep in extra_endpoints)):
             if cfg.stream_profile not in STREAM_PROFILES:
                 raise ValueError(f"{cfg.name} endpoint: stream profile {cfg.stream_profile!r} is not one of "
                                  f"{sorted(STREAM_PROFILES)}")
@@ -80,7 +83,7 @@ class MavlinkInterface:
             for ep in opened:
                 ep.close()
             raise
-        self.links = tuple(Link(ep, system_id, component_id) for ep in opened)
+        self.links = tuple(Link(ep, system_id, component_id) for ep in (*opened, *extra_endpoints))
         self._decoder = mavlink.MAVLink(None, 0, 0)
         self.rx = RxCounters()
         self.ignored: dict[str, int] = {}

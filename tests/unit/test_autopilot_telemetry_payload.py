@@ -10,7 +10,7 @@ import numpy as np
 
 from autopilot.airframe import load_autopilot_airframe
 from autopilot.flight_core import FlightCore
-from autopilot.telemetry import encode_estimate
+from autopilot.telemetry_payloads import encode_estimate
 
 G = 9.80665
 

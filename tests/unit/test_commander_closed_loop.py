@@ -64,7 +64,7 @@ def test_upside_down_on_the_ground_refuses_arming_with_the_attitude_check():
     from pymavlink.dialects.v20 import common as mavlink
 
     from autopilot.mavlink.vehicle_messages import VehicleMessages
-    from autopilot.telemetry import encode_status
+    from autopilot.telemetry_payloads import encode_status
 
     f = Flight(airframe_name="hex_x")
     box_half_height_m = 0.075      # sitl hex_x contact box: corners 0.075 m above/below the CoG
