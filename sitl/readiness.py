@@ -41,15 +41,15 @@ def status_summary(status: dict[str, Any]) -> tuple[bool, str]:
 class ReadinessMonitor:
     """Subscribes to every autopilot status on `session`; thread-safe queries."""
 
-    def __init__(self, session: Any, vehicles: int):
-        self.vehicles = vehicles
+    def __init__(self, session: Any, instances):
+        self.instances = tuple(instances)
         self._lock = threading.Lock()
         self._state: dict[int, tuple[bool, str]] = {}
         self._subscriber = session.declare_subscriber(AUTOPILOT_STATUS_KEYS, self._on_sample)
 
     def _on_sample(self, sample: Any) -> None:
         instance = instance_of_key(str(sample.key_expr))
-        if instance is None or instance >= self.vehicles:
+        if instance is None or instance not in self.instances:
             return
         try:
             status = json.loads(sample.payload.to_bytes())
@@ -65,11 +65,11 @@ class ReadinessMonitor:
             return self._state.get(instance, (False, ""))[0]
 
     def all_ready(self) -> bool:
-        return all(self.ready(i) for i in range(self.vehicles))
+        return all(self.ready(i) for i in self.instances)
 
     def describe(self) -> str:
         with self._lock:
-            parts = [f"vehicle {i}: {self._state.get(i, (False, 'no status yet'))[1]}" for i in range(self.vehicles)]
+            parts = [f"vehicle {i}: {self._state.get(i, (False, 'no status yet'))[1]}" for i in self.instances]
         return "; ".join(parts)
 
     def close(self) -> None:

@@ -63,8 +63,10 @@ class StackConfig:
     vehicles: int = 1
     speed: float = 1.0  # simulation speed: 1 real time, k times real time, 0 as fast as possible
     seed: int = 0
-    zenoh_connect: str | None = None  # join this router instead of embedding one
-    zenoh_listen: str = DEFAULT_LISTEN  # where the embedded router listens
+    zenoh_connect: str | None = None  # alone: join this router as a client instead of embedding one
+    zenoh_listen: str | None = None  # where the embedded router listens (DEFAULT_LISTEN); with
+    #                                  zenoh_connect too: the embedded router links to that one
+    first_instance: int = 0  # instances first_instance .. first_instance+vehicles-1
     ports: StackPorts = field(default_factory=StackPorts)
     sim_args: tuple[str, ...] = ()  # extra `sitl run` arguments, e.g. ("--wind", "5")
     autopilot_args: tuple[str, ...] = ()  # extra `autopilot run` arguments
@@ -75,18 +77,32 @@ class StackConfig:
     def validate(self) -> None:
         if not 1 <= self.vehicles <= MAX_VEHICLES:
             raise StackError(f"--vehicles {self.vehicles} is outside 1..{MAX_VEHICLES}")
+        if self.first_instance < 0 or self.first_instance + self.vehicles > MAX_VEHICLES:
+            raise StackError(f"--first-instance {self.first_instance} with --vehicles {self.vehicles}: instances "
+                             f"must stay within 0..{MAX_VEHICLES - 1} (API port 14540+i below the GCS port 14550)")
         if not (self.speed == 0 or 0.01 <= self.speed <= 1000):
             raise StackError(f"--speed {self.speed} must be 0 (as fast as possible) or within 0.01..1000")
         if self.seed < 0:
             raise StackError(f"--seed {self.seed} must be >= 0")
         top = max(self.ports.hil_base, self.ports.api_base, self.ports.gcs_bind_base, self.ports.api_bind_base)
-        if min(self.ports.hil_base, self.ports.gcs, self.ports.api_base) < 1024 or top + self.vehicles > 65535:
+        if min(self.ports.hil_base, self.ports.gcs, self.ports.api_base) < 1024 or top + self.first_instance + self.vehicles > 65535:
             raise StackError(f"ports {self.ports} do not fit 1024..65535 for {self.vehicles} vehicles")
+
+    @property
+    def instances(self) -> range:
+        return range(self.first_instance, self.first_instance + self.vehicles)
+
+    @property
+    def embeds_router(self) -> bool:
+        """False only when joining another router as a client (zenoh_connect without zenoh_listen)."""
+        return not (self.zenoh_connect and not self.zenoh_listen)
 
     @property
     def zenoh_endpoint(self) -> str:
         """The router every child connects to."""
-        return self.zenoh_connect or self.zenoh_listen
+        if not self.embeds_router:
+            return self.zenoh_connect
+        return self.zenoh_listen or DEFAULT_LISTEN
 
 
 def sim_argv(config: StackConfig, i: int) -> list[str]:
@@ -147,15 +163,15 @@ class Stack:
     # ---- start ------------------------------------------------------------------------
     def start(self) -> None:
         cfg = self.config
-        if cfg.zenoh_connect:
-            self.session = open_client(cfg.zenoh_connect)
+        if cfg.embeds_router:
+            self.session = open_router(cfg.zenoh_endpoint, connect=cfg.zenoh_connect)
         else:
-            self.session = open_router(cfg.zenoh_listen)
-        self.readiness = ReadinessMonitor(self.session, cfg.vehicles)
+            self.session = open_client(cfg.zenoh_connect)
+        self.readiness = ReadinessMonitor(self.session, cfg.instances)
         self.progress(f"logs in {self.log_dir}")
-        for i in range(cfg.vehicles):
+        for i in cfg.instances:
             self.supervisor.start(f"sitl{i}", sim_argv(cfg, i))
-        for i in range(cfg.vehicles):
+        for i in cfg.instances:
             self.supervisor.start(f"autopilot{i}", autopilot_argv(cfg, i, self.state_root))
         self.wait_ready()
 
@@ -194,11 +210,12 @@ class Stack:
     # ---- report and stop --------------------------------------------------------------
     def ready_line(self) -> str:
         cfg, n = self.config, self.config.vehicles
-        sysids = ", ".join(str(1 + i) for i in range(n))
-        api = ", ".join(str(cfg.ports.api_base + i) for i in range(n))
+        sysids = ", ".join(str(1 + i) for i in cfg.instances)
+        api = ", ".join(str(cfg.ports.api_base + i) for i in cfg.instances)
         plural = "vehicle" if n == 1 else "vehicles"
         return (f"ready: {n} {plural}; GCS udp 127.0.0.1:{cfg.ports.gcs} (sysid {sysids}); "
-                f"API udp 127.0.0.1:{api}; zenoh {cfg.zenoh_endpoint}")
+                f"API udp 127.0.0.1:{api}; zenoh {cfg.zenoh_endpoint}"
+                + (f" linked to {cfg.zenoh_connect}" if cfg.embeds_router and cfg.zenoh_connect else ""))
 
     def stop(self) -> None:
         """Stop every child (SIGTERM, then SIGKILL), then close the Zenoh session. Idempotent."""

@@ -1,7 +1,8 @@
 """The Zenoh session `sitl up` runs: an embedded router, or a client of an existing router.
 
 An embedded router is a zenoh session opened in mode "router", listening on loopback TCP
-(tcp/127.0.0.1:7447 by default), with multicast scouting off so nothing leaves the machine. The
+(tcp/127.0.0.1:7447 by default), with multicast scouting off so nothing leaves the machine; it
+may also connect to another router (zenohd or another stack's), which links the two networks. The
 simulators and autopilots it starts join it with `--zenoh-connect`. The same session also serves
 the launcher itself (readiness, the demo's ground-truth subscription).
 """
@@ -61,15 +62,20 @@ def session_config(mode: str, listen: list[str] | None = None, connect: list[str
     return shared_session_config(mode, listen=list(listen or []), connect=list(connect or []))
 
 
-def open_router(listen: str = DEFAULT_LISTEN):
-    """Open the embedded router listening on `listen`; returns the zenoh.Session."""
+def open_router(listen: str = DEFAULT_LISTEN, connect: str | None = None):
+    """Open the embedded router listening on `listen`, linked to the router at `connect` when
+    given (two routers so linked route every key both ways: a fleet spread over several stacks
+    or machines is one network); returns the zenoh.Session."""
     import zenoh
 
     check_listen_port_free(listen)
+    if connect is not None:
+        parse_tcp_endpoint(connect)
     try:
-        return zenoh.open(session_config("router", listen=[listen]))
+        return zenoh.open(session_config("router", listen=[listen], connect=[connect] if connect else []))
     except Exception as exc:  # zenoh raises ZError with the transport's message
-        raise ZenohError(f"cannot start the Zenoh router on {listen}: {exc}") from exc
+        link = f" linked to {connect}" if connect else ""
+        raise ZenohError(f"cannot start the Zenoh router on {listen}{link}: {exc}") from exc
 
 
 def open_client(connect: str):

@@ -23,7 +23,9 @@ def add_stack_arguments(parser, default_speed: float) -> None:
                              f"(default {default_speed:g})")
     parser.add_argument("--seed", type=int, default=0, help="noise seed of instance 0 (instance i gets seed+i)")
     parser.add_argument("--zenoh-connect", metavar="ENDPOINT", default=None,
-                        help="join this Zenoh router instead of starting one (e.g. tcp/127.0.0.1:7447)")
+                        help="join this Zenoh router (zenohd or another stack's, e.g. tcp/127.0.0.1:7447) "
+                             "instead of starting one; with --zenoh-listen too, start a router there "
+                             "linked to this one")
     parser.add_argument("--port-offset", type=int, default=0,
                         help="shift every UDP port (HIL 4560+i, GCS 14550, API 14540+i, local 18570+i/14580+i) "
                              "by this much, to run two stacks side by side")
@@ -46,12 +48,15 @@ def register(subparsers) -> None:
     add_log_level_option(parser)
     add_stack_arguments(parser, default_speed=1.0)
     parser.add_argument("--vehicles", type=int, default=1, help="number of vehicles (default 1)")
-    parser.add_argument("--zenoh-listen", metavar="ENDPOINT", default=DEFAULT_LISTEN,
-                        help="where the embedded router listens (default %(default)s)")
+    parser.add_argument("--zenoh-listen", metavar="ENDPOINT", default=None,
+                        help=f"where the embedded router listens (default {DEFAULT_LISTEN})")
+    parser.add_argument("--first-instance", type=int, default=0,
+                        help="number of the first vehicle (instances N.., system ids N+1..; default 0): "
+                             "give each stack of a fleet its own range")
     parser.set_defaults(handler=run)
 
 
-def stack_config(args, vehicles: int, zenoh_listen: str) -> StackConfig:
+def stack_config(args, vehicles: int, zenoh_listen: str | None) -> StackConfig:
     return StackConfig(
         airframe=args.airframe,
         vehicles=vehicles,
@@ -59,6 +64,7 @@ def stack_config(args, vehicles: int, zenoh_listen: str) -> StackConfig:
         seed=args.seed,
         zenoh_connect=args.zenoh_connect,
         zenoh_listen=zenoh_listen,
+        first_instance=getattr(args, "first_instance", 0),
         ports=StackPorts.offset(args.port_offset),
         sim_args=tuple(args.sim_arg or ()),
         state_dir=args.state_dir,

@@ -20,8 +20,9 @@ STOP_WALL_S = 15.0  # SIGTERM to every child, SIGKILL after 5 s, then the router
 
 def start_up(slot: int, tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, str]:
     zenoh = free_tcp_endpoint()
+    listen = [] if "--zenoh-connect" in extra else ["--zenoh-listen", zenoh]   # both: a linked router
     argv = [sys.executable, "-m", "sitl", "up", "--speed", "0", "--port-offset", str(port_offset(slot)),
-            "--zenoh-listen", zenoh, "--log-dir", str(tmp_path / "logs"), *extra]
+            *listen, "--log-dir", str(tmp_path / "logs"), *extra]
     proc = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     return proc, zenoh
 
