@@ -1,11 +1,45 @@
-"""Subscribing a recorder to Zenoh key expressions; samples land in a queue for the writer."""
+"""A recorder's Zenoh side: subscriptions whose samples land in a queue for the writer, and a
+watch on the link to the router.
+
+The recorder is a Zenoh *client* of the router. When the router goes away, the client keeps
+retrying its endpoint and, once the router is back, re-declares its subscriptions there by
+itself (zenoh does this; tests/integration/test_record_reconnect.py checks it), so samples flow
+into the same queue again. Zenoh's default retry backs off from 1 s to 4 s between attempts,
+so up to 4 s of samples could be missed after the router is back; the recorder's session
+retries every RETRY_INIT_MS .. RETRY_MAX_MS instead (a connect attempt to a loopback port costs
+next to nothing). `RouterLink` only observes the link, from the routers the session is
+connected to, so the recorder can say when the link went and came back and count reconnects.
+"""
 
 from __future__ import annotations
 
+import json
 import queue
 import time
+from dataclasses import dataclass
 
 DEFAULT_KEYS = "sitl/**,autopilot/**"
+RETRY_INIT_MS = 200        # wall ms before the first attempt to reach a lost router again
+RETRY_MAX_MS = 1000        # wall ms at most between attempts (zenoh's default: 4000)
+RETRY_FACTOR = 2           # growth of the wait between attempts
+
+
+def open_recorder_session(connect: str):
+    """A client session of the router at `connect` that retries a lost router within
+    RETRY_MAX_MS; ZenohError (sitl.zenoh_router) when the router cannot be reached now."""
+    import zenoh
+
+    from sitl.zenoh_router import ZenohError, parse_tcp_endpoint, session_config
+
+    parse_tcp_endpoint(connect)
+    config = session_config("client", connect=[connect])
+    config.insert_json5("connect/retry", json.dumps({
+        "period_init_ms": RETRY_INIT_MS, "period_max_ms": RETRY_MAX_MS,
+        "period_increase_factor": RETRY_FACTOR}))
+    try:
+        return zenoh.open(config)
+    except Exception as exc:  # zenoh raises ZError with the transport's message
+        raise ZenohError(f"cannot reach the Zenoh router at {connect}: {exc}") from exc
 
 
 def parse_key_list(text: str) -> list[str]:
@@ -18,7 +52,8 @@ def parse_key_list(text: str) -> list[str]:
 
 class SampleQueue:
     """Zenoh subscriber callbacks put (key, recv_wall_s, payload bytes) here; nothing else runs
-    on Zenoh's threads, so a slow disk never stalls them."""
+    on Zenoh's threads, so a slow disk never stalls them. A sample whose payload the binding
+    cannot convert is queued with payload None (the writer counts it as unreadable)."""
 
     def __init__(self) -> None:
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
@@ -28,8 +63,17 @@ class SampleQueue:
         for expression in key_expressions:
             self._subscribers.append(session.declare_subscriber(expression, self._on_sample))
 
-    def _on_sample(self, sample) -> None:
-        self._queue.put((str(sample.key_expr), time.time(), sample.payload.to_bytes()))
+    def _on_sample(self, sample) -> None:   # on a Zenoh thread: never raise
+        recv_wall_s = time.time()
+        try:
+            key = str(sample.key_expr)
+        except Exception:
+            key = "?"
+        try:
+            payload = sample.payload.to_bytes()
+        except Exception:
+            payload = None
+        self._queue.put((key, recv_wall_s, payload))
 
     def get(self, timeout_s: float):
         """The next sample, or None after timeout_s."""
@@ -53,3 +97,63 @@ class SampleQueue:
             except Exception:  # session already closed: nothing left to release
                 pass
         self._subscribers.clear()
+
+
+@dataclass(frozen=True)
+class LinkChange:
+    """The link to the router went (`up` False) or came back (`up` True)."""
+    up: bool
+    router: str | None        # the Zenoh id of the router lost, or of the one joined
+    reconnects: int           # reconnects so far, this one included
+    down_s: float | None      # with up: monotonic seconds the link was down (None: not seen down)
+
+    def as_payload(self) -> dict:
+        """The recording's LINK_KEY line payload."""
+        payload = {"state": "back" if self.up else "lost", "router": self.router,
+                   "reconnects": self.reconnects}
+        if self.down_s is not None:
+            payload["down_s"] = round(self.down_s, 3)
+        return payload
+
+
+def _router_of(session) -> str | None:
+    """The Zenoh id of the first router the session is connected to, None when none is."""
+    try:
+        routers = list(session.info.routers_zid())
+    except Exception:   # a session closing under us has no router
+        return None
+    return str(routers[0]) if routers else None
+
+
+class RouterLink:
+    """Whether a client session has its router, polled: `poll()` returns a LinkChange when the
+    link went or came back since the last poll. A router that restarted between two polls shows
+    as another router id: counted as a reconnect too (down_s None)."""
+
+    def __init__(self, session, clock=time.monotonic, router_of=_router_of):
+        self._session = session
+        self._clock = clock
+        self._router_of = router_of
+        self.router = router_of(session)
+        self.reconnects = 0
+        self._joined = self.router is not None   # the first router seen is no reconnect
+        self._lost_at_s: float | None = None if self.router else clock()
+
+    @property
+    def up(self) -> bool:
+        return self.router is not None
+
+    def poll(self) -> LinkChange | None:
+        current = self._router_of(self._session)
+        if current == self.router:
+            return None
+        previous, self.router = self.router, current
+        if current is None:
+            self._lost_at_s = self._clock()
+            return LinkChange(up=False, router=previous, reconnects=self.reconnects, down_s=None)
+        if self._joined:
+            self.reconnects += 1
+        self._joined = True
+        down_s = None if previous is not None else self._clock() - self._lost_at_s
+        self._lost_at_s = None
+        return LinkChange(up=True, router=current, reconnects=self.reconnects, down_s=down_s)
