@@ -45,6 +45,7 @@ from autopilot.hil_messages import HilPacker, gps_fix_from_hil_gps, ground_truth
 from autopilot.mavlink.endpoints import EndpointConfig
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.params import ParamStore, all_param_defs
+from autopilot.mavlink.tlog import TlogWriter, tlog_path
 from autopilot.mavlink.zenoh_endpoint import ZenohMavlinkEndpoint
 from autopilot.mavlink.px4_modes import encode_custom_mode
 from autopilot.navigator import Navigator
@@ -80,6 +81,7 @@ class AppConfig:
     zenoh: bool = True
     zenoh_connect: str | None = None
     zenoh_mavlink: bool = True        # with zenoh: a MAVLink link on mavlink/{i}/out and /in
+    tlog_dir: Path | None = None      # a .tlog per MAVLink link per run in this directory (None: none)
     hil_timeout_s: float = 1.0
     stats_period_s: float = 0.0       # > 0: log loop statistics this often (wall)
 
@@ -145,8 +147,10 @@ class AutopilotApp:
             self.events.subscribe(self._publish_event)
             if config.zenoh_mavlink:
                 zenoh_links = (ZenohMavlinkEndpoint(self.telemetry),)
+        start_unix_s = time.time()
         self.iface = MavlinkInterface(self, config.endpoints, system_id=self.system_id,
-                                      extra_endpoints=zenoh_links)
+                                      extra_endpoints=zenoh_links, tlogs=self._tlog_opener(start_unix_s),
+                                      tlog_epoch_us=int(start_unix_s * 1e6))
         self.hil = HilLink(config.hil, clock=wall_clock)
         self.packer = HilPacker(self.system_id, mavlink.MAV_COMP_ID_AUTOPILOT1,
                                 MAV_TYPES.get(self.airframe.mav_type, mavlink.MAV_TYPE_GENERIC))
@@ -191,6 +195,11 @@ class AutopilotApp:
         return self._t_us + self._schedule_offset_us
 
     @property
+    def actuator_controls(self):
+        """The 16 HIL_ACTUATOR_CONTROLS values of the last iteration (motors 0..1, servos -1..1)."""
+        return self._controls
+
+    @property
     def link_lost(self) -> bool:
         """Sensors flowed, then stopped for longer than hil_timeout_s (wall)."""
         return not self._sensors_flowing and self.hil_losses > 0
@@ -224,6 +233,18 @@ class AutopilotApp:
                 channels.append(ch.index)
                 powers.append(motor_max_power_w(rotor.km_nm_s2, rotor.w_max_rad_s))
         return Battery(self.params, channels, powers)
+
+    def _tlog_opener(self, start_unix_s: float):
+        """link name -> a new TlogWriter in config.tlog_dir (tlog.py names it); None without a dir."""
+        directory = self.config.tlog_dir
+        if directory is None:
+            return None
+
+        def open_tlog(link_name: str) -> TlogWriter:
+            writer = TlogWriter.open(tlog_path(directory, self.instance, link_name, start_unix_s))
+            log.info("MAVLink %s link logged to %s", link_name, writer.path)
+            return writer
+        return open_tlog
 
     def _publish_event(self, event) -> None:
         self.telemetry.publish_event(self._t_us, event)

@@ -57,6 +57,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--mavlink-bind-host", default="127.0.0.1", help="address the GCS and API links bind")
     run.add_argument("--state-dir", type=Path, default=None,
                      help="directory for persisted parameters (params_instanceI.json); default: none kept")
+    run.add_argument("--tlog-dir", type=Path, default=None, metavar="DIR",
+                     help="write a .tlog of each MAVLink link (gcs, api, zenoh) per run into DIR "
+                          "(autopilot<i>-<link>-<UTC time>.tlog; mavlogdump.py, MAVExplorer, `sitl plot` read it)")
     run.add_argument("--use-ground-truth", action="store_true",
                      help="ask the simulator for HIL_STATE_QUATERNION and fly on it instead of the estimator")
     run.add_argument("--hil-timeout", type=_positive_seconds, default=1.0, metavar="S",
@@ -80,6 +83,7 @@ def build_app(args):
     from autopilot.app import AppConfig, AutopilotApp
     from autopilot.hil_link import HilAddressError, parse_hil_address
     from autopilot.mavlink.endpoints import EndpointError, default_endpoints
+    from autopilot.mavlink.tlog import TlogError
 
     hil_text = args.hil or f"udp:127.0.0.1:{DEFAULT_HIL_PORT + args.instance}"
     try:
@@ -98,13 +102,15 @@ def build_app(args):
     config = AppConfig(
         airframe=args.airframe, instance=args.instance, hil=hil, endpoints=tuple(endpoints),
         state_dir=args.state_dir, use_ground_truth=args.use_ground_truth, zenoh=not args.no_zenoh,
-        zenoh_mavlink=not args.no_zenoh_mavlink, zenoh_connect=args.zenoh_connect, hil_timeout_s=args.hil_timeout, stats_period_s=args.stats or 0.0)
+        zenoh_mavlink=not args.no_zenoh_mavlink, zenoh_connect=args.zenoh_connect, tlog_dir=args.tlog_dir, hil_timeout_s=args.hil_timeout, stats_period_s=args.stats or 0.0)
     try:
         return AutopilotApp(config)
     except AirframeConfigError as exc:
         raise CliError(f"--airframe {args.airframe}: {exc}") from None
     except (EndpointError, HilAddressError) as exc:
         raise CliError(str(exc)) from None
+    except TlogError as exc:
+        raise CliError(f"--tlog-dir: {exc}") from None
     except RuntimeError as exc:      # e.g. --use-ground-truth without a ground-truth input
         raise CliError(str(exc)) from None
 

@@ -119,7 +119,7 @@ def sim_argv(config: StackConfig, i: int) -> list[str]:
     ]
 
 
-def autopilot_argv(config: StackConfig, i: int, state_root: Path) -> list[str]:
+def autopilot_argv(config: StackConfig, i: int, state_root: Path, tlog_root: Path) -> list[str]:
     ports = config.ports.for_instance(i)
     return [
         sys.executable, "-m", "autopilot", "run",
@@ -132,6 +132,7 @@ def autopilot_argv(config: StackConfig, i: int, state_root: Path) -> list[str]:
         "--api-bind-port", str(ports["api_bind"]),
         "--zenoh-connect", config.zenoh_endpoint,
         "--state-dir", str(state_root),  # the autopilot keeps params_instance<i>.json there
+        "--tlog-dir", str(tlog_root),  # one .tlog per MAVLink link per run
         *config.autopilot_args,
     ]
 
@@ -145,6 +146,7 @@ class Stack:
         self.progress = progress
         self.log_dir = config.log_dir or Path(tempfile.mkdtemp(prefix="sitl-stack-"))
         self.state_root = config.state_dir or self.log_dir / "state"
+        self.tlog_dir = self.log_dir / "tlog"     # the autopilots' .tlog files
         self.supervisor = Supervisor(self.log_dir)
         self.session = None
         self.readiness: ReadinessMonitor | None = None
@@ -168,11 +170,12 @@ class Stack:
         else:
             self.session = open_client(cfg.zenoh_connect)
         self.readiness = ReadinessMonitor(self.session, cfg.instances)
-        self.progress(f"logs in {self.log_dir}")
+        self.tlog_dir.mkdir(parents=True, exist_ok=True)
+        self.progress(f"logs in {self.log_dir}, MAVLink .tlog files in {self.tlog_dir}")
         for i in cfg.instances:
             self.supervisor.start(f"sitl{i}", sim_argv(cfg, i))
         for i in cfg.instances:
-            self.supervisor.start(f"autopilot{i}", autopilot_argv(cfg, i, self.state_root))
+            self.supervisor.start(f"autopilot{i}", autopilot_argv(cfg, i, self.state_root, self.tlog_dir))
         self.wait_ready()
 
     def wait_ready(self) -> None:

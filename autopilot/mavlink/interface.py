@@ -35,9 +35,12 @@ _log = logging.getLogger(__name__)
 
 
 class Link:
-    """One endpoint with its own sequence numbers, stream schedule and parameter cursor."""
+    """One endpoint with its own sequence numbers, stream schedule and parameter cursor, and
+    optionally a .tlog of every frame it sends and every valid frame it receives (tlog.py),
+    stamped tlog_epoch_us + the schedule clock (so a tlog's time advances with the simulation)."""
 
-    def __init__(self, endpoint: UdpEndpoint, system_id: int, component_id: int) -> None:
+    def __init__(self, endpoint: UdpEndpoint, system_id: int, component_id: int, tlog=None,
+                 tlog_epoch_us: int = 0) -> None:
         self.endpoint = endpoint
         self.name = endpoint.name
         self.encoder = mavlink.MAVLink(None, system_id, component_id)
@@ -45,6 +48,8 @@ class Link:
         self.param_cursor: int | None = None
         self.sent_messages = 0
         self.schedule_us = 0      # the stream schedule's clock at the current poll
+        self.tlog = tlog
+        self.tlog_epoch_us = tlog_epoch_us
 
     def send(self, msg) -> None:
         enc = self.encoder
@@ -52,6 +57,17 @@ class Link:
         enc.seq = (enc.seq + 1) & 0xFF
         self.endpoint.send(buf)
         self.sent_messages += 1
+        if self.tlog is not None:
+            self.tlog.write(self.tlog_epoch_us + self.schedule_us, buf)
+
+    def log_received(self, msg) -> None:
+        if self.tlog is not None:
+            self.tlog.write(self.tlog_epoch_us + self.schedule_us, bytes(msg.get_msgbuf()))
+
+    def close(self) -> None:
+        self.endpoint.close()
+        if self.tlog is not None:
+            self.tlog.close()
 
 
 class MavlinkInterface:
@@ -63,9 +79,12 @@ class MavlinkInterface:
         component_id: int = COMPONENT_ID,
         unix_time_us: Callable[[], int] | None = None,
         extra_endpoints: Sequence = (),
+        tlogs: Callable[[str], object] | None = None,
+        tlog_epoch_us: int = 0,
     ) -> None:
         """endpoints: UDP links to open; extra_endpoints: links already made that behave as a
-        UdpEndpoint does (the Zenoh link, zenoh_endpoint.py), served after the UDP ones."""
+        UdpEndpoint does (the Zenoh link, zenoh_endpoint.py), served after the UDP ones;
+        tlogs(link_name): that link's tlog.TlogWriter or None (no tlog)."""
         if not 1 <= system_id <= 255:
             raise ValueError(f"MAVLink system id must be 1..255, got {system_id}")
         self._app = app
@@ -83,7 +102,8 @@ class MavlinkInterface:
             for ep in opened:
                 ep.close()
             raise
-        self.links = tuple(Link(ep, system_id, component_id) for ep in (*opened, *extra_endpoints))
+        self.links = tuple(Link(ep, system_id, component_id, tlogs(ep.name) if tlogs else None, tlog_epoch_us)
+                           for ep in (*opened, *extra_endpoints))
         self._decoder = mavlink.MAVLink(None, 0, 0)
         self.rx = RxCounters()
         self.ignored: dict[str, int] = {}
@@ -161,7 +181,7 @@ class MavlinkInterface:
     def close(self) -> None:
         self._app.events.unsubscribe(self._event_subscriber)
         for link in self.links:
-            link.endpoint.close()
+            link.close()
 
     def stats(self) -> dict[str, object]:
         """Counters for logs and tests: received frames, problems, ignored traffic."""
@@ -190,6 +210,7 @@ class MavlinkInterface:
                 continue
             link.endpoint.note_peer(addr)
             for msg in msgs:
+                link.log_received(msg)
                 self._dispatch(msg, link)
 
     def _ignore(self, why: str) -> None:

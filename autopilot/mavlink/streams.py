@@ -32,6 +32,9 @@ NORMAL_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 0.5,
     mavlink.MAVLINK_MSG_ID_ALTITUDE: 1.0,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: 2.0,
+    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 1.5,
+    mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 1.0,      # PX4's SERVO_OUTPUT_RAW_0
 }
 
 # PX4's MAVLINK_MODE_ONBOARD, the mode of PX4 SITL's API (offboard) link, same source; its
@@ -50,6 +53,9 @@ ONBOARD_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 0.5,
     mavlink.MAVLINK_MSG_ID_ALTITUDE: 10.0,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: 10.0,
+    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 10.0,
+    mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 10.0,
 }
 
 # "normal" is the default on both links: PX4's onboard rates cost about 5x more per simulated

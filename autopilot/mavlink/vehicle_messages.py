@@ -11,6 +11,11 @@ What is read (the contract, see docs/architecture.md "What the MAVLink interface
   app.commander.status (VehicleStatus): armed, main_mode, sub_mode, landed_state, checks, home
   app.battery (Battery): voltage_v, current_a, remaining, consumed_mah, energy_consumed_j,
       charge_state
+  app.commander.setpoint (Setpoint): pos_ned_m, vel_ned_m_s
+  app.core.outputs (ControlOutputs): vel_sp_ned_m_s, yaw_sp_rad, q_sp_ned_frd, rate_sp_frd_rad_s,
+      collective_thrust
+  app.actuator_controls: the 16 HIL_ACTUATOR_CONTROLS values last sent
+  app.airframe.channels: index and kind ("motor" | "servo") of each used control
 """
 from __future__ import annotations
 
@@ -21,6 +26,7 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.mavlink import messages as m
+from autopilot.mavlink import setpoint_messages as sm
 from autopilot.mavlink.px4_modes import base_mode_flags, encode_custom_mode
 
 S = mavlink
@@ -74,7 +80,11 @@ class VehicleMessages:
             S.MAVLINK_MSG_ID_SYSTEM_TIME: self.system_time,
             S.MAVLINK_MSG_ID_BATTERY_STATUS: self.battery_status,
             S.MAVLINK_MSG_ID_ALTITUDE: self.altitude,
+            S.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: self.position_target_local_ned,
+            S.MAVLINK_MSG_ID_ATTITUDE_TARGET: self.attitude_target,
+            S.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: self.servo_output_raw,
         }
+        self._channel_kinds = {ch.index: ch.kind for ch in app.airframe.channels}
 
     def can_build(self, msg_id: int) -> bool:
         return msg_id in self._builders
@@ -177,6 +187,24 @@ class VehicleMessages:
         amsl = est.alt_m if _global_valid(est) else math.nan
         above_home = -(est.pos_ned_m[2] - home.pos_ned_m[2]) if home is not None else math.nan
         return m.altitude(self._enc, t_us, amsl, -est.pos_ned_m[2], above_home)
+
+    def position_target_local_ned(self, t_us: int):
+        """The commanded position (NaN on an axis under velocity control) with the velocity
+        setpoint the position loop made of it, and the yaw setpoint."""
+        out = self._app.core.outputs
+        if out.mode != "flying":
+            return None
+        return sm.position_target_local_ned(self._enc, t_us, self._app.commander.setpoint.pos_ned_m,
+                                            out.vel_sp_ned_m_s, out.yaw_sp_rad)
+
+    def attitude_target(self, t_us: int):
+        out = self._app.core.outputs
+        if out.mode != "flying":
+            return None
+        return sm.attitude_target(self._enc, t_us, out.q_sp_ned_frd, out.rate_sp_frd_rad_s, out.collective_thrust)
+
+    def servo_output_raw(self, t_us: int):
+        return sm.servo_output_raw(self._enc, t_us, self._app.actuator_controls, self._channel_kinds)
 
     # ----- helpers -----------------------------------------------------------------------
     def _throttle(self) -> float:

@@ -5,10 +5,14 @@ from __future__ import annotations
 
 import json
 import socket
+import subprocess
+import sys
 import threading
 import time
+from pathlib import Path
 
 import zenoh
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot import keys
@@ -53,7 +57,35 @@ def _mavlink_messages(frames: list[bytes]) -> list:
     return msgs
 
 
-def test_setpoint_actuators_events_and_mavlink_link_over_zenoh():
+def _tlog_messages(path: Path) -> list:
+    conn = mavutil.mavlink_connection(str(path))
+    msgs = []
+    while (msg := conn.recv_match()) is not None:
+        msgs.append(msg)
+    conn.close()
+    return msgs
+
+
+def _check_tlogs(tlog_dir: Path) -> None:
+    """One readable .tlog per link; the Zenoh link's holds the commands received and their acks,
+    stamped on the schedule clock (ATTITUDE 15 Hz -> ~66.7 ms apart)."""
+    paths = {p.name.split("-")[1]: p for p in tlog_dir.glob("autopilot0-*.tlog")}
+    assert sorted(paths) == ["api", "gcs", "zenoh"], f"tlogs: {sorted(p.name for p in tlog_dir.iterdir())}"
+    msgs = _tlog_messages(paths["zenoh"])
+    types = {m.get_type() for m in msgs}
+    assert {"HEARTBEAT", "ATTITUDE", "COMMAND_LONG", "COMMAND_ACK"} <= types, f"zenoh tlog: {sorted(types)}"
+    stamps = [m._timestamp for m in msgs if m.get_type() == "ATTITUDE" and m.get_srcSystem() == 1]
+    gaps_ms = sorted(1e3 * (b - a) for a, b in zip(stamps, stamps[1:]))
+    median_ms = gaps_ms[len(gaps_ms) // 2]
+    assert 60.0 <= median_ms <= 75.0, f"ATTITUDE every {median_ms:.1f} ms of tlog time, want ~66.7 (15 Hz)"
+    assert abs(stamps[0] - time.time()) < 600, f"tlog time {stamps[0]} is not near the Unix time of this run"
+    dump = subprocess.run([sys.executable, "-m", "pymavlink.tools.mavlogdump", "--types", "HEARTBEAT",
+                           str(paths["gcs"])], capture_output=True, text=True, timeout=60)
+    lines = [line for line in dump.stdout.splitlines() if "HEARTBEAT" in line]
+    assert dump.returncode == 0 and len(lines) >= 3, f"mavlogdump exit {dump.returncode}: {dump.stdout[-500:]} {dump.stderr[-500:]}"
+
+
+def test_setpoint_actuators_events_and_mavlink_link_over_zenoh(tmp_path):
     zport = free_port(kind=socket.SOCK_STREAM)
     session = _listening_session(zport)
     collector = Collector(session, {"setpoint": keys.setpoint_key(0), "actuators": keys.actuators_key(0),
@@ -65,7 +97,7 @@ def test_setpoint_actuators_events_and_mavlink_link_over_zenoh():
     try:
         with Processes() as procs:
             ap = procs.autopilot("--hil", f"udp:127.0.0.1:{sim.port}", "--zenoh-connect",
-                                 f"tcp/127.0.0.1:{zport}", *mavlink_port_args())
+                                 f"tcp/127.0.0.1:{zport}", "--tlog-dir", str(tmp_path), *mavlink_port_args())
             sim.wait_for("HEARTBEAT", 20.0)
             ap.wait_for_line(r"zenoh telemetry on autopilot/0", 20.0)
             time.sleep(1.0)                              # let the link to our session come up
@@ -113,3 +145,4 @@ def test_setpoint_actuators_events_and_mavlink_link_over_zenoh():
     assert all(m.get_srcSystem() == 1 for m in msgs), "frames on mavlink/0/out come from system 1"
     hb_rate_hz = sum(m.get_type() == "HEARTBEAT" for m in msgs) / sim_s
     assert 0.5 <= hb_rate_hz <= 2.0, f"HEARTBEAT on mavlink/0/out at {hb_rate_hz:.2f} Hz of sim time, want ~1"
+    _check_tlogs(tmp_path)

@@ -28,6 +28,7 @@ from autopilot.mavlink.params import ParamStore
 from autopilot.mavlink.px4_modes import MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, \
     SUB_AUTO_TAKEOFF, mode_name
 from autopilot.param_def import ParamDef
+from autopilot.setpoint import Setpoint
 
 HOME_LAT_DEG, HOME_LON_DEG, HOME_ALT_M = 47.397742, 8.545594, 488.0   # PX4 SITL default home
 DT_US = 4000   # one HIL_SENSOR period at 250 Hz
@@ -61,6 +62,11 @@ def estimate(pos_ned_m=(0.0, 0.0, 0.0), vel_ned_m_s=(0.0, 0.0, 0.0), yaw_rad=0.0
 @dataclass
 class FakeOutputs:
     collective_thrust: float = 0.0
+    mode: str = "disarmed"
+    vel_sp_ned_m_s: tuple = (0.0, 0.0, 0.0)
+    yaw_sp_rad: float = 0.0
+    q_sp_ned_frd: tuple = (1.0, 0.0, 0.0, 0.0)
+    rate_sp_frd_rad_s: tuple = (0.0, 0.0, 0.0)
 
 
 @dataclass
@@ -113,6 +119,7 @@ class FakeCommander:
         self.calls: list[tuple] = []
         self.refuse: dict[str, str] = {}
         self.gcs_heartbeats: list[int] = []
+        self.setpoint = Setpoint.on_ground_idle()
         self.status = VehicleStatus(
             time_usec=0, armed=False, main_mode=MAIN_AUTO, sub_mode=SUB_AUTO_LOITER, mode_name="AUTO.LOITER",
             landed_state=LANDED_STATE_ON_GROUND, ground_contact=True, maybe_landed=True, landed=True,
@@ -180,6 +187,7 @@ class FakeApp:
         self.battery = Battery(self.params, (0, 1, 2, 3), (60.0, 60.0, 60.0, 60.0))
         self.gps: GpsFix | None = GpsFix(0, 3, HOME_LAT_DEG, HOME_LON_DEG, HOME_ALT_M, (0.0, 0.0, 0.0), 0.8, 1.2, 10)
         self.t_us = 0
+        self.actuator_controls = [0.0] * 16
 
     def time_us(self) -> int:
         return self.t_us
