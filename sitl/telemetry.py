@@ -19,7 +19,7 @@ that fails to open, or a failed put, is logged once and turns telemetry off for 
 run; the simulation runs on. The publishers use congestion control DROP, so a slow subscriber can
 never stall the loop.
 
-Payloads are JSON objects (UTF-8); the fields are documented in docs/hil.md. The session also
+Payloads are JSON objects (UTF-8); the fields are documented in docs/telemetry.md. The session also
 subscribes to `sitl/{i}/reset`: a put there raises a flag the loop reads between steps.
 """
 
@@ -82,7 +82,7 @@ _TRUTH_FORMAT = ('{"seq":%d,"time_usec":%d,"pos_ned_m":%s,"vel_ned_m_s":%s,"q_wx
 
 def encode_truth(seq: int, t_us: int, truth, geodetic: tuple[float, float, float], armed: bool,
                  wind_ned_m_s) -> bytes:
-    """The `sitl/{i}/truth` payload: JSON, SI units, frames in the names (docs/hil.md)."""
+    """The `sitl/{i}/truth` payload: JSON, SI units, frames in the names (docs/telemetry.md)."""
     lat_deg, lon_deg, alt_m = float(geodetic[0]), float(geodetic[1]), float(geodetic[2])
     pos = _floats(truth.pos_ned_m)
     vel = _floats(truth.vel_ned_m_s)

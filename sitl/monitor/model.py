@@ -2,9 +2,8 @@
 
 A sample is (key, payload bytes, arrival time in seconds of a monotonic clock). Keys are
 `{root}/{instance}/{leaf}` with root `sitl` or `autopilot` (sitl/keys.py, autopilot/keys.py);
-a source is `{root}/{leaf}`, e.g. `sitl/truth`. Payloads are JSON objects (docs/hil.md,
-docs/commander.md). A payload that is not a JSON object, or whose known fields have the wrong
-type, is counted as bad for its source and otherwise ignored (it does not refresh the age or the
+a source is `{root}/{leaf}`, e.g. `sitl/truth`. Payloads are JSON objects (docs/telemetry.md).
+A payload that is not a JSON object, or whose known fields have the wrong type, is counted as bad for its source and otherwise ignored (it does not refresh the age or the
 rate); a key not of that form is counted in `Fleet.unparsed_keys`; command keys
 (`sitl/{i}/reset`) are skipped.
 """

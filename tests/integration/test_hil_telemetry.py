@@ -16,7 +16,7 @@ from conftest import free_tcp_port_number
 from scripted_autopilot import ScriptedAutopilot, throttle_script
 
 TRUTH_INTERVAL_US = 20_000          # 50 Hz of sim time
-# docs/hil.md, sitl/{i}/truth: field -> (type, length of a list or None); 4 rotors, no servo
+# docs/telemetry.md, sitl/{i}/truth: field -> (type, length of a list or None); 4 rotors, no servo
 TRUTH_FIELDS = {
     "seq": (int, None), "time_usec": (int, None), "pos_ned_m": (list, 3),
     "vel_ned_m_s": (list, 3), "q_wxyz": (list, 4), "omega_frd_rad_s": (list, 3),

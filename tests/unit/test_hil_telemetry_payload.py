@@ -13,7 +13,7 @@ from sitl.telemetry import encode_truth
 
 FIELDS = ("seq", "time_usec", "pos_ned_m", "vel_ned_m_s", "q_wxyz", "omega_frd_rad_s",
           "specific_force_frd_m_s2", "lat_deg", "lon_deg", "alt_m", "rotor_rad_s", "servo_rad",
-          "wind_ned_m_s", "on_ground", "armed")  # docs/hil.md, in this order
+          "wind_ned_m_s", "on_ground", "armed")  # docs/telemetry.md, in this order
 
 
 def random_truth(rng, n_rotors: int, n_servos: int) -> Truth:
