@@ -306,6 +306,9 @@ class Vehicle:
             self.step(f"vehicle refused the stream of message {message_id}: {result_name(result)}")
 
 
+CONNECT_PROGRESS_S = 5.0   # wall s between two "still waiting" lines while connecting
+
+
 def connect(url: str, sysid: int | None = None, wall_timeout_s: float = 30.0, echo_statustext: bool = True) -> Vehicle:
     """Open url (pymavlink syntax, e.g. udpin:127.0.0.1:14550), wait for an autopilot heartbeat.
 
@@ -319,12 +322,20 @@ def connect(url: str, sysid: int | None = None, wall_timeout_s: float = 30.0, ec
     except Exception as exc:  # pymavlink raises bare Exceptions for malformed urls
         raise ScriptError(f"cannot open {url}: {exc}") from exc
     print_step(f"listening on {url}, waiting for a heartbeat" + ("" if sysid is None else f" from system {sysid}"))
-    deadline = time.monotonic() + wall_timeout_s
+    start_s = time.monotonic()
+    deadline = start_s + wall_timeout_s
+    next_progress_s = start_s + CONNECT_PROGRESS_S
     while True:
-        remaining_s = deadline - time.monotonic()
+        now_s = time.monotonic()
+        remaining_s = deadline - now_s
         if remaining_s <= 0:
             conn.close()
-            raise ScriptError(f"no autopilot heartbeat on {url} within {wall_timeout_s:.0f} s")
+            raise ScriptError(f"no autopilot heartbeat on {url} within {wall_timeout_s:.0f} s: start a vehicle "
+                              "(`sitl up`), or point --url at the port its GCS link sends to "
+                              "(udpin:127.0.0.1:14550 for `sitl up`, or a `sitl bridge --udp` address)")
+        if now_s >= next_progress_s:
+            next_progress_s = now_s + CONNECT_PROGRESS_S
+            print_step(f"still waiting for a heartbeat on {url} ({now_s - start_s:.0f} of {wall_timeout_s:.0f} s)")
         hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=min(remaining_s, 0.5))
         if hb is None or hb.autopilot == MAV.MAV_AUTOPILOT_INVALID or hb.type == MAV.MAV_TYPE_GCS:
             continue
