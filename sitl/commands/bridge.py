@@ -49,7 +49,9 @@ def run(args) -> int:
         raise CliError(f"--duration must be > 0 seconds, got {args.duration}")
     print(f"sitl bridge: joining the Zenoh router at {args.zenoh_connect} ...", flush=True)
     try:
-        session = open_session(args.zenoh_connect, time.monotonic() + STARTUP_OPEN_S)
+        session = open_session(args.zenoh_connect, time.monotonic() + STARTUP_OPEN_S, progress=lambda waited_s: print(
+            f"sitl bridge: still waiting for the router at {args.zenoh_connect} ({waited_s:.0f} of "
+            f"{STARTUP_OPEN_S:.0f} s)", flush=True))
     except ZenohError as exc:
         raise CliError(f"{exc} (is `sitl up` running, or give --zenoh-connect)") from None
     try:

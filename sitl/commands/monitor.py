@@ -66,7 +66,9 @@ def run(args) -> int:
     start_s = time.monotonic()
     open_deadline_s = start_s + (args.wait if args.once else STARTUP_OPEN_S)
     try:
-        session = open_session(args.zenoh_connect, open_deadline_s)
+        session = open_session(args.zenoh_connect, open_deadline_s, progress=lambda waited_s: print(
+            f"sitl monitor: waiting for the router at {args.zenoh_connect} ({waited_s:.0f} s; is `sitl up` "
+            "running?)", file=sys.stderr, flush=True))
     except ZenohError as exc:
         raise CliError(f"{exc} (is `sitl up` running?)") from None
     stop = StopRequest()

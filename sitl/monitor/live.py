@@ -20,17 +20,25 @@ from sitl.zenoh_router import ZenohError, open_client
 # every key of every instance under both roots: truth, status, estimate and whatever else
 SUBSCRIPTIONS = (f"{sitl_keys.ROOT}/*/*", f"{autopilot_keys.ROOT}/*/*")
 OPEN_RETRY_S = 0.5  # wall s between attempts to reach a router that is not up
+OPEN_PROGRESS_S = 5.0  # wall s between two "still waiting for the router" reports
 
 
-def open_session(connect: str, deadline_s: float | None):
+def open_session(connect: str, deadline_s: float | None, progress=None):
     """A client session of the router at `connect`, retrying until deadline_s (monotonic s;
-    None: forever); ZenohError with the last failure when the deadline passes."""
+    None: forever); ZenohError with the last failure when the deadline passes. progress, if
+    given, is called with the seconds waited every OPEN_PROGRESS_S while the router is not up."""
+    start_s = time.monotonic()
+    next_progress_s = start_s + OPEN_PROGRESS_S
     while True:
         try:
             return open_client(connect)
         except ZenohError:
-            if deadline_s is not None and time.monotonic() + OPEN_RETRY_S > deadline_s:
+            now_s = time.monotonic()
+            if deadline_s is not None and now_s + OPEN_RETRY_S > deadline_s:
                 raise
+            if progress is not None and now_s >= next_progress_s:
+                next_progress_s = now_s + OPEN_PROGRESS_S
+                progress(now_s - start_s)
         time.sleep(OPEN_RETRY_S)
 
 
