@@ -58,7 +58,8 @@ def tlog_path(directory, instance: int, link_name: str, start_unix_s: float) -> 
 def _open_error_message(path: Path, exc: OSError) -> str:
     parent = path.parent
     if isinstance(exc, FileExistsError):
-        return f"cannot create {path}: the file exists (a tlog is never overwritten; pick a new name)"
+        return (f"cannot create {path}: the file exists (a tlog is never overwritten; "
+                "pick a new name)")
     if isinstance(exc, FileNotFoundError) or not parent.exists():
         return f"cannot create {path}: directory {parent} does not exist (create it first)"
     if isinstance(exc, NotADirectoryError) or not parent.is_dir():

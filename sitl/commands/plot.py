@@ -1,4 +1,5 @@
-"""`sitl plot`: one PNG of a recorded flight (docs/recording.md)."""
+"""`sitl plot`: one PNG of a recorded flight, from a `sitl record` recording or a MAVLink
+telemetry log (.tlog) (docs/recording.md)."""
 
 from __future__ import annotations
 
@@ -10,31 +11,45 @@ def register(subparsers) -> None:
     from sitl.cli import add_log_level_option
 
     parser = subparsers.add_parser(
-        "plot", help="draw a recording (from `sitl record`) as one PNG",
-        description="Draw height, horizontal track, attitude, estimate error and motor speeds of "
-                    "one instance of a `sitl record` recording into one PNG.")
+        "plot", help="draw a recording (from `sitl record`) or a .tlog as one PNG",
+        description="Draw height, horizontal track, attitude, estimate error, setpoints against "
+                    "the actual state and the motors of one instance into one PNG, from a "
+                    "`sitl record` recording or a MAVLink telemetry log (a FILE ending .tlog).")
     add_log_level_option(parser)
-    parser.add_argument("recording", type=Path, metavar="FILE", help="recording from `sitl record`")
+    parser.add_argument("recording", type=Path, metavar="FILE",
+                        help="recording from `sitl record`, or a .tlog")
     parser.add_argument("--out", type=Path, default=Path("flight.png"),
                         help="PNG to write (default %(default)s)")
     parser.add_argument("--instance", type=instance_number, default=0,
-                        help="vehicle instance to draw (default 0)")
+                        help="vehicle instance to draw (default 0; in a .tlog: system id 1+i)")
     parser.set_defaults(handler=run)
+
+
+def _load(path: Path, instance: int):
+    """(FlightData, what was read) for a .tlog or a recording."""
+    from sitl.recording.flight_data import flight_from_recording
+    from sitl.recording.reader import read_recording
+    from sitl.recording.tlog_reader import flight_from_tlog, is_tlog
+
+    if is_tlog(path):
+        return flight_from_tlog(path, instance), "tlog"
+    recording = read_recording(path)
+    return flight_from_recording(recording, instance), f"{len(recording.samples)} samples"
 
 
 def run(args) -> int:
     from sitl.cli import CliError
-    from sitl.recording.plot import PlotError, plot_flight
-    from sitl.recording.reader import RecordingError, read_recording
+    from sitl.recording.plot import PlotError, draw_flight
+    from sitl.recording.reader import RecordingError
 
     try:
-        recording = read_recording(args.recording)
-        if recording.truncated_last_line:
-            print(f"sitl plot: {args.recording}: truncated last line skipped", flush=True)
-        out = plot_flight(recording, args.out, args.instance)
+        flight, what = _load(args.recording, args.instance)
+        for warning in flight.warnings:
+            print(f"sitl plot: {args.recording}: {warning}", flush=True)
+        out = draw_flight(flight, args.out)
     except (RecordingError, PlotError) as exc:
         raise CliError(str(exc)) from None
     except OSError as exc:
         raise CliError(f"cannot write {args.out}: {exc.strerror or exc}") from None
-    print(f"sitl plot: wrote {out} ({len(recording.samples)} samples)", flush=True)
+    print(f"sitl plot: wrote {out} ({what})", flush=True)
     return 0

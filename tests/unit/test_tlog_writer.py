@@ -119,7 +119,7 @@ def test_write_is_buffered_until_the_flush_period_or_maybe_flush(tmp_path):
     writer.write(t_us, frame)                      # the write itself notices the period
     assert path.stat().st_size == 11 * record_bytes, (path.stat().st_size, 11 * record_bytes)
     writer.write(t_us, frame)
-    assert writer.maybe_flush(clock.now_s + FLUSH_PERIOD_S), "explicit maybe_flush(now) did not flush"
+    assert writer.maybe_flush(clock.now_s + FLUSH_PERIOD_S), "maybe_flush(now) did not flush"
     assert path.stat().st_size == 12 * record_bytes and writer.flushes == 2, (
         path.stat().st_size, writer.flushes)
     writer.close()
@@ -138,7 +138,8 @@ def test_a_full_buffer_is_written_before_the_flush_period(tmp_path):
     needed = BUFFER_LIMIT_BYTES // record_bytes + 1
     for _ in range(needed):
         writer.write(t_us, frame)
-    assert path.stat().st_size == needed * record_bytes, (path.stat().st_size, needed * record_bytes)
+    written = path.stat().st_size
+    assert written == needed * record_bytes, (written, needed * record_bytes)
     writer.close()
 
 
