@@ -396,7 +396,7 @@ class AutopilotApp:
             self.battery.update(t_us, self._controls, armed)
         self.iface.poll(t_us, t_us + self._schedule_offset_us)
         if self.telemetry is not None:
-            self.telemetry.maybe_publish(t_us, cmd, core, self._controls)
+            self.telemetry.maybe_publish(t_us, cmd, core, self._controls, self.battery)
         t5 = time.perf_counter()
         self.iterations += 1
         stats.add(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)

@@ -86,9 +86,10 @@ class AutopilotTelemetry:
         return self._pubs is not None
 
     # ------------------------------------------------------------------ telemetry
-    def maybe_publish(self, t_us: int, commander, core, controls=None) -> None:
+    def maybe_publish(self, t_us: int, commander, core, controls=None, battery=None) -> None:
         """Publish whatever is due at simulation time t_us (cheap when nothing is). controls:
-        the 16 HIL_ACTUATOR_CONTROLS values just sent (None: no actuators payload)."""
+        the 16 HIL_ACTUATOR_CONTROLS values just sent (None: no actuators payload); battery:
+        the Battery model (its state goes into the status)."""
         if t_us < self._next_status_us and t_us < self._next_state_us:
             return
         pubs = self._pubs
@@ -103,7 +104,7 @@ class AutopilotTelemetry:
                 self._put("actuators", lambda seq: encode_actuators(seq, t_us, commander.armed, controls, outputs))
         if t_us >= self._next_status_us:
             self._next_status_us = _next_due(self._next_status_us, t_us, STATUS_INTERVAL_US)
-            self._put("status", lambda seq: encode_status(seq, commander.status))
+            self._put("status", lambda seq: encode_status(seq, commander.status, battery))
 
     def publish_event(self, t_us: int, event) -> None:
         """Put one events.Event on `autopilot/{i}/events` now, or once the session opens."""

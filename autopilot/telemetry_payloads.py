@@ -31,8 +31,8 @@ def _float_or_none(value) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def encode_status(seq: int, status) -> bytes:
-    """The `autopilot/{i}/status` payload from a commander VehicleStatus."""
+def encode_status(seq: int, status, battery=None) -> bytes:
+    """The `autopilot/{i}/status` payload from a commander VehicleStatus and the Battery model."""
     home = status.home
     payload = {
         "seq": seq,
@@ -51,6 +51,9 @@ def encode_status(seq: int, status) -> bytes:
         "home": None if home is None else {
             "lat_deg": home.lat_deg, "lon_deg": home.lon_deg, "alt_m": home.alt_m,
             "pos_ned_m": list(home.pos_ned_m)},
+        "battery": None if battery is None else {
+            "voltage_v": _float_or_none(battery.voltage_v), "current_a": _float_or_none(battery.current_a),
+            "remaining": _float_or_none(battery.remaining), "consumed_mah": _float_or_none(battery.consumed_mah)},
     }
     return _compact(payload)
 

@@ -175,6 +175,7 @@ class Vehicle:
     estimate: Kinematics | None = None
     commander: Commander | None = None
     battery: Battery | None = None
+    last_event: dict | None = None     # the latest autopilot/{i}/events payload: text, kind, severity_name
 
     def link(self, source: str) -> SourceLink:
         if source not in self.links:
@@ -192,6 +193,9 @@ class Vehicle:
             self.estimate = Kinematics.from_payload(obj)
         elif source == "autopilot/status":
             self.commander = Commander.from_payload(obj)
+        elif source == "autopilot/events":
+            self.last_event = {"text": _typed(obj, "text", str), "kind": _typed(obj, "kind", str),
+                               "severity_name": _typed(obj, "severity_name", str)}
         if battery is not None:
             self.battery = battery
 
@@ -217,6 +221,7 @@ class Vehicle:
             "speed_m_s": None if kin is None else kin.ground_speed_m_s(),
             "battery": None if self.battery is None else {"voltage_v": self.battery.voltage_v,
                                                           "remaining": self.battery.remaining},
+            "last_event": self.last_event,
             "rates_hz": {name: link.rate_hz(now_s) for name, link in sorted(self.links.items())},
             "age_s": ages,
             "stale": sorted(name for name, age in ages.items() if age is None or age > stale_after_s),

@@ -1,8 +1,8 @@
 """The monitor's text screen, from a Fleet snapshot (model.Fleet.snapshot): pure, 80 columns.
 
-Two lines per vehicle: its state (mode, armed, NED position, altitude, ground speed, battery),
-then its links (rate in Hz of every source, `!` after a stale one, bad-payload counts), wrapped
-over as many lines as they need.
+Per vehicle: its state (mode, armed, NED position, altitude, ground speed, battery), then its
+links (rate in Hz of every source, `!` after a stale one, bad-payload counts), wrapped over as
+many lines as they need, then its latest event (`autopilot/{i}/events`) when there was one.
 """
 
 from __future__ import annotations
@@ -11,7 +11,8 @@ WIDTH = 80  # terminal columns every line fits in
 CLEAR_HOME = "\x1b[H\x1b[2J"  # ANSI: cursor home, clear screen
 
 SHORT_NAMES = {"sitl/truth": "truth", "sitl/status": "sim", "autopilot/status": "ap",
-               "autopilot/estimate": "est"}
+               "autopilot/estimate": "est", "autopilot/setpoint": "sp", "autopilot/actuators": "act",
+               "autopilot/events": "ev"}
 LINK_INDENT = "     "
 HEADER = (" id mode         arm  north_m  east_m  down_m   alt_m  gs_m_s  bat")
 
@@ -66,12 +67,23 @@ def link_lines(vehicle: dict) -> list[str]:
     return [text[:WIDTH] for text in lines]
 
 
+def event_line(vehicle: dict) -> str | None:
+    """`     last event (kind, severity): text`, or None before the first event."""
+    event = vehicle.get("last_event")
+    if not event or not event.get("text"):
+        return None
+    return f"{LINK_INDENT}{event.get('kind') or '?'}/{event.get('severity_name') or '?'}: {event['text']}"[:WIDTH]
+
+
 def render(snapshot: dict, title: str) -> str:
     """The whole screen as text (no ANSI codes): title, header, two lines per vehicle."""
     lines = [title[:WIDTH], HEADER]
     for vehicle in snapshot["vehicles"]:
         lines.append(state_line(vehicle))
         lines.extend(link_lines(vehicle))
+        event = event_line(vehicle)
+        if event is not None:
+            lines.append(event)
     if not snapshot["vehicles"]:
         lines.append("  (no vehicle seen yet)")
     footer = f"samples {snapshot['samples']}"

@@ -75,6 +75,8 @@ def test_status_and_estimate_rates_in_sim_time_and_payloads():
         assert field in last, f"status lacks {field}: {last}"
     assert last["mode"] == "AUTO.LOITER" and last["armed"] is False and last["landed_state"] == 1, last
     assert [c["name"] for c in last["checks"]][:4] == ["gyro", "accel", "mag", "baro"], last["checks"]
+    battery = last["battery"]
+    assert 3.0 < battery["voltage_v"] < 60.0 and 0.95 <= battery["remaining"] <= 1.0, f"battery at rest: {battery}"
     e = estimate[-1]
     assert len(e["pos_ned_m"]) == 3 and len(e["vel_ned_m_s"]) == 3 and len(e["q_wxyz"]) == 4, e
     assert set(e["flags"]) >= {"attitude_ok", "position_ok"}, e["flags"]

@@ -112,3 +112,20 @@ def test_window_of_a_single_sample_has_no_rate():
     link = SourceLink()
     link.note_good(1.0)
     assert link.rate_hz(1.0) == 0.0 and link.age_s(1.5) == 0.5
+
+
+def test_latest_event_is_kept_and_a_malformed_one_is_counted():
+    from sitl.monitor.render import render
+
+    fleet = Fleet()
+    first = {"seq": 0, "time_usec": 1_000, "kind": "arming", "severity_name": "info", "text": "Armed"}
+    second = {"seq": 1, "time_usec": 2_000, "kind": "refusal", "severity_name": "critical",
+              "text": "Mode AUTO.LAND denied: no valid position estimate"}
+    fleet.ingest("autopilot/3/events", json.dumps(first).encode(), 1.0)
+    fleet.ingest("autopilot/3/events", json.dumps(second).encode(), 2.0)
+    assert not fleet.ingest("autopilot/3/events", json.dumps({"text": 42}).encode(), 3.0)
+    vehicle = fleet.snapshot(3.0)["vehicles"][0]
+    assert vehicle["last_event"] == {"text": second["text"], "kind": "refusal", "severity_name": "critical"}, vehicle
+    assert vehicle["bad"] == {"autopilot/events": 1}, vehicle["bad"]
+    screen = render(fleet.snapshot(3.0), "t")
+    assert "refusal/critical: Mode AUTO.LAND denied" in screen, screen

@@ -169,8 +169,7 @@ def test_a_write_error_after_open_is_logged_once_and_counted_never_raised(tmp_pa
 
 
 def test_a_full_disk_is_counted_not_raised(tmp_path):
-    if not os.path.exists("/dev/full"):
-        pytest.skip("no /dev/full on this machine")
+    """/dev/full (Linux) fails every write with ENOSPC."""
     writer = TlogWriter(open("/dev/full", "wb", buffering=0), tmp_path / "full.tlog")
     t_us, frame, _kind, _values = frames_of_a_short_flight(1)[0]
     writer.write(t_us, frame)
@@ -213,16 +212,21 @@ def test_parent_that_is_a_file_or_path_that_exists_is_a_clear_error(tmp_path):
     assert blocker.read_bytes() == b"x", "an existing file was overwritten"
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only directories")
-def test_read_only_directory_is_a_clear_error(tmp_path):
-    directory = tmp_path / "ro"
-    directory.mkdir()
-    directory.chmod(0o500)
-    try:
-        with pytest.raises(TlogError, match="permission denied"):
-            TlogWriter.open(directory / "x.tlog")
-    finally:
-        directory.chmod(0o700)
+def test_permission_denied_is_a_clear_error(tmp_path, monkeypatch):
+    """EACCES from the kernel (what a read-only directory gives a non-root user; root is never
+    refused, so the refusal is injected at the module's open)."""
+    import errno
+
+    import autopilot.mavlink.tlog as tlog_module
+
+    def refuse(path, *args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied", str(path))
+
+    monkeypatch.setattr(tlog_module, "open", refuse, raising=False)
+    target = tmp_path / "x.tlog"
+    with pytest.raises(TlogError, match="(?i)permission denied") as info:
+        TlogWriter.open(target)
+    assert str(target) in str(info.value), str(info.value)
 
 
 def test_tlog_path_names_by_instance_link_and_utc_time_and_never_overwrites(tmp_path):
