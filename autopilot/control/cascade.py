@@ -37,7 +37,7 @@ O_SIZE = 26
 
 
 @njit(cache=True)
-def cascade_step(q, omega, xc, accel_ned, yaw_now, sp, pg, ag, rg, fc, fstate, vel_int, rate_int, yaw_hold,
+def cascade_step(q, omega, xc, accel_ned, acc_f, yaw_now, sp, pg, ag, rg, fc, fstate, vel_int, rate_int, yaw_hold,
                  unallocated, rotor_force_frd, mass_kg, J, thrust_max_n, dt, out, demand):
     """One pass of the cascade; writes out[] and demand = [torque (3) N m, thrust N].
     rotor_force_frd: the rotors' force of the previous allocation; its in-plane part (body x, y)
@@ -55,7 +55,8 @@ def cascade_step(q, omega, xc, accel_ned, yaw_now, sp, pg, ag, rg, fc, fstate, v
     acc_ff = np.empty(3)
     for i in range(3):
         acc_ff[i] = -(R[i, 0] * rotor_force_frd[0] + R[i, 1] * rotor_force_frd[1]) / mass_kg
-    at_min = pos.velocity_control(xc[3:6], accel_ned, vel_sp, acc_ff, pg, vel_int, dt, acc_sp, thr_sp)
+    pos.filter_acceleration(accel_ned, pg, acc_f)
+    at_min = pos.velocity_control(xc[3:6], acc_f, vel_sp, acc_ff, pg, vel_int, dt, acc_sp, thr_sp)
     yaw = sp[pos.SP_YAW]
     if math.isnan(yaw):
         if math.isnan(yaw_hold[0]):
@@ -99,6 +100,7 @@ class ControlCascade:
         self._out = np.zeros(O_SIZE)
         self._demand = np.zeros(4)
         self._unallocated = np.zeros(3)
+        self._acc_f = np.zeros(3)          # low-passed estimated acceleration, NED m/s^2 (velocity D term)
         self._motor_u = np.zeros(allocator.n_rotors)
         self._servo_u = allocator.servo_neutral_u.copy()
         self._mode = "disarmed"
@@ -118,6 +120,7 @@ class ControlCascade:
         g[pos.G_TILT_MAX_RAD] = math.radians(p["MPC_TILTMAX_AIR"])
         g[pos.G_THR_MIN], g[pos.G_THR_MAX], g[pos.G_THR_HOVER] = (
             p["MPC_THR_MIN"], p["MPC_THR_MAX"], p["MPC_THR_HOVER"])
+        g[pos.G_ACC_D_ALPHA] = rc.first_order_alpha(p["MPC_VELD_LP"], CONTROL_RATE_HZ)
         a = self._ag
         a[att.A_ROLL_P], a[att.A_PITCH_P], a[att.A_YAW_P] = p["MC_ROLL_P"], p["MC_PITCH_P"], p["MC_YAW_P"]
         a[att.A_YAW_WEIGHT] = p["MC_YAW_WEIGHT"]
@@ -140,6 +143,7 @@ class ControlCascade:
         self._fstate[:] = 0.0
         self._yaw_hold[0] = math.nan
         self._unallocated[:] = 0.0
+        self._acc_f[:] = 0.0
         self._t_last = None
         self._allocator.reset()
 
@@ -171,7 +175,8 @@ class ControlCascade:
         sp[pos.SP_MAX_UP] = setpoint.max_climb_m_s
         sp[pos.SP_MAX_DN] = setpoint.max_descent_m_s
         sp[pos.SP_MAX_XY] = setpoint.max_speed_xy_m_s
-        cascade_step(estimator.q, estimator.omega_frd, estimator.xc, estimator.accel_ned, estimator.yaw_rad, sp,
+        cascade_step(estimator.q, estimator.omega_frd, estimator.xc, estimator.accel_ned, self._acc_f,
+                     estimator.yaw_rad, sp,
                      self._pg, self._ag, self._rg, self._fc, self._fstate, self._vel_int, self._rate_int,
                      self._yaw_hold, self._unallocated, alloc.force_frd_n, self._mass_kg, self._J,
                      alloc.thrust_max_n, dt, self._out, self._demand)

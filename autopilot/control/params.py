@@ -60,6 +60,8 @@ CONTROL_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("MPC_Z_VEL_P_ACC", 4.0, "1/s", 2.0, 15.0, "Vertical velocity P gain: m/s^2 per m/s"),
     ParamDef("MPC_Z_VEL_I_ACC", 2.0, "1/s^2", 0.2, 3.0, "Vertical velocity I gain: m/s^2 per m"),
     ParamDef("MPC_Z_VEL_D_ACC", 0.0, "", 0.0, 2.0, "Vertical velocity D gain: m/s^2 per m/s^2"),
+    ParamDef("MPC_VELD_LP", 5.0, "Hz", 0.0, 10.0,
+             "Low-pass cutoff of the acceleration the velocity D term acts on (0: unfiltered)"),
     ParamDef("MPC_XY_VEL_MAX", 12.0, "m/s", 0.0, 20.0, "Maximum horizontal velocity"),
     ParamDef("MPC_Z_VEL_MAX_UP", 3.0, "m/s", 0.5, 8.0, "Maximum ascent velocity"),
     ParamDef("MPC_Z_VEL_MAX_DN", 1.5, "m/s", 0.5, 4.0, "Maximum descent velocity"),

@@ -5,7 +5,9 @@
   to MPC_XY_VEL_MAX, vertical to [-MPC_Z_VEL_MAX_UP, MPC_Z_VEL_MAX_DN] (each possibly tightened
   by the setpoint's own limits);
 - acceleration setpoint: P (MPC_*_VEL_P_ACC) on the velocity error, integrator (MPC_*_VEL_I_ACC),
-  minus D (MPC_*_VEL_D_ACC) times the estimated acceleration (D on measurement);
+  minus D (MPC_*_VEL_D_ACC) times the estimated acceleration (D on measurement), low-passed at
+  MPC_VELD_LP (PX4's cutoff for the velocity derivative, 5 Hz) so that a shock (touchdown) does
+  not become a tilt command;
 - thrust: body z from the acceleration with gravity decoupled, tilt limited to MPC_TILTMAX_AIR;
   collective from MPC_THR_HOVER (normalised thrust per g), clamped to [MPC_THR_MIN, MPC_THR_MAX]
   vertically, the horizontal part limited to what remains of MPC_THR_MAX;
@@ -31,7 +33,8 @@ G_Z_VEL_P, G_Z_VEL_I, G_Z_VEL_D = 5, 6, 7
 G_VEL_MAX_XY, G_VEL_MAX_UP, G_VEL_MAX_DN = 8, 9, 10
 G_TILT_MAX_RAD = 11
 G_THR_MIN, G_THR_MAX, G_THR_HOVER = 12, 13, 14
-G_SIZE = 15
+G_ACC_D_ALPHA = 15      # first-order low-pass factor of the acceleration the D term acts on (MPC_VELD_LP)
+G_SIZE = 16
 
 # setpoint vector
 SP_POS, SP_VEL, SP_YAW, SP_MAX_UP, SP_MAX_DN, SP_MAX_XY = 0, 3, 6, 7, 8, 9
@@ -83,6 +86,14 @@ def _limit_tilt(bz, tilt_max):
     bz[0] = bz[0] / horiz * s
     bz[1] = bz[1] / horiz * s
     bz[2] = math.cos(tilt_max)
+
+
+@njit(cache=True)
+def filter_acceleration(accel_est, g, acc_f):
+    """acc_f <- the first-order low-pass of the estimated acceleration (factor G_ACC_D_ALPHA)."""
+    a = g[G_ACC_D_ALPHA]
+    for i in range(3):
+        acc_f[i] += a * (accel_est[i] - acc_f[i])
 
 
 @njit(cache=True)

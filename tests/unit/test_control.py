@@ -212,3 +212,25 @@ def test_gyro_low_pass_has_unit_dc_gain_and_attenuates_above_cutoff():
         rc.filter_rates(np.array([x, 0.0, 0.0]), c, f, 0.004, omega_f, deriv)
         out.append(omega_f[0])
     assert max(abs(v) for v in out[100:]) < 0.35
+
+
+def test_a_touchdown_shock_does_not_become_a_tilt_command():
+    """One 4 ms sample of 20 m/s^2 north (a landing impact seen by the accelerometer): through
+    the MPC_VELD_LP = 5 Hz low-pass (PX4's default) the D term asks for at most 0.5 m/s^2, a
+    2.9 deg tilt; unfiltered it asked for 4 m/s^2 (a 22 deg tilt, seen in flight telemetry)."""
+    alpha = rc.first_order_alpha(5.0, 250.0)
+    peak_tilt_deg = {}
+    for name, a in (("filtered", alpha), ("unfiltered", 1.0)):
+        g = position_gains()
+        g[pos.G_ACC_D_ALPHA] = a
+        acc_f = np.zeros(3)
+        worst_deg = 0.0
+        for k in range(50):                               # 0.2 s at 250 Hz, the shock at k = 10
+            accel_ned = np.array([20.0 if k == 10 else 0.0, 0.0, 0.0])
+            pos.filter_acceleration(accel_ned, g, acc_f)
+            acc, thr = np.zeros(3), np.zeros(3)
+            pos.velocity_control(np.zeros(3), acc_f, np.zeros(3), np.zeros(3), g, np.zeros(3), 0.004, acc, thr)
+            worst_deg = max(worst_deg, math.degrees(math.atan2(math.hypot(thr[0], thr[1]), -thr[2])))
+        peak_tilt_deg[name] = worst_deg
+    assert peak_tilt_deg["filtered"] < 3.5, f"peak tilt command after the shock: {peak_tilt_deg}"
+    assert peak_tilt_deg["unfiltered"] > 15.0, f"the unfiltered case should show the problem: {peak_tilt_deg}"
