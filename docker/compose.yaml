@@ -29,7 +29,7 @@ services:
     command: ["up", "--airframe", "${AIRFRAME:-quad_x}", "--vehicles", "${VEHICLES:-1}",
               "--speed", "${SPEED:-1}", "--zenoh-connect", "tcp/127.0.0.1:7447"]
     depends_on: [zenohd]
-    # `sitl up --zenoh-connect` exits 2 when the router does not listen yet: start it again
+    # `sitl up --zenoh-connect` waits for the router; start the stack again should it fail
     restart: on-failure:5
     stop_grace_period: 20s
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from sitl.launcher import Child, Supervisor
 from sitl.readiness import ReadinessMonitor
-from sitl.zenoh_router import DEFAULT_LISTEN, open_client, open_router
+from sitl.zenoh_router import DEFAULT_LISTEN, open_client_retrying, open_router
 
 MAX_VEHICLES = 10  # ports are base+i: API 14540+i must stay below the GCS port 14550
 READY_TIMEOUT_S = 120.0  # wall seconds for every autopilot to report ready (numba compiles first)
@@ -167,8 +167,11 @@ class Stack:
         cfg = self.config
         if cfg.embeds_router:
             self.session = open_router(cfg.zenoh_endpoint, connect=cfg.zenoh_connect)
-        else:
-            self.session = open_client(cfg.zenoh_connect)
+        else:   # the router may be starting too (docker compose): wait for it, saying so
+            self.session = open_client_retrying(
+                cfg.zenoh_connect, time.monotonic() + cfg.ready_timeout_s,
+                progress=lambda waited_s: self.progress(f"waiting for the Zenoh router at {cfg.zenoh_connect} "
+                                                        f"({waited_s:.0f} s; is zenohd or the other stack up?)"))
         self.readiness = ReadinessMonitor(self.session, cfg.instances)
         self.tlog_dir.mkdir(parents=True, exist_ok=True)
         self.progress(f"logs in {self.log_dir}, MAVLink .tlog files in {self.tlog_dir}")

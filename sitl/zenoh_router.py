@@ -10,10 +10,13 @@ the launcher itself (readiness, the demo's ground-truth subscription).
 from __future__ import annotations
 
 import socket
+import time
 
 from mavsitl_common.zenoh_session import session_config as shared_session_config
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"  # Zenoh's default router port, loopback only
+OPEN_RETRY_S = 0.5  # wall s between attempts to reach a router that is not up
+OPEN_PROGRESS_S = 5.0  # wall s between two "still waiting for the router" reports
 
 
 class ZenohError(Exception):
@@ -87,3 +90,22 @@ def open_client(connect: str):
         return zenoh.open(session_config("client", connect=[connect]))
     except Exception as exc:
         raise ZenohError(f"cannot reach the Zenoh router at {connect}: {exc}") from exc
+
+
+def open_client_retrying(connect: str, deadline_s: float | None, progress=None):
+    """A client session of the router at `connect`, retrying until deadline_s (monotonic s;
+    None: forever); ZenohError with the last failure when the deadline passes. progress, if
+    given, is called with the seconds waited every OPEN_PROGRESS_S while the router is not up."""
+    start_s = time.monotonic()
+    next_progress_s = start_s + OPEN_PROGRESS_S
+    while True:
+        try:
+            return open_client(connect)
+        except ZenohError:
+            now_s = time.monotonic()
+            if deadline_s is not None and now_s + OPEN_RETRY_S > deadline_s:
+                raise
+            if progress is not None and now_s >= next_progress_s:
+                next_progress_s = now_s + OPEN_PROGRESS_S
+                progress(now_s - start_s)
+        time.sleep(OPEN_RETRY_S)

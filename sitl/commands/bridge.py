@@ -37,8 +37,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from mavsitl_common.cli_support import CliError, StopRequest
     from sitl.mavlink_bridge import MavlinkBridge, parse_address
-    from sitl.monitor.live import open_session
-    from sitl.zenoh_router import ZenohError, parse_tcp_endpoint
+    from sitl.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint
 
     try:
         parse_tcp_endpoint(args.zenoh_connect)
@@ -49,7 +48,7 @@ def run(args) -> int:
         raise CliError(f"--duration must be > 0 seconds, got {args.duration}")
     print(f"sitl bridge: joining the Zenoh router at {args.zenoh_connect} ...", flush=True)
     try:
-        session = open_session(args.zenoh_connect, time.monotonic() + STARTUP_OPEN_S, progress=lambda waited_s: print(
+        session = open_client_retrying(args.zenoh_connect, time.monotonic() + STARTUP_OPEN_S, progress=lambda waited_s: print(
             f"sitl bridge: still waiting for the router at {args.zenoh_connect} ({waited_s:.0f} of "
             f"{STARTUP_OPEN_S:.0f} s)", flush=True))
     except ZenohError as exc:

@@ -56,8 +56,8 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from mavsitl_common.cli_support import StopRequest
     from sitl.cli import CliError
-    from sitl.monitor.live import LiveFleet, open_session
-    from sitl.zenoh_router import ZenohError, parse_tcp_endpoint
+    from sitl.monitor.live import LiveFleet
+    from sitl.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint
 
     try:
         parse_tcp_endpoint(args.zenoh_connect)
@@ -66,7 +66,7 @@ def run(args) -> int:
     start_s = time.monotonic()
     open_deadline_s = start_s + (args.wait if args.once else STARTUP_OPEN_S)
     try:
-        session = open_session(args.zenoh_connect, open_deadline_s, progress=lambda waited_s: print(
+        session = open_client_retrying(args.zenoh_connect, open_deadline_s, progress=lambda waited_s: print(
             f"sitl monitor: waiting for the router at {args.zenoh_connect} ({waited_s:.0f} s; is `sitl up` "
             "running?)", file=sys.stderr, flush=True))
     except ZenohError as exc:

@@ -2,7 +2,7 @@
 
 The session is a Zenoh *client* of the router (`sitl up` runs one on tcp/127.0.0.1:7447). A
 client reconnects by itself when the router goes away and comes back. Opening fails at once when
-the router is not up, so `open_session` retries until its deadline. Samples arrive on Zenoh's
+the router is not up, so `open_client_retrying` (sitl/zenoh_router.py) retries until its deadline. Samples arrive on Zenoh's
 threads; each one is folded into the model under a lock with its arrival time on the monotonic
 clock, and a snapshot is taken under the same lock.
 """
@@ -15,31 +15,9 @@ import time
 from autopilot import keys as autopilot_keys
 from sitl import keys as sitl_keys
 from sitl.monitor.model import Fleet
-from sitl.zenoh_router import ZenohError, open_client
 
 # every key of every instance under both roots: truth, status, estimate and whatever else
 SUBSCRIPTIONS = (f"{sitl_keys.ROOT}/*/*", f"{autopilot_keys.ROOT}/*/*")
-OPEN_RETRY_S = 0.5  # wall s between attempts to reach a router that is not up
-OPEN_PROGRESS_S = 5.0  # wall s between two "still waiting for the router" reports
-
-
-def open_session(connect: str, deadline_s: float | None, progress=None):
-    """A client session of the router at `connect`, retrying until deadline_s (monotonic s;
-    None: forever); ZenohError with the last failure when the deadline passes. progress, if
-    given, is called with the seconds waited every OPEN_PROGRESS_S while the router is not up."""
-    start_s = time.monotonic()
-    next_progress_s = start_s + OPEN_PROGRESS_S
-    while True:
-        try:
-            return open_client(connect)
-        except ZenohError:
-            now_s = time.monotonic()
-            if deadline_s is not None and now_s + OPEN_RETRY_S > deadline_s:
-                raise
-            if progress is not None and now_s >= next_progress_s:
-                next_progress_s = now_s + OPEN_PROGRESS_S
-                progress(now_s - start_s)
-        time.sleep(OPEN_RETRY_S)
 
 
 class LiveFleet:

@@ -145,19 +145,22 @@ def test_bad_arguments_are_refused_without_traceback(tmp_path):
 
 
 def test_joining_an_existing_router(tmp_path):
-    """--zenoh-connect: no embedded router; the children publish through the given one."""
+    """--zenoh-connect: no embedded router; the children publish through the given one. The
+    stack is started first and waits for the router (as under docker compose), saying so."""
     import json
 
-    from sitl.zenoh_router import open_router
+    from sitl.zenoh_router import OPEN_PROGRESS_S, open_router
 
     endpoint = free_tcp_endpoint()
+    proc, _ = start_up(5, tmp_path, "--zenoh-connect", endpoint)
+    time.sleep(OPEN_PROGRESS_S + 2.0)              # the router comes up late
     router = open_router(endpoint)
     truth_times_us: list[int] = []
     sub = router.declare_subscriber("sitl/0/truth", lambda s: truth_times_us.append(json.loads(s.payload.to_bytes())["time_usec"]))
-    proc, _ = start_up(5, tmp_path, "--zenoh-connect", endpoint)
     try:
         ready, lines = read_until_ready(proc, READY_WALL_S)
         assert ready is not None and ready.endswith(f"zenoh {endpoint}"), (ready, lines)
+        assert any("waiting for the Zenoh router" in line for line in lines), lines
         deadline = time.monotonic() + 10
         while len(truth_times_us) < 50 and time.monotonic() < deadline:
             time.sleep(0.05)
