@@ -59,15 +59,20 @@ def _parse_sample(line: str) -> dict | None:
     return sample
 
 
-def read_recording(path) -> Recording:
-    """The whole recording; RecordingError (message names the file and line) otherwise."""
-    path = Path(path)
+def read_file_bytes(path: Path) -> bytes:
+    """The bytes of a recording or log file; RecordingError naming the file if it cannot be read."""
     try:
-        data = path.read_bytes()
+        return path.read_bytes()
     except FileNotFoundError:
         raise RecordingError(f"{path}: no such file") from None
     except OSError as exc:
         raise RecordingError(f"cannot read {path}: {exc.strerror or exc}") from None
+
+
+def read_recording(path) -> Recording:
+    """The whole recording; RecordingError (message names the file and line) otherwise."""
+    path = Path(path)
+    data = read_file_bytes(path)
     if not data.strip():
         raise RecordingError(f"{path} is empty")
     text = data.decode("utf-8", errors="replace")

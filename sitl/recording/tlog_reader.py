@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from sitl.recording.flight_data import FlightData, MotorCommands, PlotError, Track
-from sitl.recording.reader import RecordingError
+from sitl.recording.reader import RecordingError, read_file_bytes
 from sitl.recording.series import MIN_QUATERNION_NORM, Malformed, Series, euler_from_q_wxyz
 from sitl.recording.tlog_records import tlog_messages
 
@@ -174,12 +174,7 @@ class TlogScan:
 
 
 def _read_bytes(path: Path) -> bytes:
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise RecordingError(f"{path}: no such file") from None
-    except OSError as exc:
-        raise RecordingError(f"cannot read {path}: {exc.strerror or exc}") from None
+    data = read_file_bytes(path)
     if not data:
         raise RecordingError(f"{path} is empty")
     return data

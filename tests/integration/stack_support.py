@@ -11,6 +11,9 @@ test_docker_files 60-61, test_mavlink_bridge 62-63, test_fleet_routers 64-65, te
 
 from __future__ import annotations
 
+import select
+import subprocess
+import time
 from pathlib import Path
 
 from sitl.stack import StackConfig, StackPorts
@@ -77,3 +80,21 @@ def command_line(pid: int) -> str:
         return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace").strip()
     except (FileNotFoundError, ProcessLookupError):
         return "(gone)"
+
+
+def read_until_ready(proc: subprocess.Popen, timeout_s: float) -> tuple[str | None, list[str]]:
+    """(the ready line or None, every stdout line seen), bounded by timeout_s."""
+    lines: list[str] = []
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        readable, _, _ = select.select([proc.stdout], [], [], 0.5)
+        if readable:
+            line = proc.stdout.readline()
+            if not line:
+                return None, lines
+            lines.append(line.rstrip("\n"))
+            if line.startswith("ready:"):
+                return line.rstrip("\n"), lines
+        elif proc.poll() is not None:
+            return None, lines
+    return None, lines

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import re
-import select
 import signal
 import subprocess
 import sys
@@ -23,7 +22,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from stack_support import alive, command_line, descendants, port_offset
+from stack_support import alive, command_line, descendants, port_offset, read_until_ready
 from sitl.zenoh_router import free_tcp_endpoint, open_router
 
 REPO = Path(__file__).resolve().parents[2]
@@ -52,24 +51,6 @@ def replace_option(argv: list[str], option: str, value: str) -> list[str]:
 
 def sitl(argv: list[str]) -> list[str]:
     return [sys.executable, "-m", "sitl", *argv]   # what the image's ENTRYPOINT ["sitl"] runs
-
-
-def read_until_ready(proc: subprocess.Popen, timeout_s: float) -> tuple[str | None, list[str]]:
-    """(the `ready:` line or None, every stdout line seen), bounded by timeout_s."""
-    lines: list[str] = []
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        readable, _, _ = select.select([proc.stdout], [], [], 0.5)
-        if readable:
-            line = proc.stdout.readline()
-            if not line:
-                return None, lines
-            lines.append(line.rstrip("\n"))
-            if line.startswith("ready:"):
-                return lines[-1], lines
-        elif proc.poll() is not None:
-            return None, lines
-    return None, lines
 
 
 def wait_all_gone(pids: list[int], timeout_s: float) -> list[int]:

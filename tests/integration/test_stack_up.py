@@ -1,7 +1,6 @@
 """`sitl up` as a user runs it: one ready line, clean stop on SIGTERM / SIGINT / launcher death."""
 
 import os
-import select
 import signal
 import subprocess
 import sys
@@ -10,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from stack_support import alive, command_line, descendants, port_offset
+from stack_support import alive, command_line, descendants, port_offset, read_until_ready
 from sitl.zenoh_router import free_tcp_endpoint
 
 REPO = Path(__file__).resolve().parents[2]
@@ -25,24 +24,6 @@ def start_up(slot: int, tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, 
             *listen, "--log-dir", str(tmp_path / "logs"), *extra]
     proc = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     return proc, zenoh
-
-
-def read_until_ready(proc: subprocess.Popen, timeout_s: float) -> tuple[str | None, list[str]]:
-    """(the ready line or None, every stdout line seen), bounded by timeout_s."""
-    lines: list[str] = []
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        readable, _, _ = select.select([proc.stdout], [], [], 0.5)
-        if readable:
-            line = proc.stdout.readline()
-            if not line:
-                return None, lines
-            lines.append(line.rstrip("\n"))
-            if line.startswith("ready:"):
-                return line.rstrip("\n"), lines
-        elif proc.poll() is not None:
-            return None, lines
-    return None, lines
 
 
 def finish(proc: subprocess.Popen) -> tuple[str, str]:
