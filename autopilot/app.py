@@ -91,11 +91,16 @@ def app_param_defs():
     return all_param_defs()
 
 
-def warm_up_flight_core(airframe, params: dict) -> float:
+class StartupCancelled(Exception):
+    """A stop was requested (SIGINT / SIGTERM) while the app was still starting."""
+
+
+def warm_up_flight_core(airframe, params: dict, should_stop: Callable[[], bool] = lambda: False) -> float:
     """Run a scratch FlightCore through its paths at rest (IMU, mag, baro, GPS fusion, control
     idle / hold / disarmed) so numba compiles or loads every kernel before the HIL link opens:
     otherwise the first lockstep steps stall on the compiler and the simulator pauses.
-    Returns the wall seconds it took."""
+    Returns the wall seconds it took; StartupCancelled once should_stop() is true (checked
+    between iterations, so a stop during a cold compile waits for that kernel only)."""
     from autopilot.setpoint import Setpoint
 
     start = time.perf_counter()
@@ -107,6 +112,8 @@ def warm_up_flight_core(airframe, params: dict) -> float:
     hold = Setpoint.hold((0.0, 0.0, -1.0), 0.0)
     idle = Setpoint.on_ground_idle()
     for k in range(1, WARM_UP_STEPS + 1):
+        if should_stop():
+            raise StartupCancelled(f"stop requested during the warm-up ({time.perf_counter() - start:.1f} s in)")
         t_us = k * 4000
         core.on_sensor(t_us, accel, gyro, mag, 955.0, 20.0, 0x1FFF)
         if k % 25 == 0:
@@ -121,7 +128,8 @@ class AutopilotApp:
     """What the MAVLink interface reads: .core, .commander, .params, .events, .airframe,
     .battery, .gps, .time_us()."""
 
-    def __init__(self, config: AppConfig, wall_clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(self, config: AppConfig, wall_clock: Callable[[], float] = time.monotonic,
+                 should_stop: Callable[[], bool] = lambda: False) -> None:
         if config.use_ground_truth and not hasattr(FlightCore, "on_ground_truth"):
             raise RuntimeError("--use-ground-truth: this FlightCore has no ground-truth input "
                                "(FlightCore.on_ground_truth)")
@@ -132,7 +140,7 @@ class AutopilotApp:
         self.airframe = load_autopilot_airframe(config.airframe)
         self.events = EventBus()
         self.params = self._open_params(config)
-        warm_s = warm_up_flight_core(self.airframe, self.params.as_dict())
+        warm_s = warm_up_flight_core(self.airframe, self.params.as_dict(), should_stop)
         log.info("flight core kernels ready in %.2f s", warm_s)
         self.core = FlightCore(self.airframe, self.params.as_dict())
         self._core_param_names = frozenset(d.name for d in FLIGHT_CORE_PARAMS)

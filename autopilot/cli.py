@@ -77,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def build_app(args):
+def build_app(args, should_stop=lambda: False):
     """AutopilotApp from the parsed arguments; CliError for anything the user can fix."""
     from autopilot.airframe import AirframeConfigError
     from autopilot.app import AppConfig, AutopilotApp
@@ -104,7 +104,7 @@ def build_app(args):
         state_dir=args.state_dir, use_ground_truth=args.use_ground_truth, zenoh=not args.no_zenoh,
         zenoh_mavlink=not args.no_zenoh_mavlink, zenoh_connect=args.zenoh_connect, tlog_dir=args.tlog_dir, hil_timeout_s=args.hil_timeout, stats_period_s=args.stats or 0.0)
     try:
-        return AutopilotApp(config)
+        return AutopilotApp(config, should_stop=should_stop)
     except AirframeConfigError as exc:
         raise CliError(f"--airframe {args.airframe}: {exc}") from None
     except (EndpointError, HilAddressError) as exc:
@@ -118,7 +118,12 @@ def build_app(args):
 def cmd_run(args) -> int:
     stop = StopRequest()
     stop.install()
-    app = build_app(args)
+    from autopilot.app import StartupCancelled
+    try:
+        app = build_app(args, stop.is_set)
+    except StartupCancelled as exc:
+        log.info("autopilot stopped before it was ready (on %s): %s", stop.signal_name, exc)
+        return 0
     log.info("autopilot ready: instance %d, airframe %s, system id %d, HIL %s, GCS %s:%d -> %s:%d, "
              "API %s:%d -> %s:%d, zenoh %s, %s", args.instance, app.airframe.name, app.system_id,
              app.config.hil, *_link_ports(app), "off" if app.telemetry is None else (args.zenoh_connect or "peer"),

@@ -6,7 +6,7 @@ ranges of one stack (HIL 4560+i, API 14540+i, GCS 14550, local 14580+i and 18570
 never reach the next slot's, and every port stays below Linux's ephemeral range (32768+).
 
 Slots in use: test_stack_up 0-5 and 8-9, test_stack_demo 6-7, test_gcs_scripts 10-19, test_flight_* 20-49, test_autopilot_* 50-54, test_record_plot 55, test_monitor 56-59,
-test_docker_files 60-61, test_mavlink_bridge 62-63, test_fleet_routers 64-65, test_record_reconnect 66-67.
+test_docker_commands 60-61, test_mavlink_bridge 62-63, test_fleet_routers 64-65, test_record_reconnect 66-67.
 """
 
 from __future__ import annotations

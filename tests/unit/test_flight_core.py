@@ -230,3 +230,23 @@ def test_live_state_view_matches_the_snapshot_and_is_read_only():
         core.on_sensor(t + 4000 * k, (0.0, 0.0, -G - 1.0), (0.0, 0.0, 0.0), MAG_GAUSS, 955.0, 15.0, ALL_FIELDS)
     assert view.vel_ned_m_s[2] < before[2] - 0.05, ("the view reads the live state", before, view.vel_ned_m_s)
     assert core.collective_thrust == core.outputs.collective_thrust
+
+
+def test_warm_up_stops_when_a_stop_is_requested():
+    """SIGINT / SIGTERM during the start-up warm-up ends it within one iteration, so a stack
+    stopped while its autopilots still compile exits cleanly instead of being killed."""
+    import pytest
+
+    from autopilot.airframe import load_autopilot_airframe
+    from autopilot.app import WARM_UP_STEPS, StartupCancelled, app_param_defs, warm_up_flight_core
+
+    calls = []
+
+    def stop_after_100() -> bool:
+        calls.append(1)
+        return len(calls) > 100
+
+    params = {d.name: d.default for d in app_param_defs()}
+    with pytest.raises(StartupCancelled, match="stop requested during the warm-up"):
+        warm_up_flight_core(load_autopilot_airframe("quad_x"), params, stop_after_100)
+    assert len(calls) == 101 < WARM_UP_STEPS, f"{len(calls)} stop checks for {WARM_UP_STEPS} steps"
