@@ -66,6 +66,7 @@ class BridgeCounters:
     bad_datagrams: int = 0          # datagrams from the ground station with no valid frame
     bad_frames: int = 0             # frames with a bad CRC or unknown id
     unknown_target: int = 0         # frames for a system no vehicle has announced
+    put_errors: int = 0             # frames Zenoh refused (session closing, router gone)
     bad_vehicle_frames: int = 0     # payloads on mavlink/{i}/out that are not a MAVLink frame
     vehicles: dict[int, int] = field(default_factory=dict)   # system id -> instance
 
@@ -171,7 +172,11 @@ class MavlinkBridge:
             return
         frame = bytes(msg.get_msgbuf())
         for pub in pubs:
-            pub.put(frame)
+            try:
+                pub.put(frame)
+            except Exception:   # zenoh raises its own errors on a closing session: count, go on
+                self.counters.put_errors += 1
+                continue
             self.counters.to_vehicle_frames += 1
 
     def _note_peer(self, addr: tuple[str, int]) -> None:
