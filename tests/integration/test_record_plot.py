@@ -104,6 +104,14 @@ def test_record_idle_vehicle_without_drops_then_plot(idle_stack, tmp_path):
     assert height_px > 0 and width_px > 0 and png.stat().st_size > 20_000, (
         f"{width_px}x{height_px} px, {png.stat().st_size} bytes")
 
+    tlogs = sorted((tmp_path / "logs" / "tlog").glob("autopilot0-gcs-*.tlog"))
+    assert len(tlogs) == 1, f"GCS-link tlogs of the run: {tlogs}"
+    tlog_png = tmp_path / "tlog.png"
+    from_tlog = run_sitl("plot", str(tlogs[0]), "--out", str(tlog_png))
+    assert from_tlog.returncode == 0, f"exit {from_tlog.returncode}; {from_tlog.stdout}{from_tlog.stderr}"
+    assert "skipped" not in from_tlog.stdout, f"the autopilot's own tlog is not clean: {from_tlog.stdout}"
+    assert tlog_png.stat().st_size > 20_000, f"{tlog_png.stat().st_size} bytes from {tlogs[0].stat().st_size} of tlog"
+
 
 @pytest.mark.parametrize("content, message", [
     (None, "no such file"), ("", "is empty"), ("just text\n", "not a recording"),
