@@ -22,6 +22,7 @@ Not a test: figures for docs/benchmarks.md.
 from __future__ import annotations
 
 import argparse
+import bisect
 import json
 import math
 import os
@@ -51,7 +52,7 @@ from sitl.zenoh_router import free_tcp_endpoint  # noqa: E402
 PORT_OFFSET = 9300            # away from a default stack and from bench/demo_speed.py's 9000
 MONITOR_REFRESH_S = 0.25      # wall s between the monitor's snapshots (its default)
 RATE_TOLERANCE = 0.05         # relative: a vehicle keeps its rate within 5 % of nominal x speed
-MONITOR_RATE_TOLERANCE = 0.10  # relative, on the monitor's 3 s rate window
+MONITOR_SHARE = 0.99          # of the samples the recorder got in the same wall interval
 MONITOR_REFRESH_SHARE = 0.9   # of the requested snapshot rate
 MAX_NEWEST_AGE_S = 0.5        # wall s: the monitor's freshest sample is never older than this
 START_WAIT_S = 30.0           # wall s for the recorder and the monitor to start
@@ -70,6 +71,7 @@ NOMINAL_HZ = {
     "autopilot/actuators": US_PER_S / autopilot_telemetry.STATE_INTERVAL_US,
 }
 MONITORED_KINDS = ("sitl/truth", "autopilot/estimate", "autopilot/status")
+UNRECORDED_KEYS = "mavlink/**"   # beyond `sitl record`'s default keys: counted here, in process
 KEY_FORM = re.compile(r"^(?P<root>[^/]+)/(?P<instance>\d+)/(?P<leaf>[^/]+)$")
 
 
@@ -148,59 +150,124 @@ def role_of(pid: int, root_pid: int) -> str:
     return "other"
 
 
-def cpu_ticks_by_pid(root_pid: int) -> dict[int, tuple[str, int]]:
-    """pid -> (role, utime + stime in clock ticks) for the whole tree now."""
-    ticks = {}
+def run_queue_wait_ns(pid: int) -> int:
+    """Nanoseconds the threads of pid spent runnable but waiting for a CPU (/proc schedstat)."""
+    total = 0
+    try:
+        tasks = list(Path(f"/proc/{pid}/task").iterdir())
+    except OSError:
+        return 0
+    for task in tasks:
+        try:
+            total += int((task / "schedstat").read_text().split()[1])
+        except (OSError, IndexError, ValueError):
+            continue
+    return total
+
+
+@dataclass(frozen=True)
+class ProcessSample:
+    role: str
+    cpu_ticks: int      # utime + stime, clock ticks
+    wait_ns: int        # run-queue wait of all its threads
+
+
+def sample_tree(root_pid: int) -> dict[int, ProcessSample]:
+    """pid -> what /proc says of it now, for the whole tree."""
+    samples = {}
     for pid in process_tree(root_pid):
         fields = _stat_fields(pid)
         if fields is not None:
-            ticks[pid] = (role_of(pid, root_pid), int(fields[11]) + int(fields[12]))
-    return ticks
+            samples[pid] = ProcessSample(role_of(pid, root_pid), int(fields[11]) + int(fields[12]),
+                                         run_queue_wait_ns(pid))
+    return samples
 
 
-def machine_ticks() -> tuple[int, int]:
-    """(busy, total) clock ticks of all cores since boot, from /proc/stat."""
+def machine_idle_s() -> float:
+    """Seconds all cores spent idle since boot (idle + iowait of /proc/stat). The idle figures
+    are measured at each idle entry and exit, while the busy ones are sampled at timer ticks and
+    miss short bursts (a lockstep loop's 250 Hz wake-ups), so busy time is taken as the rest."""
     values = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
-    idle = values[3] + values[4]   # idle + iowait
-    return sum(values) - idle, sum(values)
+    return (values[3] + values[4]) / CLOCK_TICKS_PER_S
 
 
 @dataclass
 class CpuWindow:
-    """CPU used between start() and stop(), by role (processes alive at both ends)."""
+    """CPU used and run-queue waits between start() and stop(), by role (processes alive at
+    both ends); shares are of one core / of the wall time."""
     root_pid: int
     wall_s: float = 0.0
-    by_role: dict[str, list[float]] = field(default_factory=dict)   # role -> core shares per process
+    by_role: dict[str, list[float]] = field(default_factory=dict)     # role -> CPU share per process
+    wait_by_role: dict[str, list[float]] = field(default_factory=dict)  # role -> run-queue wait share
     machine_busy_cores: float = 0.0
 
     def start(self) -> None:
         self._t0 = time.monotonic()
-        self._ticks0 = cpu_ticks_by_pid(self.root_pid)
-        self._machine0 = machine_ticks()
+        self._samples0 = sample_tree(self.root_pid)
+        self._idle0_s = machine_idle_s()
 
     def stop(self) -> None:
         self.wall_s = time.monotonic() - self._t0
-        ticks1 = cpu_ticks_by_pid(self.root_pid)
-        busy1, total1 = machine_ticks()
-        busy0, total0 = self._machine0
-        self.machine_busy_cores = (busy1 - busy0) / max(total1 - total0, 1) * (os.cpu_count() or 1)
-        for pid, (role, ticks) in ticks1.items():
-            if pid in self._ticks0:
-                used_s = (ticks - self._ticks0[pid][1]) / CLOCK_TICKS_PER_S
-                self.by_role.setdefault(role, []).append(used_s / self.wall_s)
+        samples1 = sample_tree(self.root_pid)
+        idle_cores = (machine_idle_s() - self._idle0_s) / self.wall_s
+        self.machine_busy_cores = max((os.cpu_count() or 1) - idle_cores, 0.0)
+        for pid, now in samples1.items():
+            before = self._samples0.get(pid)
+            if before is None:
+                continue
+            used_s = (now.cpu_ticks - before.cpu_ticks) / CLOCK_TICKS_PER_S
+            self.by_role.setdefault(now.role, []).append(used_s / self.wall_s)
+            waited_s = (now.wait_ns - before.wait_ns) * 1e-9
+            self.wait_by_role.setdefault(now.role, []).append(waited_s / self.wall_s)
 
     @property
     def tree_cores(self) -> float:
         return sum(sum(shares) for shares in self.by_role.values())
 
 
+# ---- per-step costs the stack's processes log when they stop ----------------------------------
+# `sitl run`: "sitl stopped: ... per_step_us: sensors=52.3 send=111.2 ... (on SIGTERM)"
+SIM_STEP_COST = re.compile(r"sitl stopped: .*?per_step_us: ((?:\w+=[\d.]+ ?)+)")
+# `autopilot run`: "loop: iterations=N mean_us: on_sensor=62.0 ... total=253.6 max_total_us=31828
+#                   cpu_us_per_iteration=325.1"
+AUTOPILOT_STEP_COST = re.compile(r"loop: iterations=\d+ mean_us: ((?:\w+=[\d.]+ ?)+)"
+                                 r"max_total_us=\d+ cpu_us_per_iteration=([\d.]+)")
+
+
+def _pairs(text: str) -> dict[str, float]:
+    return {k: float(v) for k, v in (item.split("=") for item in text.split())}
+
+
+def step_costs(log_dir: Path, vehicles: range) -> dict[str, dict[str, float]]:
+    """Mean over the vehicles of each per-step figure the processes logged on exit (us per
+    4 ms sensor step, over each process's whole life, start-up included)."""
+    found: dict[str, list[dict[str, float]]] = {"sitl run": [], "autopilot run": []}
+    for i in vehicles:
+        for role, name, pattern in (("sitl run", f"sitl{i}.log", SIM_STEP_COST),
+                                    ("autopilot run", f"autopilot{i}.log", AUTOPILOT_STEP_COST)):
+            try:
+                matches = pattern.findall((log_dir / name).read_text(errors="replace"))
+            except OSError:
+                continue
+            if not matches:
+                continue
+            last = matches[-1]
+            figures = _pairs(last if isinstance(last, str) else last[0])
+            if not isinstance(last, str):
+                figures["cpu_per_iteration"] = float(last[1])
+            found[role].append(figures)
+    return {role: {k: statistics.mean(f[k] for f in rows) for k in rows[0]}
+            for role, rows in found.items() if rows}
+
+
 # ---- the monitor ------------------------------------------------------------------------------
 class MonitorWatch:
-    """`sitl monitor --json` lines, each with its arrival time (monotonic s), on a thread."""
+    """`sitl monitor --json` lines, each with its arrival time (monotonic s and unix s), on a
+    thread."""
 
     def __init__(self, proc: subprocess.Popen):
         self.proc = proc
-        self.snapshots: list[tuple[float, dict]] = []
+        self.snapshots: list[tuple[float, float, dict]] = []
         self.bad_lines = 0
         self.first = threading.Event()
         threading.Thread(target=self._read, daemon=True).start()
@@ -212,11 +279,12 @@ class MonitorWatch:
             except ValueError:
                 self.bad_lines += 1
                 continue
-            self.snapshots.append((time.monotonic(), snapshot))
+            self.snapshots.append((time.monotonic(), time.time(), snapshot))
             self.first.set()
 
-    def between(self, t0_s: float, t1_s: float) -> list[dict]:
-        return [s for t, s in list(self.snapshots) if t0_s <= t <= t1_s]
+    def between(self, t0_s: float, t1_s: float) -> list[tuple[float, dict]]:
+        """(unix s of arrival, snapshot) of the snapshots that arrived within t0_s..t1_s (monotonic)."""
+        return [(wall, s) for t, wall, s in list(self.snapshots) if t0_s <= t <= t1_s]
 
 
 def newest_age_s(snapshot: dict) -> float | None:
@@ -226,6 +294,44 @@ def newest_age_s(snapshot: dict) -> float | None:
 
 def spread(values: list[float]) -> tuple[float, float, float]:
     return min(values), statistics.median(values), max(values)
+
+
+# ---- keys the recorder does not record by default ------------------------------------------
+class KeyCounter:
+    """Counts the samples of each key of a key expression on an open session (a callback that
+    only counts, on Zenoh's thread)."""
+
+    def __init__(self, session, expression: str):
+        self.counts: dict[str, int] = {}
+        self._lock = threading.Lock()
+        self._subscriber = session.declare_subscriber(expression, self._on_sample)
+
+    def _on_sample(self, sample) -> None:
+        key = str(sample.key_expr)
+        with self._lock:
+            self.counts[key] = self.counts.get(key, 0) + 1
+
+    def take(self) -> dict[str, int]:
+        """The counts so far, reset to zero."""
+        with self._lock:
+            counts, self.counts = self.counts, {}
+        return counts
+
+    def close(self) -> None:
+        try:
+            self._subscriber.undeclare()
+        except Exception:   # the session may be closing already
+            pass
+
+
+def kinds_of_counts(counts: dict[str, int], wall_s: float) -> dict[str, dict[int, float]]:
+    """{kind: {instance: Hz}} from per-key counts over wall_s."""
+    kinds: dict[str, dict[int, float]] = {}
+    for key, count in counts.items():
+        match = KEY_FORM.match(key)
+        if match:
+            kinds.setdefault(f"{match['root']}/{match['leaf']}", {})[int(match["instance"])] = count / wall_s
+    return kinds
 
 
 # ---- the recording ----------------------------------------------------------------------------
@@ -246,6 +352,10 @@ class RecordingFigures:
     span_s: float
     real_time_factor: dict[int, float]   # instance -> sim s per wall s (truth time_usec)
     malformed: int
+    recv_wall_s: list[float]             # every sample's receive time (unix s), sorted
+
+    def samples_between(self, t0_wall_s: float, t1_wall_s: float) -> int:
+        return bisect.bisect_right(self.recv_wall_s, t1_wall_s) - bisect.bisect_left(self.recv_wall_s, t0_wall_s)
 
 
 def _rate_hz(times_s: list[float]) -> float:
@@ -296,7 +406,7 @@ def analyse_recording(path: Path) -> RecordingFigures:
     return RecordingFigures(kinds=kinds, other_keys=other, total_samples=len(samples),
                             span_s=max(all_times) - min(all_times) if all_times else 0.0,
                             real_time_factor=real_time_factors(recording),
-                            malformed=int(summary.get("malformed", 0)))
+                            malformed=int(summary.get("malformed", 0)), recv_wall_s=sorted(all_times))
 
 
 # ---- running it -------------------------------------------------------------------------------
@@ -346,9 +456,11 @@ class Run:
     recording: RecordingFigures
     recorder_exit: int
     recorder_summary: list[str]
-    snapshots: list[dict]
+    snapshots: list[tuple[float, dict]]   # (unix s of arrival, monitor snapshot)
     monitor_wall_s: float
     cpu: CpuWindow
+    unrecorded: dict[str, dict[int, float]] = field(default_factory=dict)  # kind -> instance -> Hz
+    step_costs: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
 def measure(stack: Stack, args, out: Path) -> Run:
@@ -362,7 +474,9 @@ def measure(stack: Stack, args, out: Path) -> Run:
         watch = MonitorWatch(monitor)
         if not watch.first.wait(START_WAIT_S):
             raise RuntimeError(f"no monitor snapshot within {START_WAIT_S:g} s")
+        counter = KeyCounter(stack.session, UNRECORDED_KEYS)
         cpu = CpuWindow(os.getpid())
+        counter.take()
         cpu.start()
         t0_s = time.monotonic()
         while (left_s := t0_s + args.duration - time.monotonic()) > 0:
@@ -371,13 +485,15 @@ def measure(stack: Stack, args, out: Path) -> Run:
             print(f"  {time.monotonic() - t0_s:5.1f} s of {args.duration:g} s", flush=True)
         cpu.stop()
         t1_s = time.monotonic()
+        unrecorded = kinds_of_counts(counter.take(), t1_s - t0_s)
+        counter.close()
     finally:
         stop_process(monitor, STOP_WAIT_S)
         rest = stop_process(recorder, STOP_WAIT_S)
     summary = [line for line in rest.splitlines() if "received;" in line or line.startswith("  ")]
     return Run(recording=analyse_recording(out), recorder_exit=recorder.returncode,
                recorder_summary=summary, snapshots=watch.between(t0_s, t1_s),
-               monitor_wall_s=t1_s - t0_s, cpu=cpu)
+               monitor_wall_s=t1_s - t0_s, cpu=cpu, unrecorded=unrecorded)
 
 
 # ---- report -----------------------------------------------------------------------------------
@@ -394,17 +510,31 @@ def rate_table(run: Run, args) -> list[str]:
                      f"{len(figures.rates_hz):8d} {figures.samples:8d} {figures.dropped:7d}{restarts}")
     for key, count in sorted(run.recording.other_keys.items()):
         lines.append(f"{key:<22} (other key) {count} samples")
+    for kind, rates in sorted(run.unrecorded.items()):
+        low, mid, high = spread(list(rates.values()))
+        lines.append(f"{kind:<22} {'per frame':>9} {low:7.1f} {mid:7.1f} {high:7.1f}  {len(rates):8d}"
+                     f" {round(sum(rates.values()) * run.monitor_wall_s):8d}       -   (not recorded: "
+                     "counted by the bench)")
     return lines
 
 
+def monitor_share(run: Run) -> tuple[int, int]:
+    """(samples the monitor ingested, samples the recorder got) between the first and the last
+    snapshot of the run, by the monitor's own sample counter and the recording's receive times."""
+    (wall0, first), (wall1, last) = run.snapshots[0], run.snapshots[-1]
+    return last["samples"] - first["samples"], run.recording.samples_between(wall0, wall1)
+
+
 def monitor_lines(run: Run) -> list[str]:
-    if not run.snapshots:
-        return ["monitor: no snapshot during the run"]
-    last = run.snapshots[-1]
-    ages = [a for a in (newest_age_s(s) for s in run.snapshots) if a is not None]
+    if len(run.snapshots) < 2:
+        return ["monitor: fewer than 2 snapshots during the run"]
+    last = run.snapshots[-1][1]
+    ages = [a for a in (newest_age_s(s) for _, s in run.snapshots) if a is not None]
+    ingested, recorded = monitor_share(run)
     lines = [f"monitor: {len(last['vehicles'])} vehicles seen; {len(run.snapshots)} snapshots in "
              f"{run.monitor_wall_s:.1f} s = {len(run.snapshots) / run.monitor_wall_s:.2f} Hz "
-             f"(asked {1 / MONITOR_REFRESH_S:g} Hz)"]
+             f"(asked {1 / MONITOR_REFRESH_S:g} Hz); ingested {ingested} samples while the "
+             f"recorder got {recorded} ({ingested / max(recorded, 1) * 100:.1f} %)"]
     if ages:
         lines.append(f"  newest sample age: median {statistics.median(ages) * 1e3:.1f} ms, "
                      f"max {max(ages) * 1e3:.1f} ms over the snapshots")
@@ -427,8 +557,18 @@ def cpu_lines(cpu: CpuWindow) -> list[str]:
              "of them outside this tree"]
     for role, shares in sorted(cpu.by_role.items(), key=lambda item: -sum(item[1])):
         each = f", {statistics.mean(shares) * 100:.1f} % each" if len(shares) > 1 else ""
-        lines.append(f"  {role:<26} {len(shares):2d} processes {sum(shares) * 100:6.1f} % of a core{each}")
+        waits = cpu.wait_by_role.get(role, [0.0])
+        lines.append(f"  {role:<26} {len(shares):2d} processes {sum(shares) * 100:6.1f} % of a core{each}; "
+                     f"waiting for a CPU {statistics.mean(waits) * 100:.1f} % of the time (mean)")
     return lines
+
+
+def step_cost_lines(costs: dict[str, dict[str, float]]) -> list[str]:
+    lines = []
+    for role, figures in costs.items():
+        parts = " ".join(f"{k}={v:.0f}" for k, v in figures.items())
+        lines.append(f"  {role:<14} us per sensor step (mean of the vehicles' exit logs): {parts}")
+    return ["per-step costs logged on exit:"] + lines if lines else []
 
 
 def verdicts(run: Run, args) -> list[tuple[bool, str]]:
@@ -456,23 +596,21 @@ def verdicts(run: Run, args) -> list[tuple[bool, str]]:
 
 
 def monitor_verdict(run: Run, args) -> tuple[bool, str]:
-    if not run.snapshots:
-        return False, "monitor keeps up: no snapshot"
-    last = run.snapshots[-1]
+    """The monitor keeps up when it sees every vehicle, ingests what the recorder got, redraws
+    at the asked rate and its freshest sample stays fresh."""
+    if len(run.snapshots) < 2:
+        return False, "monitor keeps up: fewer than 2 snapshots"
+    last = run.snapshots[-1][1]
     refresh_hz = len(run.snapshots) / run.monitor_wall_s
-    ages = [a for a in (newest_age_s(s) for s in run.snapshots) if a is not None]
-    off = []
-    for kind in MONITORED_KINDS:
-        expected = NOMINAL_HZ[kind] * args.speed
-        for v in last["vehicles"]:
-            rate = v["rates_hz"].get(kind) or 0.0
-            if abs(rate - expected) > MONITOR_RATE_TOLERANCE * expected:
-                off.append(f"vehicle {v['instance']} {kind} {rate:.1f} Hz")
-    ok = (len(last["vehicles"]) == args.vehicles and not off and bool(ages)
+    ages = [a for a in (newest_age_s(s) for _, s in run.snapshots) if a is not None]
+    ingested, recorded = monitor_share(run)
+    share = ingested / max(recorded, 1)
+    ok = (len(last["vehicles"]) == args.vehicles and share >= MONITOR_SHARE and bool(ages)
           and max(ages) <= MAX_NEWEST_AGE_S and refresh_hz >= MONITOR_REFRESH_SHARE / MONITOR_REFRESH_S)
-    return ok, (f"monitor keeps up: {len(last['vehicles'])}/{args.vehicles} vehicles, refresh "
-                f"{refresh_hz:.2f} Hz, newest sample at most {max(ages, default=math.inf) * 1e3:.0f} ms old, "
-                f"rates within {MONITOR_RATE_TOLERANCE:.0%}" + (f" except {', '.join(off[:5])}" if off else ""))
+    return ok, (f"monitor keeps up: {len(last['vehicles'])}/{args.vehicles} vehicles, "
+                f"{share * 100:.1f} % of the recorder's samples (>= {MONITOR_SHARE:.0%}), refresh "
+                f"{refresh_hz:.2f} Hz (>= {MONITOR_REFRESH_SHARE / MONITOR_REFRESH_S:.1f}), newest sample "
+                f"at most {max(ages, default=math.inf) * 1e3:.0f} ms old (<= {MAX_NEWEST_AGE_S * 1e3:.0f})")
 
 
 def report(run: Run, args) -> bool:
@@ -480,13 +618,16 @@ def report(run: Run, args) -> bool:
     print(f"\nfleet load: {args.vehicles} vehicles, --speed {args.speed:g}, {run.monitor_wall_s:.1f} s")
     for line in rate_table(run, args):
         print(line)
-    print(f"total: {figures.total_samples} messages in {figures.span_s:.1f} s = "
-          f"{figures.total_samples / max(figures.span_s, 1e-9):.0f} messages/s; malformed {figures.malformed}")
+    unrecorded_hz = sum(sum(rates.values()) for rates in run.unrecorded.values())
+    recorded_hz = figures.total_samples / max(figures.span_s, 1e-9)
+    print(f"total: {figures.total_samples} messages recorded in {figures.span_s:.1f} s = {recorded_hz:.0f} "
+          f"messages/s (malformed {figures.malformed}); with {UNRECORDED_KEYS} "
+          f"{recorded_hz + unrecorded_hz:.0f} messages/s")
     factors = list(figures.real_time_factor.values())
     if factors:
         low, mid, high = spread(factors)
         print(f"real-time factor (truth time_usec / wall): min {low:.3f}  median {mid:.3f}  max {high:.3f}")
-    for line in monitor_lines(run) + cpu_lines(run.cpu):
+    for line in monitor_lines(run) + cpu_lines(run.cpu) + step_cost_lines(run.step_costs):
         print(line)
     print("recorder: " + ("\n  ".join(run.recorder_summary[:1]) or f"exit {run.recorder_exit}"))
     results = verdicts(run, args)
@@ -507,6 +648,7 @@ def main(argv: list[str] | None = None) -> int:
         with Stack(config, progress=lambda text: print(f"  stack: {text}", flush=True)) as stack:
             print(f"  stack ready in {time.monotonic() - started_s:.1f} s; measuring {args.duration:g} s", flush=True)
             run = measure(stack, args, workdir / "fleet.jsonl")
+        run.step_costs = step_costs(stack.log_dir, config.instances)   # logged as they stopped
     except (StackError, RuntimeError) as exc:
         print(f"fleet load: error: {exc}", file=sys.stderr)
         return 2
