@@ -151,25 +151,19 @@ def role_of(pid: int, root_pid: int) -> str:
 
 
 def run_queue_wait_ns(pid: int) -> int:
-    """Nanoseconds the threads of pid spent runnable but waiting for a CPU (/proc schedstat)."""
-    total = 0
+    """Nanoseconds the main thread of pid (the loop of every process here) spent runnable but
+    waiting for a CPU (/proc/PID/schedstat, second field)."""
     try:
-        tasks = list(Path(f"/proc/{pid}/task").iterdir())
-    except OSError:
+        return int(Path(f"/proc/{pid}/schedstat").read_text().split()[1])
+    except (OSError, IndexError, ValueError):
         return 0
-    for task in tasks:
-        try:
-            total += int((task / "schedstat").read_text().split()[1])
-        except (OSError, IndexError, ValueError):
-            continue
-    return total
 
 
 @dataclass(frozen=True)
 class ProcessSample:
     role: str
     cpu_ticks: int      # utime + stime, clock ticks
-    wait_ns: int        # run-queue wait of all its threads
+    wait_ns: int        # run-queue wait of its main thread
 
 
 def sample_tree(root_pid: int) -> dict[int, ProcessSample]:
@@ -559,7 +553,7 @@ def cpu_lines(cpu: CpuWindow) -> list[str]:
         each = f", {statistics.mean(shares) * 100:.1f} % each" if len(shares) > 1 else ""
         waits = cpu.wait_by_role.get(role, [0.0])
         lines.append(f"  {role:<26} {len(shares):2d} processes {sum(shares) * 100:6.1f} % of a core{each}; "
-                     f"waiting for a CPU {statistics.mean(waits) * 100:.1f} % of the time (mean)")
+                     f"main thread waiting for a CPU {statistics.mean(waits) * 100:.1f} % of the time")
     return lines
 
 
@@ -580,7 +574,7 @@ def verdicts(run: Run, args) -> list[tuple[bool, str]]:
         floor = (1 - RATE_TOLERANCE) * nominal * args.speed
         low = min(rates.values(), default=0.0)
         if len(rates) < args.vehicles or low < floor:
-            short.append(f"{kind} min {low:.1f} Hz < {floor:.1f} over {len(rates)} vehicles")
+            short.append(f"{kind} min {low:.3g} Hz < {floor:.3g} over {len(rates)} vehicles")
     results.append((not short, "every vehicle keeps its telemetry rate (within "
                     f"{RATE_TOLERANCE:.0%} of nominal x speed)" + (": " + "; ".join(short) if short else "")))
     dropped = sum(k.dropped for k in figures.kinds.values())
