@@ -136,3 +136,37 @@ def test_router_link_first_join_is_not_a_reconnect():
     assert not link.up
     joined = poll_at(link, script, 1.5)
     assert joined.up and joined.reconnects == 0 and link.reconnects == 0, joined
+
+
+def test_sample_queue_hands_over_samples_in_order_and_survives_its_session_closing():
+    import time
+
+    from mavsitl_common.zenoh_session import close_session
+    from sitl.recording.session import SampleQueue, open_recorder_session
+    from sitl.zenoh_router import free_tcp_endpoint, open_router
+
+    endpoint = free_tcp_endpoint()
+    router = open_router(endpoint)
+    session = open_recorder_session(endpoint)
+    samples = SampleQueue()
+    try:
+        samples.subscribe(session, ["t/**", "u/*"])
+        time.sleep(0.5)                                   # subscriptions reach the router
+        for seq in range(200):
+            router.put("t/0/x", json.dumps({"seq": seq}))
+        router.put("u/1", b"\xff")
+        got, deadline_s = [], time.monotonic() + 10.0
+        while len(got) < 201 and time.monotonic() < deadline_s:
+            item = samples.get(0.1)
+            if item is not None:
+                got.append(item)
+        seqs = [json.loads(p)["seq"] for k, _t, p in got if k == "t/0/x"]
+        assert seqs == list(range(200)), f"{len(seqs)} of 200, first {seqs[:5]}"
+        assert [(k, p) for k, _t, p in got if k == "u/1"] == [("u/1", b"\xff")], got[-3:]
+        assert all(abs(t - time.time()) < 10.0 for _k, t, _p in got)
+        assert samples.get(0.05) is None and list(samples.drain()) == []
+    finally:
+        close_session(session)
+        close_session(router)
+    assert samples.get(0.05) is None and list(samples.drain()) == []   # closed: empty, no error
+    samples.close()
