@@ -6,13 +6,19 @@ from __future__ import annotations
 import json
 
 LOOPBACK_ANY_PORT = "tcp/127.0.0.1:0"   # Zenoh listen endpoint: loopback only, an OS-chosen free port
+# Reconnection to a lost router: zenoh's default backs off from 1 s to 4 s between attempts, so
+# a publisher or subscriber could stay away up to 4 s after its router is back; an attempt on a
+# loopback or LAN port costs next to nothing, so every session retries within 0.2 .. 1 s.
+RETRY_INIT_MS = 200        # wall ms before the first attempt to reach a lost router again
+RETRY_MAX_MS = 1000        # wall ms at most between attempts (zenoh's default: 4000)
+RETRY_FACTOR = 2           # growth of the wait between attempts
 
 
 def session_config(mode: str, listen: list[str] | tuple[str, ...] = (),
                    connect: list[str] | tuple[str, ...] = (), *,
                    scouting_delay_ms: int | None = None, connect_timeout_ms: int | None = None):
     """A zenoh.Config in `mode` ("peer", "client" or "router") listening on `listen` and
-    connecting to `connect`, multicast scouting off. scouting_delay_ms, when given, replaces
+    connecting to `connect`, multicast scouting off, a lost router retried within RETRY_MAX_MS. scouting_delay_ms, when given, replaces
     zenoh's wait for peers at open (0: open at once, connect in the background);
     connect_timeout_ms bounds how long open waits for the connect endpoints (zenoh keeps
     retrying on its own threads after it)."""
@@ -28,6 +34,9 @@ def session_config(mode: str, listen: list[str] | tuple[str, ...] = (),
     config.insert_json5("listen/endpoints", json.dumps(list(listen)))
     if connect:
         config.insert_json5("connect/endpoints", json.dumps(list(connect)))
+        config.insert_json5("connect/retry", json.dumps({
+            "period_init_ms": RETRY_INIT_MS, "period_max_ms": RETRY_MAX_MS,
+            "period_increase_factor": RETRY_FACTOR}))
     return config
 
 

@@ -104,9 +104,9 @@ def run(args) -> int:
     from mavsitl_common.cli_support import StopRequest
     from mavsitl_common.zenoh_session import close_session
     from sitl.cli import CliError
-    from sitl.recording.session import RouterLink, SampleQueue, open_recorder_session, parse_key_list
+    from sitl.recording.session import RouterLink, SampleQueue, parse_key_list
     from sitl.recording.writer import RecordingWriteError, RecordingWriter
-    from sitl.zenoh_router import ZenohError
+    from sitl.zenoh_router import ZenohError, open_client
 
     if args.duration is not None and not args.duration > 0:
         raise CliError(f"--duration must be a positive number of seconds, got {args.duration:g}")
@@ -119,7 +119,7 @@ def run(args) -> int:
     stop = StopRequest()
     stop.install()
     try:
-        session = open_recorder_session(args.zenoh_connect)
+        session = open_client(args.zenoh_connect)
     except ZenohError as exc:
         raise CliError(str(exc)) from None
     samples = SampleQueue()

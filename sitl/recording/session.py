@@ -4,41 +4,17 @@ and a watch on the link to the router.
 The recorder is a Zenoh *client* of the router. When the router goes away, the client keeps
 retrying its endpoint and, once the router is back, re-declares its subscriptions there by
 itself (zenoh does this; tests/integration/test_record_reconnect.py checks it), so samples flow
-into the same channels again. Zenoh's default retry backs off from 1 s to 4 s between attempts,
-so up to 4 s of samples could be missed after the router is back; the recorder's session
-retries every RETRY_INIT_MS .. RETRY_MAX_MS instead (a connect attempt to a loopback port costs
-next to nothing). `RouterLink` only observes the link, from the routers the session is
+into the same channels again, within the retry period every session of the project uses
+(mavsitl_common/zenoh_session.py: 0.2 .. 1 s instead of zenoh's 1 .. 4 s). `RouterLink` only observes the link, from the routers the session is
 connected to, so the recorder can say when the link went and came back and count reconnects.
 """
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
 
 DEFAULT_KEYS = "sitl/**,autopilot/**"
-RETRY_INIT_MS = 200        # wall ms before the first attempt to reach a lost router again
-RETRY_MAX_MS = 1000        # wall ms at most between attempts (zenoh's default: 4000)
-RETRY_FACTOR = 2           # growth of the wait between attempts
-
-
-def open_recorder_session(connect: str):
-    """A client session of the router at `connect` that retries a lost router within
-    RETRY_MAX_MS; ZenohError (sitl.zenoh_router) when the router cannot be reached now."""
-    import zenoh
-
-    from sitl.zenoh_router import ZenohError, parse_tcp_endpoint, session_config
-
-    parse_tcp_endpoint(connect)
-    config = session_config("client", connect=[connect])
-    config.insert_json5("connect/retry", json.dumps({
-        "period_init_ms": RETRY_INIT_MS, "period_max_ms": RETRY_MAX_MS,
-        "period_increase_factor": RETRY_FACTOR}))
-    try:
-        return zenoh.open(config)
-    except Exception as exc:  # zenoh raises ZError with the transport's message
-        raise ZenohError(f"cannot reach the Zenoh router at {connect}: {exc}") from exc
 
 
 def parse_key_list(text: str) -> list[str]:

@@ -142,12 +142,13 @@ def test_sample_queue_hands_over_samples_in_order_and_survives_its_session_closi
     import time
 
     from mavsitl_common.zenoh_session import close_session
-    from sitl.recording.session import SampleQueue, open_recorder_session
+    from sitl.recording.session import SampleQueue
+    from sitl.zenoh_router import open_client
     from sitl.zenoh_router import free_tcp_endpoint, open_router
 
     endpoint = free_tcp_endpoint()
     router = open_router(endpoint)
-    session = open_recorder_session(endpoint)
+    session = open_client(endpoint)
     samples = SampleQueue()
     try:
         samples.subscribe(session, ["t/**", "u/*"])
