@@ -105,6 +105,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         help="wall seconds recorded and monitored (default %(default)g)")
     parser.add_argument("--port-offset", type=int, default=PORT_OFFSET,
                         help="shift of every UDP port of the stack (default %(default)s)")
+    parser.add_argument("--bridge-load", action="store_true",
+                        help=f"also subscribe to {UNRECORDED_KEYS} in the bench and count it, as a `sitl bridge` "
+                             "attached to every vehicle would (every MAVLink frame then crosses the router)")
     parser.add_argument("--keep", action="store_true",
                         help="keep the recording and the logs (their folder is printed)")
     return parser.parse_args(argv)
@@ -468,9 +471,10 @@ def measure(stack: Stack, args, out: Path) -> Run:
         watch = MonitorWatch(monitor)
         if not watch.first.wait(START_WAIT_S):
             raise RuntimeError(f"no monitor snapshot within {START_WAIT_S:g} s")
-        counter = KeyCounter(stack.session, UNRECORDED_KEYS)
+        counter = KeyCounter(stack.session, UNRECORDED_KEYS) if args.bridge_load else None
         cpu = CpuWindow(os.getpid())
-        counter.take()
+        if counter is not None:
+            counter.take()
         cpu.start()
         t0_s = time.monotonic()
         while (left_s := t0_s + args.duration - time.monotonic()) > 0:
@@ -479,8 +483,10 @@ def measure(stack: Stack, args, out: Path) -> Run:
             print(f"  {time.monotonic() - t0_s:5.1f} s of {args.duration:g} s", flush=True)
         cpu.stop()
         t1_s = time.monotonic()
-        unrecorded = kinds_of_counts(counter.take(), t1_s - t0_s)
-        counter.close()
+        unrecorded = {}
+        if counter is not None:
+            unrecorded = kinds_of_counts(counter.take(), t1_s - t0_s)
+            counter.close()
     finally:
         stop_process(monitor, STOP_WAIT_S)
         rest = stop_process(recorder, STOP_WAIT_S)
@@ -615,8 +621,8 @@ def report(run: Run, args) -> bool:
     unrecorded_hz = sum(sum(rates.values()) for rates in run.unrecorded.values())
     recorded_hz = figures.total_samples / max(figures.span_s, 1e-9)
     print(f"total: {figures.total_samples} messages recorded in {figures.span_s:.1f} s = {recorded_hz:.0f} "
-          f"messages/s (malformed {figures.malformed}); with {UNRECORDED_KEYS} "
-          f"{recorded_hz + unrecorded_hz:.0f} messages/s")
+          f"messages/s (malformed {figures.malformed})"
+          + (f"; with {UNRECORDED_KEYS} {recorded_hz + unrecorded_hz:.0f} messages/s" if args.bridge_load else ""))
     factors = list(figures.real_time_factor.values())
     if factors:
         low, mid, high = spread(factors)
