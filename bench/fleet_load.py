@@ -43,6 +43,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from autopilot import telemetry as autopilot_telemetry  # noqa: E402
+from mavsitl_common.cli_support import positive_number  # noqa: E402
 from sitl import lockstep as sitl_loop  # noqa: E402
 from sitl.recording.reader import read_recording  # noqa: E402
 from sitl.recording.sequence import SequenceTracker  # noqa: E402
@@ -76,16 +77,6 @@ KEY_FORM = re.compile(r"^(?P<root>[^/]+)/(?P<instance>\d+)/(?P<leaf>[^/]+)$")
 
 
 # ---- options --------------------------------------------------------------------------------
-def positive_number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number")
-    return value
-
-
 def vehicle_count(text: str) -> int:
     try:
         value = int(text)

@@ -15,19 +15,8 @@ STARTUP_OPEN_S = 5.0      # wall s the live view waits for the router before say
 STOP_POLL_S = 0.05        # wall s between checks for Ctrl-C / SIGTERM while waiting
 
 
-def positive_seconds(text: str) -> float:
-    import argparse
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number of seconds")
-    return value
-
-
 def register(subparsers) -> None:
+    from mavsitl_common.cli_support import positive_number
     from sitl.cli import add_log_level_option
     from sitl.monitor.model import STALE_AFTER_S
 
@@ -39,15 +28,15 @@ def register(subparsers) -> None:
     add_log_level_option(parser)
     parser.add_argument("--zenoh-connect", metavar="ENDPOINT", default=DEFAULT_LISTEN,
                         help="the Zenoh router to join (default %(default)s, the one `sitl up` runs)")
-    parser.add_argument("--refresh", type=positive_seconds, default=DEFAULT_REFRESH_S, metavar="S",
+    parser.add_argument("--refresh", type=positive_number, default=DEFAULT_REFRESH_S, metavar="S",
                         help="wall seconds between redraws (default %(default)g)")
     parser.add_argument("--once", action="store_true",
                         help="collect for --wait seconds, print one snapshot and exit")
     parser.add_argument("--json", action="store_true",
                         help="print JSON snapshots (one line each) instead of the table")
-    parser.add_argument("--wait", type=positive_seconds, default=DEFAULT_WAIT_S, metavar="S",
+    parser.add_argument("--wait", type=positive_number, default=DEFAULT_WAIT_S, metavar="S",
                         help="with --once: wall seconds to collect samples for (default %(default)g)")
-    parser.add_argument("--stale", type=positive_seconds, default=STALE_AFTER_S, metavar="S",
+    parser.add_argument("--stale", type=positive_number, default=STALE_AFTER_S, metavar="S",
                         help="a source with no sample for this many wall seconds is stale "
                              "(default %(default)g)")
     parser.set_defaults(handler=run)

@@ -12,7 +12,7 @@ from sitl.zenoh_router import free_tcp_endpoint
 from stack_support import fast_stack_config
 
 REPO = Path(__file__).resolve().parents[2]
-SPEED = 1.0
+SPEED = 2.0            # sim s per wall s: the start-up (GPS checks) takes half as long
 RATE_TOLERANCE = 0.2    # relative: two stacks on a loaded 2-core machine
 
 
