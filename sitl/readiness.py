@@ -12,7 +12,9 @@ import json
 import threading
 from typing import Any
 
-AUTOPILOT_STATUS_KEYS = "autopilot/*/status"  # one JSON status per instance
+from autopilot import keys as autopilot_keys
+
+AUTOPILOT_STATUS_KEYS = autopilot_keys.ALL_STATUS  # one JSON status per instance
 
 
 def instance_of_key(key: str) -> int | None:

@@ -15,7 +15,6 @@ import numpy as np
 from sitl import keys
 
 
-AUTOPILOT_ESTIMATE_KEY = "autopilot/{instance}/estimate"  # autopilot/keys.py estimate_key()
 
 
 class PositionRecorder:

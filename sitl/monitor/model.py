@@ -15,11 +15,19 @@ import math
 from collections import deque
 from dataclasses import dataclass, field
 
+from autopilot import keys as autopilot_keys
+from sitl import keys as sitl_keys
+
 RATE_WINDOW_S = 3.0      # wall s over which message rates are measured (3 periods of 1 Hz status)
 STALE_AFTER_S = 2.5      # wall s without a good sample after which a source's link is stale
 MAX_WINDOW_SAMPLES = 4096  # bound on arrivals kept per source (50 Hz x speed 20 over 3 s fits)
 ROOTS = ("sitl", "autopilot")
-COMMAND_SOURCES = frozenset({"sitl/reset"})  # keys others put commands on: not telemetry, skipped
+TRUTH_SOURCE = f"{sitl_keys.ROOT}/{sitl_keys.TRUTH}"
+ESTIMATE_SOURCE = f"{autopilot_keys.ROOT}/{autopilot_keys.ESTIMATE}"
+STATUS_SOURCE = f"{autopilot_keys.ROOT}/{autopilot_keys.STATUS}"
+EVENTS_SOURCE = f"{autopilot_keys.ROOT}/{autopilot_keys.EVENTS}"
+BATTERY_SOURCE = f"{autopilot_keys.ROOT}/battery"   # a battery key of another publisher (this one puts it in status)
+COMMAND_SOURCES = frozenset({f"{sitl_keys.ROOT}/{sitl_keys.RESET}"})  # keys others put commands on: skipped
 
 
 class BadPayload(ValueError):
@@ -184,16 +192,16 @@ class Vehicle:
 
     def apply(self, source: str, obj: dict) -> None:
         """Fold one decoded payload in; BadPayload (nothing changed) if a field has the wrong type."""
-        battery = Battery.from_payload(obj) if source == "autopilot/battery" or "battery" in obj else None
-        if source == "sitl/truth":
+        battery = Battery.from_payload(obj) if source == BATTERY_SOURCE or "battery" in obj else None
+        if source == TRUTH_SOURCE:
             truth = Kinematics.from_payload(obj)
             self.truth_armed = _typed(obj, "armed", bool)
             self.truth = truth
-        elif source == "autopilot/estimate":
+        elif source == ESTIMATE_SOURCE:
             self.estimate = Kinematics.from_payload(obj)
-        elif source == "autopilot/status":
+        elif source == STATUS_SOURCE:
             self.commander = Commander.from_payload(obj)
-        elif source == "autopilot/events":
+        elif source == EVENTS_SOURCE:
             self.last_event = {"text": _typed(obj, "text", str), "kind": _typed(obj, "kind", str),
                                "severity_name": _typed(obj, "severity_name", str)}
         if battery is not None:

@@ -9,7 +9,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sitl.recording.reader import Recording
-from sitl.recording.series import ESTIMATE_KEY, TRUTH_KEY, Series, StateSeries, state_series
+from autopilot import keys as autopilot_keys
+from sitl import keys as sitl_keys
+from sitl.recording.series import Series, StateSeries, state_series
 from sitl.recording.setpoint_series import actuator_series, setpoint_series
 
 MIN_ACTUAL_SAMPLES = 2          # fewer cannot draw a line
@@ -71,7 +73,7 @@ def _recording_notes(recording: Recording, truth: StateSeries, estimate: StateSe
 def flight_from_recording(recording: Recording, instance: int = 0) -> FlightData:
     """The instance's flight in a `sitl record` recording; PlotError without 2 usable truth
     samples of the instance."""
-    truth_key = TRUTH_KEY.format(instance=instance)
+    truth_key = sitl_keys.truth_key(instance)
     truth = state_series(recording, truth_key)
     if len(truth) < MIN_ACTUAL_SAMPLES:
         skipped = sum(truth.counts.skipped.values())
@@ -79,7 +81,7 @@ def flight_from_recording(recording: Recording, instance: int = 0) -> FlightData
                         + (f" ({skipped} malformed skipped)" if skipped else "")
                         + f" (keys: {', '.join(recording.keys()) or 'none'}); need at least "
                         f"{MIN_ACTUAL_SAMPLES} to plot")
-    estimate = state_series(recording, ESTIMATE_KEY.format(instance=instance))
+    estimate = state_series(recording, autopilot_keys.estimate_key(instance))
     setpoints = setpoint_series(recording, instance)
     actuators = actuator_series(recording, instance)
     extra = [c.summary() for c in (truth.counts, estimate.counts, setpoints.counts,

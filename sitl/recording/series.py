@@ -13,9 +13,6 @@ import numpy as np
 
 from sitl.recording.reader import Recording
 
-TRUTH_KEY = "sitl/{instance}/truth"             # sitl/keys.py truth_key()
-ESTIMATE_KEY = "autopilot/{instance}/estimate"  # autopilot/keys.py estimate_key()
-AUTOPILOT_STATUS_KEY = "autopilot/{instance}/status"  # autopilot/keys.py status_key()
 MAX_TIME_USEC = (1 << 63) - 1   # int64, the arrays' time type
 MIN_QUATERNION_NORM = 1e-6      # a shorter q_wxyz has no direction: the sample is skipped
 

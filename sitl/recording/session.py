@@ -14,7 +14,10 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-DEFAULT_KEYS = "sitl/**,autopilot/**"
+from autopilot import keys as autopilot_keys
+from sitl import keys as sitl_keys
+
+DEFAULT_KEYS = f"{sitl_keys.ROOT}/**,{autopilot_keys.ROOT}/**"   # every telemetry key of both processes
 
 
 def parse_key_list(text: str) -> list[str]:

@@ -14,13 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from autopilot import keys as autopilot_keys
 from sitl.recording.reader import Recording
 from sitl.recording.series import (Malformed, Series, SkipCounts, checked_payloads,
                                    euler_from_q_wxyz, padded, time_usec_of, unit_quaternion_of,
                                    vector_of)
 
-SETPOINT_KEY = "autopilot/{instance}/setpoint"    # autopilot/keys.py setpoint_key()
-ACTUATORS_KEY = "autopilot/{instance}/actuators"  # autopilot/keys.py actuators_key()
 SATURATION_AXES = ("roll_pitch", "yaw", "thrust")
 
 
@@ -52,7 +51,7 @@ def _setpoint_row(payload: dict) -> tuple:
 
 
 def setpoint_series(recording: Recording, instance: int) -> SetpointSeries:
-    rows, counts = checked_payloads(recording, SETPOINT_KEY.format(instance=instance),
+    rows, counts = checked_payloads(recording, autopilot_keys.setpoint_key(instance),
                                     _setpoint_row)
     n = len(rows)
     t_s = np.array([r[0] for r in rows], dtype=np.int64) / 1e6
@@ -78,7 +77,7 @@ def _actuator_row(payload: dict) -> tuple:
 
 
 def actuator_series(recording: Recording, instance: int) -> ActuatorSeries:
-    rows, counts = checked_payloads(recording, ACTUATORS_KEY.format(instance=instance),
+    rows, counts = checked_payloads(recording, autopilot_keys.actuators_key(instance),
                                     _actuator_row)
     flags = np.array([r[2] for r in rows if r[2] is not None], dtype=bool).reshape(-1, 3)
     share = ({a: float(flags[:, k].mean()) for k, a in enumerate(SATURATION_AXES)}

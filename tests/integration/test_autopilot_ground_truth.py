@@ -9,7 +9,8 @@ import numpy as np
 
 from sitl.demo_flight import fly_measured
 from sitl.stack import Stack
-from sitl.truth_recorder import AUTOPILOT_ESTIMATE_KEY, PositionRecorder, TruthRecorder
+from autopilot import keys as autopilot_keys
+from sitl.truth_recorder import PositionRecorder, TruthRecorder
 from stack_support import fast_stack_config
 
 SLOT = 50
@@ -25,7 +26,7 @@ def test_flight_on_ground_truth_follows_the_truth(tmp_path):
     config = fast_stack_config(SLOT, tmp_path, autopilot_args=("--use-ground-truth",))
     with Stack(config, progress=print) as stack:
         truth = TruthRecorder(stack.session, 0)
-        estimate = PositionRecorder(stack.session, AUTOPILOT_ESTIMATE_KEY.format(instance=0))
+        estimate = PositionRecorder(stack.session, autopilot_keys.estimate_key(0))
         try:
             result = fly_measured(stack, ALT_M, HOVER_S)
         finally:

@@ -14,7 +14,8 @@ from gcs_scripts import actions
 from gcs_scripts.common import connect
 from gcs_scripts.param import write_param
 from sitl.stack import Stack
-from sitl.truth_recorder import AUTOPILOT_ESTIMATE_KEY, PositionRecorder, TruthRecorder
+from autopilot import keys as autopilot_keys
+from sitl.truth_recorder import PositionRecorder, TruthRecorder
 from stack_support import fast_stack_config
 
 SLOT = 51
@@ -36,7 +37,7 @@ def test_return_to_launch_over_mavlink_lands_at_home(tmp_path):
     config = fast_stack_config(SLOT, tmp_path)
     with Stack(config, progress=print) as stack:
         truth = TruthRecorder(stack.session, 0)
-        estimate = PositionRecorder(stack.session, AUTOPILOT_ESTIMATE_KEY.format(instance=0))
+        estimate = PositionRecorder(stack.session, autopilot_keys.estimate_key(0))
         vehicle = connect(f"udpin:127.0.0.1:{config.ports.gcs}", sysid=1)
         try:
             write_param(vehicle, "RTL_RETURN_ALT", str(RETURN_ALT_M))
