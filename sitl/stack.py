@@ -171,7 +171,8 @@ class Stack:
             self.session = open_client_retrying(
                 cfg.zenoh_connect, time.monotonic() + cfg.ready_timeout_s,
                 progress=lambda waited_s: self.progress(f"waiting for the Zenoh router at {cfg.zenoh_connect} "
-                                                        f"({waited_s:.0f} s; is zenohd or the other stack up?)"))
+                                                        f"({waited_s:.0f} s; is zenohd or the other stack up?)"),
+                first_progress_s=0.0)
         self.readiness = ReadinessMonitor(self.session, cfg.instances)
         self.tlog_dir.mkdir(parents=True, exist_ok=True)
         self.progress(f"logs in {self.log_dir}, MAVLink .tlog files in {self.tlog_dir}")

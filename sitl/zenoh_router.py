@@ -92,12 +92,14 @@ def open_client(connect: str):
         raise ZenohError(f"cannot reach the Zenoh router at {connect}: {exc}") from exc
 
 
-def open_client_retrying(connect: str, deadline_s: float | None, progress=None):
+def open_client_retrying(connect: str, deadline_s: float | None, progress=None,
+                         first_progress_s: float = OPEN_PROGRESS_S):
     """A client session of the router at `connect`, retrying until deadline_s (monotonic s;
     None: forever); ZenohError with the last failure when the deadline passes. progress, if
-    given, is called with the seconds waited every OPEN_PROGRESS_S while the router is not up."""
+    given, is called with the seconds waited, first after first_progress_s, then every
+    OPEN_PROGRESS_S while the router is not up."""
     start_s = time.monotonic()
-    next_progress_s = start_s + OPEN_PROGRESS_S
+    next_progress_s = start_s + first_progress_s
     while True:
         try:
             return open_client(connect)

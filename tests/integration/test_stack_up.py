@@ -130,11 +130,11 @@ def test_joining_an_existing_router(tmp_path):
     stack is started first and waits for the router (as under docker compose), saying so."""
     import json
 
-    from sitl.zenoh_router import OPEN_PROGRESS_S, open_router
+    from sitl.zenoh_router import open_router
 
     endpoint = free_tcp_endpoint()
     proc, _ = start_up(5, tmp_path, "--zenoh-connect", endpoint)
-    time.sleep(OPEN_PROGRESS_S + 2.0)              # the router comes up late
+    time.sleep(2.0)                                # the router comes up late
     router = open_router(endpoint)
     truth_times_us: list[int] = []
     sub = router.declare_subscriber("sitl/0/truth", lambda s: truth_times_us.append(json.loads(s.payload.to_bytes())["time_usec"]))
