@@ -443,4 +443,13 @@ class AutopilotApp:
         return (f"iterations={self.iterations} sensor_messages={self.sensor_messages} repeats={self.repeats} "
                 f"hil_losses={self.hil_losses} time_jumps={self.time_jumps} cpu_moves={self.send_timer.moves} "
                 f"fast_frames={self.hil.fast_frames} sim_t={self._t_us / 1e6:.3f} s "
-                f"hil_counters={self.hil.counters.as_dict()} loop: {self.stats.summary(self._t_us)}")
+                f"hil_counters={self.hil.counters.as_dict()}{self._zenoh_summary()} "
+                f"loop: {self.stats.summary(self._t_us)}")
+
+    def _zenoh_summary(self) -> str:
+        """Puts per published key and what came in on mavlink/{i}/in, for the exit line."""
+        tm = self.telemetry
+        if tm is None:
+            return ""
+        return (f" zenoh_puts={tm.seq} mavlink_in_received={tm.mavlink_in_received} "
+                f"mavlink_in_dropped={tm.mavlink_in_dropped}")

@@ -81,10 +81,6 @@ class AutopilotTelemetry:
         self._thread.join(timeout_s)
         return self._pubs is not None
 
-    @property
-    def is_open(self) -> bool:
-        return self._pubs is not None
-
     # ------------------------------------------------------------------ telemetry
     def maybe_publish(self, t_us: int, commander, core, controls=None, battery=None) -> None:
         """Publish whatever is due at simulation time t_us (cheap when nothing is). controls:

@@ -113,6 +113,8 @@ def test_setpoint_actuators_events_and_mavlink_link_over_zenoh(tmp_path):
                     to_vehicle.put(gcs.command_long_encode(1, 1, 31999, 0, 0, 0, 0, 0, 0, 0, 0).pack(gcs))
             time.sleep(0.5)
             assert ap.stop() == 0
+            dropped, received = ap.summary_value("mavlink_in_dropped"), ap.summary_value("mavlink_in_received")
+            assert dropped == 1 and received >= 4, f"mavlink/0/in: {received} received, {dropped} dropped (the 10 kB put)"
     finally:
         sim.close()
         collector.close()
