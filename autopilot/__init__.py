@@ -1,4 +1,4 @@
 """The flight stack: HIL link, estimator, control, allocation, commander, MAVLink interface."""
-from autopilot.kernel_cache import ensure_fresh_cache as _ensure_fresh_cache
+from autopilot.kernel_cache import guard_kernels as _guard_kernels
 
-_ensure_fresh_cache()
+_guard_kernels()

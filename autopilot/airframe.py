@@ -17,7 +17,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from mavsitl_common.toml_fields import TomlFieldReader, frozen, read_toml_file
+from contract.toml_fields import TomlFieldReader, frozen, read_toml_file
+from contract.physical_constants import STANDARD_GRAVITY_M_S2
 
 AIRFRAME_DIR = Path(__file__).resolve().parent / "airframes"
 MAV_TYPES = ("QUADROTOR", "HEXAROTOR", "OCTOROTOR", "TRICOPTER")
@@ -90,7 +91,6 @@ class AutopilotAirframe:
         return self.mass_kg * STANDARD_GRAVITY_M_S2
 
 
-STANDARD_GRAVITY_M_S2 = 9.80665  # CODATA standard gravity (PX4 CONSTANTS_ONE_G)
 
 
 def list_autopilot_airframes() -> list[str]:

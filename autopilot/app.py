@@ -33,6 +33,8 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.airframe import load_autopilot_airframe
+from contract.physical_constants import STANDARD_GRAVITY_M_S2
+from contract.ports import system_id
 from autopilot.battery import Battery, motor_max_power_w
 from autopilot.commander import Commander
 from autopilot.core_steering import SendTimer
@@ -105,7 +107,7 @@ def warm_up_flight_core(airframe, params: dict, should_stop: Callable[[], bool] 
 
     start = time.perf_counter()
     core = FlightCore(airframe, params)
-    accel = np.array([0.0, 0.0, -9.80665])       # at rest, level (FRD, m/s^2)
+    accel = np.array([0.0, 0.0, -STANDARD_GRAVITY_M_S2])  # at rest, level (FRD, m/s^2)
     gyro = np.zeros(3)
     mag = np.array([0.21, 0.0, 0.42])            # a mid-latitude field, FRD gauss
     out = np.zeros(16)
@@ -136,7 +138,7 @@ class AutopilotApp:
         self.config = config
         self._wall = wall_clock
         self.instance = config.instance
-        self.system_id = 1 + config.instance
+        self.system_id = system_id(config.instance)
         self.airframe = load_autopilot_airframe(config.airframe)
         self.events = EventBus()
         self.params = self._open_params(config)

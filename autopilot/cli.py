@@ -12,12 +12,12 @@ import math
 import sys
 from pathlib import Path
 
-from mavsitl_common.cli_support import (EXIT_INTERNAL_ERROR, LOG_LEVELS, CliError, StopRequest,
+from contract.ports import GCS_REMOTE_PORT, LOOPBACK_HOST, hil_port
+from contract.cli_support import (EXIT_INTERNAL_ERROR, LOG_LEVELS, CliError, StopRequest,
                                         instance_number, port_number, run_main)
 
 log = logging.getLogger("autopilot.run")
 
-DEFAULT_HIL_PORT = 4560    # PX4 simulator port of instance 0
 
 
 def _positive_seconds(text: str) -> float:
@@ -49,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--hil", default=None, metavar="udp:HOST:PORT|tcp:HOST:PORT",
                      help="the simulator (default udp:127.0.0.1:4560+i); tcp connects as a client, "
                           "as PX4 does toward jMAVSim and Gazebo")
-    run.add_argument("--gcs-remote-port", type=port_number, default=14550, help="GCS link: send to this port")
+    run.add_argument("--gcs-remote-port", type=port_number, default=GCS_REMOTE_PORT, help="GCS link: send to this port")
     run.add_argument("--gcs-bind-port", type=port_number, default=None, help="GCS link: local port (default 18570+i)")
     run.add_argument("--api-remote-port", type=port_number, default=None, help="API link: send to this port (default 14540+i)")
     run.add_argument("--api-bind-port", type=port_number, default=None, help="API link: local port (default 14580+i)")
@@ -85,7 +85,7 @@ def build_app(args, should_stop=lambda: False):
     from autopilot.mavlink.endpoints import EndpointError, default_endpoints
     from autopilot.mavlink.tlog import TlogError
 
-    hil_text = args.hil or f"udp:127.0.0.1:{DEFAULT_HIL_PORT + args.instance}"
+    hil_text = args.hil or f"udp:{LOOPBACK_HOST}:{hil_port(args.instance)}"
     try:
         hil = parse_hil_address(hil_text)
     except HilAddressError as exc:

@@ -33,6 +33,7 @@ from autopilot.mavlink.px4_modes import (
     MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF, mode_name,
 )
 from autopilot.navigator import Navigator
+from contract.physical_constants import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
 
 _log = logging.getLogger(__name__)
 
@@ -54,7 +55,6 @@ CHECKS_REFRESH_US = 100_000                    # status checks recomputed at mos
 # The commander, land detector and navigator step at 50 Hz of sim time, as PX4's land detector
 # (LAND_DETECTOR_UPDATE_RATE 50 Hz); between steps the setpoint stays what the last step set.
 UPDATE_PERIOD_US = 20_000
-GRAVITY_M_S2 = 9.80665                         # standard gravity (CGPM 1901)
 _LANDED_SINCE_NONE = -1
 
 

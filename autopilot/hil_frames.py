@@ -7,9 +7,8 @@ at 10x real time that alone is a large share of the autopilot's budget. Here a d
 exactly one well-formed, unsigned MAVLink 2 frame of one of the three messages is checked
 (length, message id, CRC with the message's CRC_EXTRA, via pymavlink's C CRC) and unpacked in
 one call; anything else (v1 frames, signed frames, several frames, unknown ids, a bad CRC) is
-left to pymavlink, which counts and reports it as before. Wire layouts are MAVLink common.xml's
-(fields sorted by size, MAVLink 2 trailing-zero truncation of the payload); the unit test checks
-every layout against pymavlink's own.
+left to pymavlink, which counts and reports it as before. Wire layouts, CRC extras and the
+frame checks are contract/mavlink_v2.py's, shared with the simulator.
 
     frame = SensorFrame()                     # reused: one per link
     if decode_hil_sensor(datagram, frame): ...    # True: frame holds the message
@@ -17,57 +16,15 @@ every layout against pymavlink's own.
 """
 from __future__ import annotations
 
-import struct
-
 import numpy as np
-from pymavlink.dialects.v20 import common as mavlink
 
-V2_MARKER = 0xFD
-HEADER_LEN = 10                 # marker, len, incompat, compat, seq, sysid, compid, msgid (3)
-CHECKSUM_LEN = 2
-ID_HIL_SENSOR = 107             # MAVLink common.xml message ids
-ID_HIL_GPS = 113
-ID_HIL_STATE_QUATERNION = 115
-ID_HIL_ACTUATOR_CONTROLS = 93
-CRC_EXTRA = {ID_HIL_SENSOR: 108, ID_HIL_GPS: 124, ID_HIL_STATE_QUATERNION: 4,
-             ID_HIL_ACTUATOR_CONTROLS: 47}          # MAVLink common.xml CRC_EXTRA seeds
-# wire order (size-sorted fields, extensions last):
-HIL_SENSOR_WIRE = struct.Struct("<Q13fIB")          # time_usec, x/y/zacc, x/y/zgyro, x/y/zmag,
-                                                    # abs_pressure, diff_pressure, pressure_alt,
-                                                    # temperature, fields_updated, id
-HIL_GPS_WIRE = struct.Struct("<QiiiHHHhhhHBBBH")    # time_usec, lat, lon, alt, eph, epv, vel, vn,
-                                                    # ve, vd, cog, fix_type, satellites, id, yaw
-HIL_STATE_WIRE = struct.Struct("<Q4f3f3i3h2H3h")    # time_usec, q[4], roll/pitch/yawspeed, lat, lon,
-                                                    # alt, vx, vy, vz, ind/true_airspeed, x/y/zacc
-HIL_ACTUATOR_WIRE = struct.Struct("<QQ16fB")        # time_usec, flags, controls[16], mode
+from contract.mavlink_v2 import (CHECKSUM_LEN, CRC_EXTRA_BYTES, HEADER_LEN, HIL_ACTUATOR_WIRE, HIL_GPS_WIRE,
+                                 HIL_SENSOR_WIRE, HIL_STATE_WIRE, ID_HIL_ACTUATOR_CONTROLS, ID_HIL_GPS,
+                                 ID_HIL_SENSOR, ID_HIL_STATE_QUATERNION, V2_MARKER, crc16, crc_ok,
+                                 frame_message_id, full_payload)
 
-_crc = mavlink.mcrf4xx            # pymavlink's C CRC-16/MCRF4XX (its fastcrc dependency)
-
-
-def _crc_ok(data: bytes, size: int, crc_extra: bytes) -> bool:
-    view = memoryview(data)
-    crc = _crc(crc_extra, _crc(view[1:size - CHECKSUM_LEN], 0xFFFF))
-    return crc == data[size - 2] | (data[size - 1] << 8)
-
-
-def frame_message_id(data: bytes) -> int:
-    """The message id of `data` if it is exactly one unsigned MAVLink 2 frame, else -1."""
-    size = len(data)
-    if size < HEADER_LEN + CHECKSUM_LEN or data[0] != V2_MARKER or data[2] != 0 \
-            or size != data[1] + HEADER_LEN + CHECKSUM_LEN:
-        return -1
-    return data[7] | (data[8] << 8) | (data[9] << 16)
-
-
-def _payload(data: bytes, wire: struct.Struct) -> bytes | memoryview:
-    """The payload, zero-extended to the full layout (MAVLink 2 trims trailing zero bytes)."""
-    n = data[1]
-    if n >= wire.size:
-        return memoryview(data)[HEADER_LEN:HEADER_LEN + wire.size]
-    return bytes(data[HEADER_LEN:HEADER_LEN + n]) + bytes(wire.size - n)
-
-
-_EXTRA_BYTES = {k: bytes([v]) for k, v in CRC_EXTRA.items()}
+__all__ = ["ActuatorPacker", "GpsFields", "SensorFrame", "StateFields", "decode_hil_gps", "decode_hil_sensor",
+           "decode_hil_state_quaternion", "frame_message_id"]
 
 
 class SensorFrame:
@@ -105,11 +62,11 @@ class SensorFrame:
 
 def decode_hil_sensor(data: bytes, out: SensorFrame) -> bool:
     """Fill `out` from a datagram that is one valid HIL_SENSOR frame; False (out untouched) otherwise."""
-    if frame_message_id(data) != ID_HIL_SENSOR or not _crc_ok(data, len(data), _EXTRA_BYTES[ID_HIL_SENSOR]):
+    if frame_message_id(data) != ID_HIL_SENSOR or not crc_ok(data, CRC_EXTRA_BYTES[ID_HIL_SENSOR]):
         return False
     (out.time_usec, ax, ay, az, gx, gy, gz, mx, my, mz, out.abs_pressure_hpa, out.diff_pressure_hpa,
      out.pressure_alt_m, out.temperature_c, out.fields_updated, out.sensor_id) = \
-        HIL_SENSOR_WIRE.unpack(_payload(data, HIL_SENSOR_WIRE))
+        HIL_SENSOR_WIRE.unpack(full_payload(data, HIL_SENSOR_WIRE))
     a, g, m = out.accel_frd, out.gyro_frd, out.mag_frd
     a[0], a[1], a[2] = ax, ay, az
     g[0], g[1], g[2] = gx, gy, gz
@@ -129,9 +86,9 @@ class GpsFields:
 
 
 def decode_hil_gps(data: bytes) -> GpsFields | None:
-    if frame_message_id(data) != ID_HIL_GPS or not _crc_ok(data, len(data), _EXTRA_BYTES[ID_HIL_GPS]):
+    if frame_message_id(data) != ID_HIL_GPS or not crc_ok(data, CRC_EXTRA_BYTES[ID_HIL_GPS]):
         return None
-    return GpsFields(HIL_GPS_WIRE.unpack(_payload(data, HIL_GPS_WIRE)))
+    return GpsFields(HIL_GPS_WIRE.unpack(full_payload(data, HIL_GPS_WIRE)))
 
 
 class StateFields:
@@ -149,9 +106,9 @@ class StateFields:
 
 def decode_hil_state_quaternion(data: bytes) -> StateFields | None:
     if frame_message_id(data) != ID_HIL_STATE_QUATERNION \
-            or not _crc_ok(data, len(data), _EXTRA_BYTES[ID_HIL_STATE_QUATERNION]):
+            or not crc_ok(data, CRC_EXTRA_BYTES[ID_HIL_STATE_QUATERNION]):
         return None
-    return StateFields(HIL_STATE_WIRE.unpack(_payload(data, HIL_STATE_WIRE)))
+    return StateFields(HIL_STATE_WIRE.unpack(full_payload(data, HIL_STATE_WIRE)))
 
 
 class ActuatorPacker:
@@ -169,7 +126,7 @@ class ActuatorPacker:
         buf[5] = system_id
         buf[6] = component_id
         buf[7], buf[8], buf[9] = ID_HIL_ACTUATOR_CONTROLS, 0, 0
-        self._extra = _EXTRA_BYTES[ID_HIL_ACTUATOR_CONTROLS]
+        self._extra = CRC_EXTRA_BYTES[ID_HIL_ACTUATOR_CONTROLS]
 
     def pack(self, time_usec: int, controls16, mode: int, flags: int) -> memoryview:
         """The frame, a view of the internal buffer valid until the next pack()."""
@@ -186,7 +143,7 @@ class ActuatorPacker:
         buf[4] = src.seq
         src.seq = (src.seq + 1) % 256
         view = memoryview(buf)
-        crc = _crc(self._extra, _crc(view[1:end], 0xFFFF))
+        crc = crc16(view[1:end], self._extra)
         buf[end] = crc & 0xFF
         buf[end + 1] = crc >> 8
         return view[:end + CHECKSUM_LEN]

@@ -25,12 +25,12 @@ from autopilot.hil_frames import (
     SensorFrame, decode_hil_gps, decode_hil_sensor, decode_hil_state_quaternion, frame_message_id,
 )
 
+from contract.rate_limited_log import RateLimitedLog
+
 log = logging.getLogger("autopilot.hil_link")
 
-DEFAULT_HIL_PORT = 4560          # PX4 simulator port of instance 0 (PX4 SimulatorMavlink)
 BUSY_POLL_S = 200e-6             # non-blocking polling before blocking: a loopback reply in a few us
 RECONNECT_PERIOD_S = 0.5         # TCP connect retry period, wall time (PX4 retries every 500 us; we are gentler)
-LOG_INTERVAL_S = 5.0             # at most one log line per bad-input category per this many seconds
 MAX_TCP_BACKLOG_BYTES = 1 << 20  # output queued for a simulator that stopped reading; beyond it, drop
 _RECV_BYTES = 65536
 _MAX_CHUNKS_PER_RECEIVE = 64     # bound one drain so a flood cannot starve the loop
@@ -87,18 +87,6 @@ class HilCounters:
         return {name: getattr(self, name) for name in self.__slots__}
 
 
-class _RateLimitedLog:
-    def __init__(self, clock: Callable[[], float]) -> None:
-        self._clock = clock
-        self._last_s: dict[str, float] = {}
-
-    def warning(self, category: str, message: str, *args) -> None:
-        now = self._clock()
-        if now - self._last_s.get(category, -1e18) >= LOG_INTERVAL_S:
-            self._last_s[category] = now
-            log.warning(message, *args)
-
-
 def _new_parser() -> mavlink.MAVLink:
     parser = mavlink.MAVLink(None)
     parser.robust_parsing = True   # bad bytes come back as MAVLink_bad_data instead of raising
@@ -116,7 +104,7 @@ class HilLink:
         self.address = address
         self.counters = HilCounters()
         self._clock = clock
-        self._limited = _RateLimitedLog(clock)
+        self._limited = RateLimitedLog(log, clock=clock)
         self._sock: socket.socket | None = None
         self._connected = False
         self._next_connect_s = 0.0

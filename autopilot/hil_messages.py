@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.hil_frames import ActuatorPacker
+from contract.physical_constants import STANDARD_GRAVITY_M_S2
 
 # HIL_ACTUATOR_CONTROLS.mode bits as PX4 sets them (SimulatorMavlink: mode_flag_custom = 1,
 # mode_flag_armed = 128, i.e. MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and MAV_MODE_FLAG_SAFETY_ARMED).
@@ -42,7 +43,7 @@ def m_from_cm_accuracy(value_cm: int) -> float:
 
 def m_s2_from_milli_g(value_mg: int) -> float:
     """HIL_STATE_QUATERNION x/y/zacc (mG) -> m/s^2."""
-    return value_mg * 1e-3 * 9.80665   # standard gravity (CGPM 1901)
+    return value_mg * 1e-3 * STANDARD_GRAVITY_M_S2   # 1 g of the milli-g unit
 
 
 def satellites_from_field(value: int) -> int:

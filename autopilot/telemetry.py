@@ -24,11 +24,11 @@ import logging
 import threading
 from collections import deque
 
-from autopilot import keys
+from contract import autopilot_keys as keys
 from autopilot.telemetry_payloads import (
     encode_actuators, encode_estimate, encode_event, encode_setpoint, encode_status,
 )
-from mavsitl_common.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
+from contract.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
 
 log = logging.getLogger("autopilot.telemetry")
 

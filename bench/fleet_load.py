@@ -43,7 +43,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from autopilot import telemetry as autopilot_telemetry  # noqa: E402
-from mavsitl_common.cli_support import positive_number  # noqa: E402
+from contract.cli_support import positive_number  # noqa: E402
 from sitl import lockstep as sitl_loop  # noqa: E402
 from sitl.recording.reader import read_recording  # noqa: E402
 from sitl.recording.sequence import SequenceTracker  # noqa: E402

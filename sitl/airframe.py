@@ -17,7 +17,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from mavsitl_common.toml_fields import TomlFieldReader, frozen, read_toml_file
+from contract.toml_fields import TomlFieldReader, frozen, read_toml_file
 
 AIRFRAME_DIR = Path(__file__).resolve().parent / "airframes"
 

@@ -18,7 +18,7 @@ import pkgutil
 import sys
 
 import sitl.commands
-from mavsitl_common.cli_support import (EXIT_INTERNAL_ERROR, EXIT_USAGE, LOG_LEVELS, CliError,
+from contract.cli_support import (EXIT_INTERNAL_ERROR, EXIT_USAGE, LOG_LEVELS, CliError,
                                         configure_logging, run_main)
 
 __all__ = ["CliError", "EXIT_INTERNAL_ERROR", "EXIT_USAGE", "add_log_level_option",

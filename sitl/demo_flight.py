@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contract import ports
 from gcs_scripts.common import MAV, ScriptError, Vehicle, connect
 from gcs_scripts.takeoff_hover_land import FlightTimeline, fly
 from sitl.flight_metrics import FlightMetrics, MetricsError, StepTimes, compute_flight_metrics
@@ -134,7 +135,7 @@ def fly_measured(stack: Stack, alt_m: float, hover_s: float, instance: int = 0,
     truth = TruthRecorder(stack.session, instance) if stack.session is not None else None
     try:
         gcs_url = url or f"udpin:127.0.0.1:{stack.config.ports.gcs}"
-        vehicle: Vehicle = connect(gcs_url, sysid=1 + instance)
+        vehicle: Vehicle = connect(gcs_url, sysid=ports.system_id(instance))
         local = LocalPositionRecorder()
         vehicle.listeners.append(local)
         try:

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-EARTH_RADIUS_M = 6371000.0  # PX4 CONSTANTS_RADIUS_OF_EARTH (lib/geo/geo.h), mean sphere radius
+from contract.physical_constants import EARTH_RADIUS_M
+
 
 # The farthest a point may lie from home on the sphere: the projection is singular at the
 # antipode, where every bearing reaches the same point.

@@ -25,19 +25,20 @@ import math
 import os
 import select
 import socket
-import struct
 import time
 from typing import Callable
 
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from contract.mavlink_v2 import (CRC_EXTRA_BYTES, HIL_ACTUATOR_WIRE, ID_HIL_ACTUATOR_CONTROLS, crc_ok,
+                                 frame_message_id, full_payload)
+from contract.rate_limited_log import RateLimitedLog
+
 log = logging.getLogger("sitl.hil_link")
 
-DEFAULT_BASE_PORT = 4560          # PX4 simulator port for instance 0 (PX4 SimulatorMavlink)
 PEER_SILENT_TAKEOVER_S = 1.0      # wall time of peer silence after which another address may take over
 BUSY_POLL_S = 150e-6              # non-blocking polling before blocking (UDP round trip ~6 us polled, ~85 us blocking)
-LOG_INTERVAL_S = 5.0              # at most one log line per bad-input category per this many seconds
 MAX_TCP_CONNECTIONS = 4           # open connections (peer + candidates); more are refused
 MAX_TCP_BACKLOG_BYTES = 1 << 20   # output queued for a TCP peer that stopped reading; beyond it, drop
 _RECV_BYTES = 65536
@@ -52,24 +53,9 @@ _HEADER_LEN_V1 = 6
 
 # Fast path for the one message that arrives every step: a datagram holding exactly one unsigned
 # MAVLink 2 HIL_ACTUATOR_CONTROLS frame is checked and unpacked here directly (about 2 us instead
-# of pymavlink's ~7 us generic decode); anything else goes through pymavlink.
-_V2_MARKER = 0xFD
-_V2_HEADER_LEN = 10                    # magic, len, incompat, compat, seq, sysid, compid, msgid x3
-_V2_FRAME_OVERHEAD = _V2_HEADER_LEN + 2    # + CRC
-_ACTUATORS_MSG = mavlink.MAVLink_hil_actuator_controls_message
-_ACTUATORS_PAYLOAD = struct.Struct("<QQ16fB")   # wire order: time_usec, flags, controls[16], mode
-_ACTUATORS_CRC_EXTRA = bytes([_ACTUATORS_MSG.crc_extra])
-_mcrf4xx = getattr(mavlink, "mcrf4xx", None)   # pymavlink's fastcrc binding, when installed
-
-
-def _frame_crc(frame: bytes, crc_extra: bytes) -> int:
-    """MAVLink's CRC-16/MCRF4XX over a frame's header and payload plus the CRC extra byte."""
-    if _mcrf4xx is not None:
-        return _mcrf4xx(crc_extra, _mcrf4xx(memoryview(frame)[1:-2], 0xFFFF))
-    crc = mavlink.x25crc(frame[1:-2])
-    crc.accumulate(crc_extra)
-    return crc.crc
-assert _ACTUATORS_PAYLOAD.size == _ACTUATORS_MSG.unpacker.size == 81
+# of pymavlink's ~7 us generic decode) with the layouts of contract/mavlink_v2.py; anything else
+# goes through pymavlink.
+_ACTUATORS_CRC_EXTRA = CRC_EXTRA_BYTES[ID_HIL_ACTUATOR_CONTROLS]
 
 
 class LinkError(Exception):
@@ -105,30 +91,6 @@ class LinkCounters:
 
     def summary(self) -> str:
         return " ".join(f"{name}={getattr(self, name)}" for name in COUNTER_NAMES)
-
-
-class RateLimitedLog:
-    """Logs at most one line per category per `interval_s`, saying how many were suppressed."""
-
-    def __init__(self, logger: logging.Logger, interval_s: float = LOG_INTERVAL_S,
-                 clock: Callable[[], float] = time.monotonic):
-        self._logger = logger
-        self._interval_s = interval_s
-        self._clock = clock
-        self._last_s: dict[str, float] = {}
-        self._suppressed: dict[str, int] = {}
-
-    def warning(self, category: str, message: str, *args) -> None:
-        now = self._clock()
-        last = self._last_s.get(category)
-        if last is not None and now - last < self._interval_s:
-            self._suppressed[category] = self._suppressed.get(category, 0) + 1
-            return
-        suppressed = self._suppressed.pop(category, 0)
-        self._last_s[category] = now
-        if suppressed:
-            message = f"{message} (+{suppressed} more {category} since last report)"
-        self._logger.warning(message, *args)
 
 
 def _wait_readable(socks: list, timeout_s: float) -> bool:
@@ -505,18 +467,11 @@ class HilLink:
 
     def _take_actuators_fast(self, data: bytes, source) -> bool:
         """True if `data` was one valid HIL_ACTUATOR_CONTROLS frame from the peer, now applied."""
-        size = len(data)
-        if (size < _V2_FRAME_OVERHEAD or data[0] != _V2_MARKER or data[2] != 0
-                or size != data[1] + _V2_FRAME_OVERHEAD
-                or data[7] != _ID_ACTUATORS or data[8] != 0 or data[9] != 0
-                or source != self._transport.peer):
+        if frame_message_id(data) != ID_HIL_ACTUATOR_CONTROLS or source != self._transport.peer:
             return False
-        if _frame_crc(data, _ACTUATORS_CRC_EXTRA) != data[-2] | (data[-1] << 8):
+        if not crc_ok(data, _ACTUATORS_CRC_EXTRA):
             return False                   # let the generic parser count it as a bad frame
-        payload = data[_V2_HEADER_LEN:-2]
-        if len(payload) < _ACTUATORS_PAYLOAD.size:   # MAVLink 2 trims trailing zero bytes
-            payload += bytes(_ACTUATORS_PAYLOAD.size - len(payload))
-        values = _ACTUATORS_PAYLOAD.unpack_from(payload)
+        values = HIL_ACTUATOR_WIRE.unpack(full_payload(data, HIL_ACTUATOR_WIRE))
         self.controls[:] = values[2:18]
         self.actuator_time_usec = values[0]
         self.actuator_flags = values[1]

@@ -19,6 +19,9 @@ import struct
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from contract.mavlink_v2 import V2_MARKER, crc16
+from contract.physical_constants import STANDARD_GRAVITY_M_S2
+
 # --- identity and protocol constants -------------------------------------------------------------
 # PX4's simulators (Gazebo classic mavlink_interface, jMAVSim) send HIL messages as system 1,
 # component 200 = MAV_COMP_ID_IMU; PX4's simulator module does not filter on either.
@@ -33,12 +36,10 @@ SENSOR_PERIOD_US = 1_000_000 // SENSOR_RATE_HZ  # 4000 us
 UINT16_UNKNOWN = 65535           # MAVLink "unknown" for eph, epv, vel, cog (HIL_GPS)
 SATELLITES_UNKNOWN = 255         # MAVLink "unknown" for satellites_visible
 GPS_YAW_NOT_AVAILABLE = 0        # HIL_GPS.yaw: 0 = not available, 36000 = north
-STANDARD_GRAVITY_M_S2 = 9.80665  # CGPM 1901 standard gravity; 1 g for the milli-g conversion
 
 _INT16_MIN, _INT16_MAX = -32768, 32767
 _INT32_MIN, _INT32_MAX = -2**31, 2**31 - 1
-_V2_START = b"\xfd"            # MAVLink 2 start byte
-_mcrf4xx = getattr(mavlink, "mcrf4xx", None)   # pymavlink's fastcrc binding, when installed
+_V2_START = bytes((V2_MARKER,))
 
 
 # --- conversions (SI -> MAVLink integer units) ---------------------------------------------------
@@ -88,15 +89,6 @@ def m_s2_to_mg_i16(a_m_s2: float) -> int:
 
 
 # --- framing -------------------------------------------------------------------------------------
-def _crc16(data: bytes, crc_extra: bytes) -> int:
-    """MAVLink's CRC-16/MCRF4XX over data (header after the start byte, payload) + CRC extra."""
-    if _mcrf4xx is not None:
-        return _mcrf4xx(crc_extra, _mcrf4xx(data, 0xFFFF))
-    crc = mavlink.x25crc(data)
-    crc.accumulate(crc_extra)
-    return crc.crc
-
-
 class FrameWriter:
     """Unsigned MAVLink 2 frames of one message type from its field values in wire order."""
 
@@ -111,7 +103,7 @@ class FrameWriter:
         # MAVLink 2 drops trailing zero bytes of the payload, keeping at least one
         payload = self._pack(*values).rstrip(b"\0") or b"\0"
         body = bytes((len(payload), 0, 0, seq)) + self._ids + payload
-        return _V2_START + body + struct.pack("<H", _crc16(body, self._crc_extra))
+        return _V2_START + body + struct.pack("<H", crc16(body, self._crc_extra))
 
 
 # --- the packer ----------------------------------------------------------------------------------

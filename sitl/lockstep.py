@@ -39,7 +39,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from sitl.environment import isa
 from sitl.geo import ned_to_geodetic
-from sitl.hil_link import HilLink, RateLimitedLog
+from contract.rate_limited_log import RateLimitedLog
+from sitl.hil_link import HilLink
 from sitl.hil_messages import SENSOR_PERIOD_US, SENSOR_RATE_HZ, HilPacker
 
 log = logging.getLogger("sitl.lockstep")

@@ -1,6 +1,6 @@
 """`sitl bridge`: a local UDP MAVLink endpoint for vehicles anywhere on the Zenoh network.
 
-Vehicle -> ground station: every payload on `mavlink/{i}/out` (one MAVLink frame, autopilot/keys.py)
+Vehicle -> ground station: every payload on `mavlink/{i}/out` (one MAVLink frame, contract/autopilot_keys.py)
 is sent as one UDP datagram to the ground station's address (`--udp`, QGroundControl's
 127.0.0.1:14550 by default) and to every peer that has sent the bridge a valid frame (as PX4's
 UDP links do, so MAVProxy or pymavlink on any port get the traffic too). The system id in each
@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot import keys as autopilot_keys
+from contract import autopilot_keys
 
 log = logging.getLogger("sitl.bridge")
 

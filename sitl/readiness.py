@@ -12,7 +12,7 @@ import json
 import threading
 from typing import Any
 
-from autopilot import keys as autopilot_keys
+from contract import autopilot_keys
 
 AUTOPILOT_STATUS_KEYS = autopilot_keys.ALL_STATUS  # one JSON status per instance
 

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from sitl.launcher import Child, Supervisor
 from sitl.readiness import ReadinessMonitor
+from contract import ports
 from sitl.zenoh_router import DEFAULT_LISTEN, open_client_retrying, open_router
 
 MAX_VEHICLES = 10  # ports are base+i: API 14540+i must stay below the GCS port 14550
@@ -34,11 +35,11 @@ class StackError(Exception):
 class StackPorts:
     """UDP ports of one stack (docs/architecture.md, processes and ports)."""
 
-    hil_base: int = 4560  # sitl i serves HIL on hil_base+i (PX4 simulator port)
-    gcs: int = 14550  # every autopilot sends GCS traffic here (QGroundControl's port)
-    api_base: int = 14540  # autopilot i sends API traffic to api_base+i (MAVSDK's port)
-    gcs_bind_base: int = 18570  # autopilot i's local GCS-link port (PX4 SITL uses 18570+i)
-    api_bind_base: int = 14580  # autopilot i's local API-link port (PX4 SITL uses 14580+i)
+    hil_base: int = ports.HIL_PORT_BASE  # sitl i serves HIL on hil_base+i (PX4 simulator port)
+    gcs: int = ports.GCS_REMOTE_PORT  # every autopilot sends GCS traffic here (QGroundControl's port)
+    api_base: int = ports.API_REMOTE_PORT_BASE  # autopilot i sends API traffic to api_base+i (MAVSDK's port)
+    gcs_bind_base: int = ports.GCS_BIND_PORT_BASE  # autopilot i's local GCS-link port (PX4 SITL: 18570+i)
+    api_bind_base: int = ports.API_BIND_PORT_BASE  # autopilot i's local API-link port (PX4 SITL: 14580+i)
 
     def for_instance(self, i: int) -> dict[str, int]:
         return {
@@ -217,7 +218,7 @@ class Stack:
     # ---- report and stop --------------------------------------------------------------
     def ready_line(self) -> str:
         cfg, n = self.config, self.config.vehicles
-        sysids = ", ".join(str(1 + i) for i in cfg.instances)
+        sysids = ", ".join(str(ports.system_id(i)) for i in cfg.instances)
         api = ", ".join(str(cfg.ports.api_base + i) for i in cfg.instances)
         plural = "vehicle" if n == 1 else "vehicles"
         return (f"ready: {n} {plural}; GCS udp 127.0.0.1:{cfg.ports.gcs} (sysid {sysids}); "

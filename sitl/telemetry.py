@@ -31,19 +31,19 @@ import math
 import threading
 import time
 
-from mavsitl_common.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
-from sitl import keys
+from contract.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
+from contract import sitl_keys as keys
+from contract.ports import standalone_zenoh_endpoint
 
 log = logging.getLogger("sitl.telemetry")
 
-STANDALONE_LISTEN_BASE_PORT = 7450   # tcp/127.0.0.1:7450+instance; 7447 is the router's (zenoh's default)
 ROUTED_LISTEN = LOOPBACK_ANY_PORT    # with a router to meet at: loopback only, any free port
 OPEN_CONNECT_TIMEOUT_MS = 1000       # bound on zenoh.open's wait for --zenoh-connect's endpoint
 
 
 def standalone_listen_endpoint(instance: int) -> str:
     """Where a simulator without --zenoh-connect listens: tcp/127.0.0.1:7450+instance."""
-    return f"tcp/127.0.0.1:{STANDALONE_LISTEN_BASE_PORT + instance}"
+    return standalone_zenoh_endpoint(instance)
 
 
 def default_listen_endpoint(instance: int, connect_endpoint: str | None) -> str:

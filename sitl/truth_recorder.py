@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from sitl import keys
+from contract import sitl_keys as keys
 
 
 

@@ -12,9 +12,10 @@ from __future__ import annotations
 import socket
 import time
 
-from mavsitl_common.zenoh_session import session_config as shared_session_config
+from contract.ports import ROUTER_ENDPOINT
+from contract.zenoh_session import session_config as shared_session_config
 
-DEFAULT_LISTEN = "tcp/127.0.0.1:7447"  # Zenoh's default router port, loopback only
+DEFAULT_LISTEN = ROUTER_ENDPOINT  # zenoh's default router port, loopback only (contract/ports.py)
 OPEN_RETRY_S = 0.5  # wall s between attempts to reach a router that is not up
 OPEN_PROGRESS_S = 5.0  # wall s between two "still waiting for the router" reports
 

@@ -24,7 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
-GRAVITY_M_S2 = 9.80665  # CODATA standard gravity (PX4 CONSTANTS_ONE_G)
+from contract.physical_constants import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
+
 
 # gains / limits vector
 G_XY_P, G_Z_P = 0, 1

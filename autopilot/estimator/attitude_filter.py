@@ -24,7 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
-STANDARD_GRAVITY_M_S2 = 9.80665     # CODATA (PX4 CONSTANTS_ONE_G)
+from contract.physical_constants import STANDARD_GRAVITY_M_S2
+
 PX4_PREDICT_PERIOD_S = 0.01         # PX4 EKF2_PREDICT_US default (10000 us)
 # While the vehicle accelerates horizontally its specific force leans a_h/g rad away from
 # gravity; that angle (from the estimated a_h, itself tied to the tilt) counts twice as

@@ -3,11 +3,9 @@ from __future__ import annotations
 
 import math
 
-ISA_SEA_LEVEL_PRESSURE_PA = 101325.0   # ICAO Doc 7488 standard atmosphere
-ISA_SEA_LEVEL_TEMPERATURE_K = 288.15   # ICAO Doc 7488
-ISA_LAPSE_RATE_K_M = 0.0065            # ICAO Doc 7488, troposphere
-DRY_AIR_GAS_CONSTANT_J_KG_K = 287.05287  # ICAO Doc 7488
-STANDARD_GRAVITY_M_S2 = 9.80665
+from contract.physical_constants import (DRY_AIR_GAS_CONSTANT_J_KG_K, ISA_LAPSE_RATE_K_M, ISA_SEA_LEVEL_PRESSURE_PA,
+                                         ISA_SEA_LEVEL_TEMPERATURE_K, STANDARD_GRAVITY_M_S2)
+
 
 _EXPONENT = DRY_AIR_GAS_CONSTANT_J_KG_K * ISA_LAPSE_RATE_K_M / STANDARD_GRAVITY_M_S2  # 0.190263
 

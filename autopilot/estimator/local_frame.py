@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-EARTH_RADIUS_M = 6371000.0  # PX4 lib/geo CONSTANTS_RADIUS_OF_EARTH
+from contract.physical_constants import EARTH_RADIUS_M
+
 
 
 @dataclass(frozen=True, slots=True)

@@ -36,9 +36,10 @@ import math
 import numpy as np
 from numba import njit
 
+from contract.physical_constants import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
+
 N_STATES = 12
 IX_P, IX_V, IX_B, IX_OFF, IX_PHI = 0, 3, 6, 9, 10
-GRAVITY_M_S2 = 9.80665  # CODATA standard gravity
 IMU_RING = 128     # > EKF2_GPS_DELAY max 300 ms at 250 Hz (75 samples)
 BARO_RING = 128
 

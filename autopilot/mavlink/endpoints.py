@@ -11,11 +11,9 @@ import socket
 from collections import OrderedDict
 from dataclasses import dataclass
 
-LOOPBACK = "127.0.0.1"
-GCS_REMOTE_PORT = 14550          # QGroundControl / MAVProxy listen here (PX4 SITL)
-GCS_BIND_PORT_BASE = 18570       # PX4 SITL: udp_gcs_port_local = 18570 + instance
-API_REMOTE_PORT_BASE = 14540     # MAVSDK / offboard: 14540 + instance (PX4 SITL)
-API_BIND_PORT_BASE = 14580       # PX4 SITL: udp_offboard_port_local = 14580 + instance
+from contract import ports
+from contract.ports import GCS_REMOTE_PORT, LOOPBACK_HOST as LOOPBACK
+
 MAX_LEARNED_PEERS = 8            # most recently heard peers kept per endpoint
 MAX_DATAGRAM_BYTES = 2048        # a MAVLink 2 frame is at most 280 bytes
 
@@ -50,12 +48,12 @@ def default_endpoints(
     if instance < 0:
         raise ValueError(f"instance must be >= 0, got {instance}")
     gcs = EndpointConfig(
-        "gcs", bind_host, GCS_BIND_PORT_BASE + instance if gcs_bind_port is None else gcs_bind_port,
+        "gcs", bind_host, ports.gcs_bind_port(instance) if gcs_bind_port is None else gcs_bind_port,
         remote_host, gcs_remote_port,
     )
     api = EndpointConfig(
-        "api", bind_host, API_BIND_PORT_BASE + instance if api_bind_port is None else api_bind_port,
-        remote_host, API_REMOTE_PORT_BASE + instance if api_remote_port is None else api_remote_port,
+        "api", bind_host, ports.api_bind_port(instance) if api_bind_port is None else api_bind_port,
+        remote_host, ports.api_remote_port(instance) if api_remote_port is None else api_remote_port,
         api_stream_profile,
     )
     for cfg in (gcs, api):

@@ -12,7 +12,8 @@ import struct
 from typing import Sequence
 
 from pymavlink.dialects.v20 import common as mavlink
-from pymavlink.generator.mavcrc import x25crc
+
+from contract.mavlink_v2 import CRC_EXTRA_BYTES, ID_PROTOCOL_VERSION, pack_frame
 
 from autopilot.mavlink.units import (
     UINT16_MAX, ca_i16, cdeg_heading, cm_s_i16, cm_s_u16, deg_e7, heading_deg_i16, mm, mm_u32, ms_u32,
@@ -152,8 +153,7 @@ class ProtocolVersionMessage:
     definition as mavgen does). We speak MAVLink 2 (200) and understand MAVLink 1 (100).
     """
 
-    MSG_ID = 300
-    CRC_EXTRA = 217
+    MSG_ID = ID_PROTOCOL_VERSION
 
     def get_msgId(self) -> int:
         return self.MSG_ID
@@ -162,12 +162,9 @@ class ProtocolVersionMessage:
         return "PROTOCOL_VERSION"
 
     def pack(self, mav, force_mavlink1: bool = False) -> bytes:
-        payload = struct.pack("<HHH8s8s", 200, 100, 200, bytes(8), bytes(8)).rstrip(b"\x00") or b"\x00"
-        header = struct.pack("<BBBBBBBHB", 0xFD, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
-                             self.MSG_ID & 0xFFFF, self.MSG_ID >> 16)
-        crc = x25crc(header[1:] + payload)
-        crc.accumulate(bytes([self.CRC_EXTRA]))
-        return header + payload + struct.pack("<H", crc.crc)
+        payload = struct.pack("<HHH8s8s", 200, 100, 200, bytes(8), bytes(8))
+        return pack_frame(mav.seq, mav.srcSystem, mav.srcComponent, self.MSG_ID, payload,
+                          CRC_EXTRA_BYTES[self.MSG_ID])
 
 
 def protocol_version(enc) -> ProtocolVersionMessage:

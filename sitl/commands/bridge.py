@@ -13,7 +13,7 @@ NO_VEHICLE_HINT_S = 5.0    # wall s without any vehicle frame before saying what
 
 
 def register(subparsers) -> None:
-    from mavsitl_common.cli_support import instance_number
+    from contract.cli_support import instance_number
     from sitl.cli import add_log_level_option
 
     parser = subparsers.add_parser(
@@ -35,7 +35,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from mavsitl_common.cli_support import CliError, StopRequest
+    from contract.cli_support import CliError, StopRequest
     from sitl.mavlink_bridge import MavlinkBridge, parse_address
     from sitl.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint
 

@@ -16,7 +16,7 @@ STOP_POLL_S = 0.05        # wall s between checks for Ctrl-C / SIGTERM while wai
 
 
 def register(subparsers) -> None:
-    from mavsitl_common.cli_support import positive_number
+    from contract.cli_support import positive_number
     from sitl.cli import add_log_level_option
     from sitl.monitor.model import STALE_AFTER_S
 
@@ -43,7 +43,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from mavsitl_common.cli_support import StopRequest
+    from contract.cli_support import StopRequest
     from sitl.cli import CliError
     from sitl.monitor.live import LiveFleet
     from sitl.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint

@@ -7,7 +7,7 @@ from pathlib import Path
 
 
 def register(subparsers) -> None:
-    from mavsitl_common.cli_support import instance_number
+    from contract.cli_support import instance_number
     from sitl.cli import add_log_level_option
 
     parser = subparsers.add_parser(

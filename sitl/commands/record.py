@@ -101,8 +101,8 @@ def _print_summary(writer, link, why: str, elapsed_s: float, out: Path) -> None:
 
 
 def run(args) -> int:
-    from mavsitl_common.cli_support import StopRequest
-    from mavsitl_common.zenoh_session import close_session
+    from contract.cli_support import StopRequest
+    from contract.zenoh_session import close_session
     from sitl.cli import CliError
     from sitl.recording.session import RouterLink, SampleQueue, parse_key_list
     from sitl.recording.writer import RecordingWriteError, RecordingWriter

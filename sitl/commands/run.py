@@ -7,8 +7,8 @@ import gc
 import logging
 import math
 
-from mavsitl_common.cli_support import EXIT_INTERNAL_ERROR, StopRequest, instance_number, port_number
-from sitl.hil_link import DEFAULT_BASE_PORT
+from contract.cli_support import EXIT_INTERNAL_ERROR, StopRequest, instance_number, port_number
+from contract.ports import hil_port
 
 log = logging.getLogger("sitl.run")
 
@@ -155,7 +155,7 @@ def build(args):
     actuators = ActuatorMap(airframe)
     _warm_up(airframe, config.physics_hz)
     counters = LinkCounters()
-    port = args.hil_port if args.hil_port is not None else DEFAULT_BASE_PORT + args.instance
+    port = args.hil_port if args.hil_port is not None else hil_port(args.instance)
     try:
         transport = open_transport(args.tcp, "127.0.0.1", port, counters)
     except LinkError as exc:

@@ -1,8 +1,8 @@
 """Multirotor rigid-body dynamics: numba kernels behind the `Vehicle` wrapper."""
 
-from .cache_guard import ensure_fresh_cache
+from .cache_guard import guard_kernels
 
-ensure_fresh_cache()
+guard_kernels()
 
 from .integrator import MAX_DT_S  # noqa: E402  (after the cache check, on purpose)
 from .vehicle import PHYSICS_DT_S, PhysicsParams, Truth, Vehicle, VehicleError  # noqa: E402

@@ -13,11 +13,13 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-G0_M_S2 = 9.80665  # m/s^2, standard gravity used to define geopotential (USSA 1976)
+from contract.physical_constants import ISA_SEA_LEVEL_PRESSURE_PA, ISA_SEA_LEVEL_TEMPERATURE_K
+from contract.physical_constants import STANDARD_GRAVITY_M_S2 as G0_M_S2
+
 R_AIR_J_KG_K = 8.31432 / 0.0289644  # J/(kg K): R* 8.31432 J/(mol K) / M0 0.0289644 kg/mol (USSA 1976)
 EARTH_RADIUS_GEOPOTENTIAL_M = 6356766.0  # m, r0 of the geopotential conversion (USSA 1976)
-SEA_LEVEL_TEMPERATURE_K = 288.15  # K (ICAO / USSA 1976)
-SEA_LEVEL_PRESSURE_PA = 101325.0  # Pa (ICAO / USSA 1976)
+SEA_LEVEL_TEMPERATURE_K = ISA_SEA_LEVEL_TEMPERATURE_K  # K (ICAO / USSA 1976, contract/physical_constants.py)
+SEA_LEVEL_PRESSURE_PA = ISA_SEA_LEVEL_PRESSURE_PA  # Pa (ICAO / USSA 1976, contract/physical_constants.py)
 
 # (base geopotential altitude m, lapse rate K/m) of each layer (USSA 1976 Table 4)
 _LAYERS = (

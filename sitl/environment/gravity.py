@@ -1,3 +1,6 @@
 """Gravity: a uniform field of standard acceleration, down along NED z."""
 
-GRAVITY_M_S2 = 9.80665  # m/s^2, standard acceleration of gravity (3rd CGPM 1901; ISO 80000-3)
+from contract.physical_constants import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
+
+
+__all__ = ["GRAVITY_M_S2"]

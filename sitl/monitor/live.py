@@ -12,8 +12,8 @@ from __future__ import annotations
 import threading
 import time
 
-from autopilot import keys as autopilot_keys
-from sitl import keys as sitl_keys
+from contract import autopilot_keys
+from contract import sitl_keys
 from sitl.monitor.model import Fleet
 
 # every key of every instance under both roots: truth, status, estimate and whatever else

@@ -1,7 +1,7 @@
 """Per-vehicle state folded from Zenoh samples: pure, no I/O, times passed in by the caller.
 
 A sample is (key, payload bytes, arrival time in seconds of a monotonic clock). Keys are
-`{root}/{instance}/{leaf}` with root `sitl` or `autopilot` (sitl/keys.py, autopilot/keys.py);
+`{root}/{instance}/{leaf}` with root `sitl` or `autopilot` (contract/sitl_keys.py, contract/autopilot_keys.py);
 a source is `{root}/{leaf}`, e.g. `sitl/truth`. Payloads are JSON objects (docs/telemetry.md).
 A payload that is not a JSON object, or whose known fields have the wrong type, is counted as bad for its source and otherwise ignored (it does not refresh the age or the
 rate); a key not of that form is counted in `Fleet.unparsed_keys`; command keys
@@ -15,8 +15,8 @@ import math
 from collections import deque
 from dataclasses import dataclass, field
 
-from autopilot import keys as autopilot_keys
-from sitl import keys as sitl_keys
+from contract import autopilot_keys
+from contract import sitl_keys
 
 RATE_WINDOW_S = 3.0      # wall s over which message rates are measured (3 periods of 1 Hz status)
 STALE_AFTER_S = 2.5      # wall s without a good sample after which a source's link is stale

@@ -9,8 +9,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sitl.recording.reader import Recording
-from autopilot import keys as autopilot_keys
-from sitl import keys as sitl_keys
+from contract import autopilot_keys
+from contract import sitl_keys
 from sitl.recording.series import Series, StateSeries, state_series
 from sitl.recording.setpoint_series import actuator_series, setpoint_series
 

@@ -5,7 +5,7 @@ The recorder is a Zenoh *client* of the router. When the router goes away, the c
 retrying its endpoint and, once the router is back, re-declares its subscriptions there by
 itself (zenoh does this; tests/integration/test_record_reconnect.py checks it), so samples flow
 into the same channels again, within the retry period every session of the project uses
-(mavsitl_common/zenoh_session.py: 0.2 .. 1 s instead of zenoh's 1 .. 4 s). `RouterLink` only observes the link, from the routers the session is
+(contract/zenoh_session.py: 0.2 .. 1 s instead of zenoh's 1 .. 4 s). `RouterLink` only observes the link, from the routers the session is
 connected to, so the recorder can say when the link went and came back and count reconnects.
 """
 
@@ -14,8 +14,8 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from autopilot import keys as autopilot_keys
-from sitl import keys as sitl_keys
+from contract import autopilot_keys
+from contract import sitl_keys
 
 DEFAULT_KEYS = f"{sitl_keys.ROOT}/**,{autopilot_keys.ROOT}/**"   # every telemetry key of both processes
 

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from contract import ports
 from sitl.recording.flight_data import FlightData, MotorCommands, PlotError, Track
 from sitl.recording.reader import RecordingError, read_file_bytes
 from sitl.recording.series import MIN_QUATERNION_NORM, Malformed, Series, euler_from_q_wxyz
@@ -49,8 +50,8 @@ def is_tlog(path) -> bool:
 
 
 def system_id_of(instance: int) -> int:
-    """MAVLink system id of autopilot instance i (autopilot/keys.py: 1 + i)."""
-    return 1 + instance
+    """MAVLink system id of autopilot instance i (contract/ports.py: 1 + i)."""
+    return ports.system_id(instance)
 
 
 def _finite(msg, *names: str) -> list[float]:

@@ -9,7 +9,7 @@ import numpy as np
 
 from sitl.demo_flight import fly_measured
 from sitl.stack import Stack
-from autopilot import keys as autopilot_keys
+from contract import autopilot_keys
 from sitl.truth_recorder import PositionRecorder, TruthRecorder
 from stack_support import fast_stack_config
 

@@ -14,7 +14,7 @@ from gcs_scripts import actions
 from gcs_scripts.common import connect
 from gcs_scripts.param import write_param
 from sitl.stack import Stack
-from autopilot import keys as autopilot_keys
+from contract import autopilot_keys
 from sitl.truth_recorder import PositionRecorder, TruthRecorder
 from stack_support import fast_stack_config
 

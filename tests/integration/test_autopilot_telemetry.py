@@ -9,7 +9,7 @@ import time
 
 import zenoh
 
-from autopilot import keys
+from contract import autopilot_keys as keys
 from autopilot_process import Processes, free_port, mavlink_port_args
 from test_autopilot_lockstep import REPLY_TIMEOUT_S, SENSOR_PERIOD_US, ScriptedSim
 

@@ -15,7 +15,7 @@ import zenoh
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot import keys
+from contract import autopilot_keys as keys
 from autopilot_process import Processes, free_port, mavlink_port_args
 from test_autopilot_lockstep import REPLY_TIMEOUT_S, SENSOR_PERIOD_US, ScriptedSim
 from test_autopilot_telemetry import _listening_session, _step

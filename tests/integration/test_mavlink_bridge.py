@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sitl import keys as sitl_keys
+from contract import sitl_keys
 from sitl.stack import Stack
 from sitl.truth_recorder import PositionRecorder
 from stack_support import fast_stack_config

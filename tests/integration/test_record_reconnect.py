@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from mavsitl_common.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
+from contract.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
 from sitl.recording.reader import read_recording
 from sitl.recording.writer import LINK_KEY, MAX_PAYLOAD_BYTES, SUMMARY_KEY
 from sitl.zenoh_router import free_tcp_endpoint, open_router

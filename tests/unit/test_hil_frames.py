@@ -10,6 +10,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot import hil_frames as hf
+from contract import mavlink_v2 as v2
 
 RNG = np.random.default_rng(7)
 
@@ -19,12 +20,12 @@ def _f32(x: float) -> float:
 
 
 def test_layouts_and_crc_extras_are_pymavlink_s():
-    for cls, wire in ((mavlink.MAVLink_hil_sensor_message, hf.HIL_SENSOR_WIRE),
-                      (mavlink.MAVLink_hil_gps_message, hf.HIL_GPS_WIRE),
-                      (mavlink.MAVLink_hil_state_quaternion_message, hf.HIL_STATE_WIRE),
-                      (mavlink.MAVLink_hil_actuator_controls_message, hf.HIL_ACTUATOR_WIRE)):
+    for cls, wire in ((mavlink.MAVLink_hil_sensor_message, v2.HIL_SENSOR_WIRE),
+                      (mavlink.MAVLink_hil_gps_message, v2.HIL_GPS_WIRE),
+                      (mavlink.MAVLink_hil_state_quaternion_message, v2.HIL_STATE_WIRE),
+                      (mavlink.MAVLink_hil_actuator_controls_message, v2.HIL_ACTUATOR_WIRE)):
         assert wire.size == cls.unpacker.size, (cls.msgname, wire.format, cls.unpacker.format)
-        assert hf.CRC_EXTRA[cls.id] == cls.crc_extra, cls.msgname
+        assert v2.CRC_EXTRA[cls.id] == cls.crc_extra, cls.msgname
 
 
 def _sensor(mav, t_us, **zero):
@@ -52,7 +53,7 @@ def test_hil_sensor_decodes_as_pymavlink_does(trailing_zeros):
         assert (frame.abs_pressure_hpa, frame.temperature_c, frame.fields_updated, frame.sensor_id) == \
             (ref.abs_pressure, ref.temperature, ref.fields_updated, ref.id)
     if trailing_zeros:
-        assert len(data) < hf.HEADER_LEN + hf.HIL_SENSOR_WIRE.size + 2, "pymavlink should have trimmed the payload"
+        assert len(data) < v2.HEADER_LEN + v2.HIL_SENSOR_WIRE.size + 2, "pymavlink should have trimmed the payload"
 
 
 def test_hil_gps_and_state_decode_as_pymavlink_does():

@@ -1,20 +1,26 @@
-"""The autopilot's numba cache guard: every kernel module is listed, and a change in any listed
-source deletes the cache entries of all of them (numba alone re-validates a file's own source)."""
+"""The numba cache guards of the autopilot and the dynamics: every kernel module is listed, and a
+change in any listed source deletes the cache entries of all of them (numba alone re-validates a
+file's own source)."""
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
-from autopilot import kernel_cache as kc
+import pytest
+
+from autopilot import kernel_cache as autopilot_kernels
+from contract import kernel_cache as kc
+from sitl.dynamics import cache_guard as dynamics_kernels
 
 
-def test_every_module_with_kernels_is_guarded():
-    root = kc.PACKAGE_DIR
+@pytest.mark.parametrize("guard", [autopilot_kernels, dynamics_kernels], ids=["autopilot", "dynamics"])
+def test_every_module_with_kernels_is_guarded(guard):
+    root = guard.PACKAGE_DIR
     with_kernels = {str(p.relative_to(root)) for p in root.rglob("*.py")
                     if re.search(r"^@njit", p.read_text(), re.MULTILINE)}
-    missing = with_kernels - set(kc.KERNEL_FILES)
+    missing = with_kernels - set(guard.KERNEL_FILES)
     assert not missing, f"modules with @njit kernels missing from KERNEL_FILES: {sorted(missing)}"
-    assert all((root / name).is_file() for name in kc.KERNEL_FILES), kc.KERNEL_FILES
+    assert all((root / name).is_file() for name in guard.KERNEL_FILES), guard.KERNEL_FILES
 
 
 def test_a_changed_callee_source_clears_the_callers_cache(tmp_path):

@@ -141,7 +141,7 @@ def test_router_link_first_join_is_not_a_reconnect():
 def test_sample_queue_hands_over_samples_in_order_and_survives_its_session_closing():
     import time
 
-    from mavsitl_common.zenoh_session import close_session
+    from contract.zenoh_session import close_session
     from sitl.recording.session import SampleQueue
     from sitl.zenoh_router import open_client
     from sitl.zenoh_router import free_tcp_endpoint, open_router

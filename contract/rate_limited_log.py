@@ -1,0 +1,34 @@
+"""A log that says one line per category per interval, however fast bad input arrives."""
+
+from __future__ import annotations
+
+import logging
+import time
+from typing import Callable
+
+LOG_INTERVAL_S = 5.0   # at most one log line per bad-input category per this many seconds
+
+
+class RateLimitedLog:
+    """Logs at most one line per category per `interval_s` of `clock`, saying how many of that
+    category were suppressed since the last line."""
+
+    def __init__(self, logger: logging.Logger, interval_s: float = LOG_INTERVAL_S,
+                 clock: Callable[[], float] = time.monotonic):
+        self._logger = logger
+        self._interval_s = interval_s
+        self._clock = clock
+        self._last_s: dict[str, float] = {}
+        self._suppressed: dict[str, int] = {}
+
+    def warning(self, category: str, message: str, *args) -> None:
+        now = self._clock()
+        last = self._last_s.get(category)
+        if last is not None and now - last < self._interval_s:
+            self._suppressed[category] = self._suppressed.get(category, 0) + 1
+            return
+        suppressed = self._suppressed.pop(category, 0)
+        self._last_s[category] = now
+        if suppressed:
+            message = f"{message} (+{suppressed} more {category} since last report)"
+        self._logger.warning(message, *args)
