@@ -138,6 +138,7 @@ def cmd_run(args) -> int:
         status = EXIT_INTERNAL_ERROR
     finally:
         log.info("autopilot stopped: %s%s", app.summary(), f" (on {stop.signal_name})" if stop.signal_name else "")
+        log.info("%s", app.stats.step_costs_line(app.instance))
     return status
 
 

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import time
 
+from mavsitl_common.step_costs import autopilot_step_costs_line
+
 STAGES = ("on_sensor", "commander", "control", "send", "poll")
 
 
@@ -74,3 +76,8 @@ class LoopStats:
         return (f"iterations={self.count} mean_us: {parts} max_total_us={self.max_total_s * 1e6:.0f} "
                 f"cpu_us_per_iteration={self.cpu_us_per_iteration():.1f} "
                 f"sim/wall={self.real_time_factor(t_us):.1f}x")
+
+    def step_costs_line(self, instance: int) -> str:
+        """The JSON line logged at exit for the benchmarks (mavsitl_common/step_costs.py)."""
+        return autopilot_step_costs_line(instance, self.count, self.mean_us(), self.max_total_s * 1e6,
+                                         self.cpu_us_per_iteration())

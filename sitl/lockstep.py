@@ -37,6 +37,7 @@ from typing import Callable
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavsitl_common.step_costs import sitl_step_costs_line
 from sitl.environment import isa
 from sitl.geo import ned_to_geodetic
 from sitl.hil_link import HilLink, RateLimitedLog
@@ -101,6 +102,10 @@ class StepTimes:
     def per_step_us(self, steps: int) -> dict[str, float]:
         n = max(steps, 1)
         return {name: getattr(self, name) / n * 1e6 for name in self.__slots__}
+
+    def step_costs_line(self, steps: int, instance: int) -> str:
+        """The JSON line logged at exit for the benchmarks (mavsitl_common/step_costs.py)."""
+        return sitl_step_costs_line(instance, steps, self.per_step_us(steps))
 
 
 class Simulation:

@@ -103,6 +103,7 @@ def run(args) -> int:
     finally:
         log.info("sitl stopped: %s%s", sim.summary(),
                  f" (on {stop.signal_name})" if stop.signal_name else "")
+        log.info("%s", sim.times.step_costs_line(sim.steps, args.instance))
         link.close()
         if telemetry is not None:
             telemetry.close()
