@@ -1,7 +1,7 @@
 """`python -m MODULE ...` as a child process for integration tests: stderr collected line by line
 by a reader thread, bounded waits that show the log when they fail, and a guaranteed stop
 (SIGTERM, then SIGKILL of the child's process group). Used by conftest.py (`sitl run`) and
-autopilot_process.py (`autopilot run`)."""
+autopilot_process.py (`autopilot run`); step_costs() reads the JSON line either logs at exit."""
 
 from __future__ import annotations
 
@@ -14,6 +14,8 @@ import sys
 import threading
 import time
 from pathlib import Path
+
+from bench.fleetbench.step_costs import last_step_costs
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 STOP_TIMEOUT_S = 10.0       # wall: SIGTERM -> exit
@@ -90,6 +92,15 @@ class ChildProcess:
                     raise AssertionError(f"{self.name}: no stderr line matching {pattern!r} within "
                                          f"{timeout_s} s ({state}); last lines:\n{tail}")
                 self._changed.wait(min(remaining, 0.2))
+
+    def step_costs(self) -> dict:
+        """The last step-costs JSON object in its stderr (bench/fleetbench/step_costs.py), of the
+        process this child is named for ("sitl" or "autopilot"); AssertionError with the log
+        when there is none."""
+        record = last_step_costs(self.text(None), self.name)
+        if record is None:
+            raise AssertionError(f"{self.name}: no step-costs line; last lines:\n{self.text(self.TAIL_LINES)}")
+        return record
 
     def send_signal(self, signum: int) -> None:
         if self.proc.poll() is None:
