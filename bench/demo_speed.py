@@ -19,9 +19,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from sitl.demo_flight import fly_measured  # noqa: E402
-from sitl.stack import Stack, StackConfig, StackPorts  # noqa: E402
-from sitl.zenoh_router import free_tcp_endpoint  # noqa: E402
+from fleet.demo_flight import fly_measured  # noqa: E402
+from fleet.stack import Stack, StackConfig, StackPorts  # noqa: E402
+from fleet.zenoh_router import free_tcp_endpoint  # noqa: E402
 
 TARGET_REAL_TIME_FACTOR = 10.0  # project requirement for the demo at --speed 0 on 2 cores
 PORT_OFFSET = 9000  # away from the default ports of a stack the user may be running

@@ -55,6 +55,12 @@ def port_number(text: str) -> int:
     return value
 
 
+def add_log_level_option(parser: argparse.ArgumentParser) -> None:
+    """The --log-level option every subcommand that logs shares (default: info)."""
+    parser.add_argument("--log-level", choices=LOG_LEVELS, default="info",
+                        help="log verbosity on stderr (default: info)")
+
+
 def configure_logging(level: str) -> None:
     """Log lines on stderr at `level` (one of LOG_LEVELS), with millisecond wall times."""
     logging.basicConfig(level=getattr(logging, level.upper()), format=LOG_FORMAT,

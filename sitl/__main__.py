@@ -1,4 +1,4 @@
-"""`python -m sitl ...` is the `sitl` command."""
+"""`python -m sitl ...` is the physics daemon's command line (`run`, `airframes`): sitl/cli.py."""
 
 import sys
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from contract.cli_support import CliError
 from sitl.airframe import AirframeError, list_airframes
 
 
@@ -14,8 +15,6 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from sitl.cli import CliError
-
     try:
         infos = list_airframes()
     except AirframeError as exc:

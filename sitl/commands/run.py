@@ -7,7 +7,8 @@ import gc
 import logging
 import math
 
-from contract.cli_support import EXIT_INTERNAL_ERROR, StopRequest, instance_number, port_number
+from contract.cli_support import (EXIT_INTERNAL_ERROR, CliError, StopRequest, add_log_level_option,
+                                  instance_number, port_number)
 from contract.ports import hil_port
 
 log = logging.getLogger("sitl.run")
@@ -35,8 +36,6 @@ def _non_negative_float(text: str) -> float:
 
 
 def register(subparsers) -> None:
-    from sitl.cli import add_log_level_option
-
     parser = subparsers.add_parser(
         "run", help="run one simulator instance (PX4 HIL protocol, lockstep)",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
@@ -123,7 +122,6 @@ def build(args):
     CliError for anything the user can fix."""
     from sitl.actuators import ActuatorMap
     from sitl.airframe import AirframeError, load_airframe
-    from sitl.cli import CliError
     from sitl.dynamics.vehicle import Vehicle
     from sitl.environment import Wind
     from sitl.geo import DEFAULT_HOME, parse_home

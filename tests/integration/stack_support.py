@@ -16,8 +16,8 @@ import subprocess
 import time
 from pathlib import Path
 
-from sitl.stack import StackConfig, StackPorts
-from sitl.zenoh_router import free_tcp_endpoint
+from fleet.stack import StackConfig, StackPorts
+from fleet.zenoh_router import free_tcp_endpoint
 
 PORT_OFFSET_BASE = 3000
 PORT_OFFSET_STEP = 100

@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from sitl.demo_flight import fly_measured
-from sitl.stack import Stack
+from fleet.demo_flight import fly_measured
+from fleet.stack import Stack
 from contract import autopilot_keys
-from sitl.truth_recorder import PositionRecorder, TruthRecorder
+from fleet.truth_recorder import PositionRecorder, TruthRecorder
 from stack_support import fast_stack_config
 
 SLOT = 50

@@ -13,9 +13,9 @@ from pymavlink.dialects.v20 import common as MAV
 from gcs_scripts import actions
 from gcs_scripts.common import connect
 from gcs_scripts.param import write_param
-from sitl.stack import Stack
+from fleet.stack import Stack
 from contract import autopilot_keys
-from sitl.truth_recorder import PositionRecorder, TruthRecorder
+from fleet.truth_recorder import PositionRecorder, TruthRecorder
 from stack_support import fast_stack_config
 
 SLOT = 51

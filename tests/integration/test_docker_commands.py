@@ -23,7 +23,7 @@ import pytest
 import yaml
 
 from stack_support import alive, command_line, descendants, port_offset, read_until_ready
-from sitl.zenoh_router import free_tcp_endpoint, open_router
+from fleet.zenoh_router import free_tcp_endpoint, open_router
 
 REPO = Path(__file__).resolve().parents[2]
 COMPOSE = REPO / "docker" / "compose.yaml"
@@ -50,7 +50,7 @@ def replace_option(argv: list[str], option: str, value: str) -> list[str]:
 
 
 def sitl(argv: list[str]) -> list[str]:
-    return [sys.executable, "-m", "sitl", *argv]   # what the image's ENTRYPOINT ["sitl"] runs
+    return [sys.executable, "-m", "fleet", *argv]   # what the image's ENTRYPOINT ["sitl"] runs
 
 
 def wait_all_gone(pids: list[int], timeout_s: float) -> list[int]:

@@ -7,8 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from sitl.stack import Stack
-from sitl.zenoh_router import free_tcp_endpoint
+from fleet.stack import Stack
+from fleet.zenoh_router import free_tcp_endpoint
 from stack_support import fast_stack_config
 
 REPO = Path(__file__).resolve().parents[2]
@@ -23,7 +23,7 @@ def test_monitor_on_one_router_sees_the_vehicle_behind_the_other(tmp_path):
     assert b_config.embeds_router and b_config.zenoh_endpoint != a_config.zenoh_endpoint
     with Stack(a_config, progress=print), Stack(b_config, progress=print) as b_stack:
         print(b_stack.ready_line())
-        done = subprocess.run([sys.executable, "-m", "sitl", "monitor", "--zenoh-connect", a_config.zenoh_endpoint,
+        done = subprocess.run([sys.executable, "-m", "fleet", "monitor", "--zenoh-connect", a_config.zenoh_endpoint,
                                "--once", "--json", "--wait", "3"], cwd=REPO, capture_output=True, text=True,
                               timeout=60)
     assert done.returncode == 0, f"monitor exit {done.returncode}: {done.stderr}"

@@ -17,8 +17,8 @@ import time
 import pytest
 
 from stack_support import fast_stack_config
-from sitl.stack import Stack
-from sitl.truth_recorder import TruthRecorder
+from fleet.stack import Stack
+from fleet.truth_recorder import TruthRecorder
 
 CLIENT_WALL_S = 60.0  # wall bound on each waiting step at --speed 0
 

@@ -10,9 +10,9 @@ landing within 0.5 m of the takeoff point, then the automatic disarm.
 import pytest
 
 from stack_support import fast_stack_config
-from sitl.demo_flight import fly_measured
-from sitl.flight_metrics import CALM_AIR_BOUNDS, WIND_HOVER_RMS_HORIZONTAL_M
-from sitl.stack import Stack
+from fleet.demo_flight import fly_measured
+from fleet.flight_metrics import CALM_AIR_BOUNDS, WIND_HOVER_RMS_HORIZONTAL_M
+from fleet.stack import Stack
 
 AIRFRAMES = ["quad_x", "hex_x", "tri", "tcopter"]
 ALT_M = 10.0

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from stack_support import fast_stack_config
-from sitl.stack import Stack
+from fleet.stack import Stack
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT_WALL_S = 60.0  # wall bound on one script run at --speed 0

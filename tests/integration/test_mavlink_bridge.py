@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from contract import sitl_keys
-from sitl.stack import Stack
-from sitl.truth_recorder import PositionRecorder
+from fleet.stack import Stack
+from fleet.truth_recorder import PositionRecorder
 from stack_support import fast_stack_config
 
 REPO = Path(__file__).resolve().parents[2]
@@ -33,7 +33,7 @@ def _free_udp_port() -> int:
 
 
 def _start_bridge(router: str, gcs_port: int) -> tuple[subprocess.Popen, int]:
-    proc = subprocess.Popen([sys.executable, "-m", "sitl", "bridge", "--zenoh-connect", router,
+    proc = subprocess.Popen([sys.executable, "-m", "fleet", "bridge", "--zenoh-connect", router,
                              "--udp", f"127.0.0.1:{gcs_port}"], cwd=REPO, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     deadline = time.monotonic() + 60.0

@@ -9,8 +9,8 @@ import time
 from pathlib import Path
 
 from stack_support import fast_stack_config
-from sitl.stack import Stack
-from sitl.zenoh_router import free_tcp_endpoint, open_router
+from fleet.stack import Stack
+from fleet.zenoh_router import free_tcp_endpoint, open_router
 
 REPO = Path(__file__).resolve().parents[2]
 SPEED = 2.0            # sim s per wall s: truth 50 Hz x 2 = 100 Hz of wall time
@@ -32,7 +32,7 @@ def put_periodically(session, key: str, payload: bytes, period_s: float, stop: t
 
 
 def monitor_argv(endpoint: str, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "sitl", "monitor", "--zenoh-connect", endpoint, *extra]
+    return [sys.executable, "-m", "fleet", "monitor", "--zenoh-connect", endpoint, *extra]
 
 
 def test_once_json_shows_both_vehicles_rates_and_bad_payloads(tmp_path):

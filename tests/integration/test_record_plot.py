@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from sitl.recording.reader import read_recording
-from sitl.zenoh_router import free_tcp_endpoint
+from fleet.recording.reader import read_recording
+from fleet.zenoh_router import free_tcp_endpoint
 from stack_support import port_offset
 from test_stack_up import finish, read_until_ready
 
@@ -29,12 +29,12 @@ SIGTERM_AFTER_S = 3.0
 
 
 def sitl(*argv: str, **kwargs) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "sitl", *argv], cwd=REPO, text=True,
+    return subprocess.Popen([sys.executable, "-m", "fleet", *argv], cwd=REPO, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, **kwargs)
 
 
 def run_sitl(*argv: str, timeout_s: float = 30.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "sitl", *argv], cwd=REPO, text=True,
+    return subprocess.run([sys.executable, "-m", "fleet", *argv], cwd=REPO, text=True,
                           capture_output=True, timeout=timeout_s)
 
 

@@ -2,7 +2,7 @@
 
 A router opened here on a free loopback endpoint; a publisher session joins it as the stack's
 publishers do (a Zenoh peer connecting to the router) and puts JSON with seq numbers on
-autopilot/0/status and garbage on autopilot/0/estimate. `python -m sitl record` runs as a
+autopilot/0/status and garbage on autopilot/0/estimate. `python -m fleet record` runs as a
 subprocess; the router is closed, left down, reopened on the same endpoint, closed again, and
 the recorder stopped with SIGINT. Checks: exit 0, one file with samples from before and after
 the restart, every malformed payload counted by kind, the reconnect on stdout, in the summary
@@ -22,9 +22,9 @@ from pathlib import Path
 import pytest
 
 from contract.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
-from sitl.recording.reader import read_recording
-from sitl.recording.writer import LINK_KEY, MAX_PAYLOAD_BYTES, SUMMARY_KEY
-from sitl.zenoh_router import free_tcp_endpoint, open_router
+from fleet.recording.reader import read_recording
+from fleet.recording.writer import LINK_KEY, MAX_PAYLOAD_BYTES, SUMMARY_KEY
+from fleet.zenoh_router import free_tcp_endpoint, open_router
 
 REPO = Path(__file__).resolve().parents[2]
 STATUS_KEY, GARBAGE_KEY = "autopilot/0/status", "autopilot/0/estimate"
@@ -130,7 +130,7 @@ def test_recorder_survives_router_restart_and_counts_malformed_payloads(tmp_path
     out = tmp_path / "rec.jsonl"
     router = open_router(endpoint)
     publisher = Publisher(endpoint)
-    recorder = subprocess.Popen([sys.executable, "-m", "sitl", "record", "--out", str(out),
+    recorder = subprocess.Popen([sys.executable, "-m", "fleet", "record", "--out", str(out),
                                  "--zenoh-connect", endpoint], cwd=REPO, text=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     watch = LineWatch(recorder)

@@ -15,7 +15,7 @@ DEMO_WALL_S = 120.0  # startup (numba cache) + a 37 s flight at --speed 0
 
 def run_demo(*args: str, timeout_s: float = DEMO_WALL_S) -> subprocess.CompletedProcess:
     t0 = time.monotonic()
-    done = subprocess.run([sys.executable, "-m", "sitl", "demo", *args], cwd=REPO, capture_output=True,
+    done = subprocess.run([sys.executable, "-m", "fleet", "demo", *args], cwd=REPO, capture_output=True,
                           text=True, timeout=timeout_s)
     print(f"sitl demo {' '.join(args)}: exit {done.returncode} in {time.monotonic() - t0:.1f} s")
     print(done.stdout)

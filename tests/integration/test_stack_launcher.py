@@ -1,4 +1,4 @@
-"""sitl.launcher with plain child processes: groups, SIGTERM then SIGKILL, death with the parent."""
+"""fleet.launcher with plain child processes: groups, SIGTERM then SIGKILL, death with the parent."""
 
 import os
 import subprocess
@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from sitl.launcher import Supervisor
+from fleet.launcher import Supervisor
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux-only")
 
@@ -76,7 +76,7 @@ def test_children_die_when_the_launcher_is_killed(tmp_path):
     launcher = textwrap.dedent(f"""
         import sys, time
         from pathlib import Path
-        from sitl.launcher import Supervisor
+        from fleet.launcher import Supervisor
         sup = Supervisor(Path({str(tmp_path / 'logs')!r}))
         c = sup.start("sleeper", [sys.executable, "-c", "import time; time.sleep(60)"])
         open({str(child_pid_file)!r}, "w").write(str(c.pid))

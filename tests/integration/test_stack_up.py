@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from stack_support import alive, command_line, descendants, port_offset, read_until_ready
-from sitl.zenoh_router import free_tcp_endpoint
+from fleet.zenoh_router import free_tcp_endpoint
 
 REPO = Path(__file__).resolve().parents[2]
 READY_WALL_S = 90.0  # first start compiles the physics with numba (cached afterwards)
@@ -20,7 +20,7 @@ STOP_WALL_S = 15.0  # SIGTERM to every child, SIGKILL after 5 s, then the router
 def start_up(slot: int, tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, str]:
     zenoh = free_tcp_endpoint()
     listen = [] if "--zenoh-connect" in extra else ["--zenoh-listen", zenoh]   # both: a linked router
-    argv = [sys.executable, "-m", "sitl", "up", "--speed", "0", "--port-offset", str(port_offset(slot)),
+    argv = [sys.executable, "-m", "fleet", "up", "--speed", "0", "--port-offset", str(port_offset(slot)),
             *listen, "--log-dir", str(tmp_path / "logs"), *extra]
     proc = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     return proc, zenoh
@@ -110,7 +110,7 @@ def test_router_port_in_use_is_a_clear_error(tmp_path):
         busy.bind(("127.0.0.1", 0))
         busy.listen()
         endpoint = f"tcp/127.0.0.1:{busy.getsockname()[1]}"
-        argv = [sys.executable, "-m", "sitl", "up", "--port-offset", str(port_offset(4)), "--zenoh-listen", endpoint,
+        argv = [sys.executable, "-m", "fleet", "up", "--port-offset", str(port_offset(4)), "--zenoh-listen", endpoint,
                 "--log-dir", str(tmp_path / "logs")]
         done = subprocess.run(argv, cwd=REPO, capture_output=True, text=True, timeout=30)
     assert done.returncode == 2, (done.returncode, done.stderr)
@@ -120,7 +120,7 @@ def test_router_port_in_use_is_a_clear_error(tmp_path):
 def test_bad_arguments_are_refused_without_traceback(tmp_path):
     for bad, message in ((["--vehicles", "0"], "--vehicles 0"), (["--speed", "-1"], "--speed -1"),
                          (["--zenoh-listen", "udp7447"], "not of the form")):
-        done = subprocess.run([sys.executable, "-m", "sitl", "up", *bad, "--log-dir", str(tmp_path)],
+        done = subprocess.run([sys.executable, "-m", "fleet", "up", *bad, "--log-dir", str(tmp_path)],
                               cwd=REPO, capture_output=True, text=True, timeout=30)
         assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr, (bad, done.stderr)
 
@@ -130,7 +130,7 @@ def test_joining_an_existing_router(tmp_path):
     stack is started first and waits for the router (as under docker compose), saying so."""
     import json
 
-    from sitl.zenoh_router import open_router
+    from fleet.zenoh_router import open_router
 
     endpoint = free_tcp_endpoint()
     proc, _ = start_up(5, tmp_path, "--zenoh-connect", endpoint)

@@ -1,4 +1,4 @@
-"""sitl.mavlink_bridge with a stand-in Zenoh session and a real loopback ground-station socket:
+"""fleet.bridge with a stand-in Zenoh session and a real loopback ground-station socket:
 routing by target system, broadcasts, learning, and every kind of bad input counted."""
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from sitl.mavlink_bridge import MavlinkBridge, frame_system_id, parse_address
+from fleet.bridge import MavlinkBridge, frame_system_id, parse_address
 
 
 @dataclass

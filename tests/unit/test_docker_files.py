@@ -3,7 +3,7 @@
 The Dockerfile is read into instructions by a small parser (comments, continuation lines,
 exec-form JSON); ENTRYPOINT + CMD, and every compose service's command after the
 `${VAR:-default}` substitution compose performs, must be accepted by `sitl`'s own argument
-parser (`sitl.cli.build_parser()`, what `sitl` runs), and the endpoints must agree: the stack,
+parser (`fleet.cli.build_parser()`, what `sitl` runs), and the endpoints must agree: the stack,
 the monitor and the recorder join the router where zenohd listens, on loopback. Running those
 commands for real: tests/integration/test_docker_commands.py.
 """
@@ -21,9 +21,9 @@ from pathlib import PurePosixPath, Path
 import pytest
 import yaml
 
-from sitl.cli import build_parser
-from sitl.commands.up import stack_config
-from sitl.zenoh_router import parse_tcp_endpoint
+from fleet.cli import build_parser
+from fleet.commands.up import stack_config
+from fleet.zenoh_router import parse_tcp_endpoint
 
 REPO = Path(__file__).resolve().parents[2]
 DOCKERFILE = REPO / "docker" / "Dockerfile"
@@ -166,7 +166,7 @@ def test_entrypoint_is_the_sitl_console_script(dockerfile):
     entrypoint = exec_form(only(dockerfile, "ENTRYPOINT"))
     scripts = PYPROJECT["project"]["scripts"]
     assert entrypoint == ["sitl"], f"ENTRYPOINT {entrypoint}"
-    assert scripts.get("sitl") == "sitl.cli:main", f"[project.scripts] {scripts}"
+    assert scripts.get("sitl") == "fleet.cli:main", f"[project.scripts] {scripts}"
 
 
 def test_entrypoint_and_cmd_are_a_valid_loopback_sitl_up(dockerfile):

@@ -1,11 +1,11 @@
-"""sitl.flight_metrics against trajectories whose figures are known in closed form."""
+"""fleet.flight_metrics against trajectories whose figures are known in closed form."""
 
 import math
 
 import numpy as np
 import pytest
 
-from sitl.flight_metrics import (
+from fleet.flight_metrics import (
     CALM_AIR_BOUNDS,
     FlightBounds,
     MetricsError,

@@ -1,10 +1,10 @@
-"""sitl.monitor.model with synthetic samples: rates, ages, stale links, bad payloads."""
+"""fleet.monitor.model with synthetic samples: rates, ages, stale links, bad payloads."""
 
 import json
 
 import pytest
 
-from sitl.monitor.model import Fleet, SourceLink, parse_key
+from fleet.monitor.model import Fleet, SourceLink, parse_key
 
 
 def truth_payload(vn_m_s=3.0, ve_m_s=4.0, armed=True) -> bytes:
@@ -115,7 +115,7 @@ def test_window_of_a_single_sample_has_no_rate():
 
 
 def test_latest_event_is_kept_and_a_malformed_one_is_counted():
-    from sitl.monitor.render import render
+    from fleet.monitor.render import render
 
     fleet = Fleet()
     first = {"seq": 0, "time_usec": 1_000, "kind": "arming", "severity_name": "info", "text": "Armed"}

@@ -1,9 +1,9 @@
-"""sitl.monitor.render: every line fits 80 columns, numbers and flags shown."""
+"""fleet.monitor.render: every line fits 80 columns, numbers and flags shown."""
 
 import json
 
-from sitl.monitor.model import Fleet
-from sitl.monitor.render import WIDTH, render
+from fleet.monitor.model import Fleet
+from fleet.monitor.render import WIDTH, render
 
 
 def busy_fleet() -> Fleet:

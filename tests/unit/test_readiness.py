@@ -1,6 +1,6 @@
-"""sitl.readiness: what an autopilot status payload says about readiness."""
+"""fleet.readiness: what an autopilot status payload says about readiness."""
 
-from sitl.readiness import instance_of_key, status_summary
+from fleet.readiness import instance_of_key, status_summary
 
 
 def test_ready_only_when_checks_ok_and_every_check_passes():

@@ -5,10 +5,10 @@ import json
 
 import pytest
 
-from sitl.recording.reader import read_recording
-from sitl.recording.sequence import AS_TEXT, NOT_OBJECT, OVERSIZE, UNREADABLE, SequenceTracker
-from sitl.recording.session import RouterLink
-from sitl.recording.writer import (
+from fleet.recording.reader import read_recording
+from fleet.recording.sequence import AS_TEXT, NOT_OBJECT, OVERSIZE, UNREADABLE, SequenceTracker
+from fleet.recording.session import RouterLink
+from fleet.recording.writer import (
     LINK_KEY, MAX_NESTING_DEPTH, MAX_PAYLOAD_BYTES, SUMMARY_KEY, RecordingWriter, encode_payload,
 )
 
@@ -142,9 +142,9 @@ def test_sample_queue_hands_over_samples_in_order_and_survives_its_session_closi
     import time
 
     from contract.zenoh_session import close_session
-    from sitl.recording.session import SampleQueue
-    from sitl.zenoh_router import open_client
-    from sitl.zenoh_router import free_tcp_endpoint, open_router
+    from fleet.recording.session import SampleQueue
+    from fleet.zenoh_router import open_client
+    from fleet.zenoh_router import free_tcp_endpoint, open_router
 
     endpoint = free_tcp_endpoint()
     router = open_router(endpoint)

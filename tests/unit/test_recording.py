@@ -4,9 +4,9 @@ import json
 
 import pytest
 
-from sitl.recording.reader import RecordingError, read_recording
-from sitl.recording.sequence import SequenceTracker
-from sitl.recording.writer import RecordingWriter
+from fleet.recording.reader import RecordingError, read_recording
+from fleet.recording.sequence import SequenceTracker
+from fleet.recording.writer import RecordingWriter
 
 
 def truth_bytes(seq: int, t_us: int) -> bytes:
@@ -103,7 +103,7 @@ def test_writer_counts_gaps_like_the_reader(tmp_path):
 def test_samples_reach_the_disk_within_the_flush_interval_before_close(tmp_path):
     import time
 
-    from sitl.recording.writer import FLUSH_INTERVAL_S
+    from fleet.recording.writer import FLUSH_INTERVAL_S
 
     path = tmp_path / "rec.jsonl"
     writer = RecordingWriter(path, ["sitl/**"])

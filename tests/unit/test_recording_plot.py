@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from sitl.recording.plot import FIGURE_DPI, FIGURE_SIZE_IN, PlotError, plot_flight
-from sitl.recording.reader import read_recording
-from sitl.recording.series import euler_from_q_wxyz
-from sitl.recording.writer import RecordingWriter
+from fleet.recording.plot import FIGURE_DPI, FIGURE_SIZE_IN, PlotError, plot_flight
+from fleet.recording.reader import read_recording
+from fleet.recording.series import euler_from_q_wxyz
+from fleet.recording.writer import RecordingWriter
 
 
 def q_from_yaw(yaw_rad: float) -> list[float]:

@@ -9,13 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from sitl.recording.flight_data import flight_from_recording
-from sitl.recording.plot import FIGURE_DPI, FIGURE_SIZE_IN, draw_flight, plot_flight
-from sitl.recording.reader import read_recording
-from sitl.recording.setpoint_panels import (NO_SETPOINT, attitude_setpoint_panel, motor_panel,
+from fleet.recording.flight_data import flight_from_recording
+from fleet.recording.plot import FIGURE_DPI, FIGURE_SIZE_IN, draw_flight, plot_flight
+from fleet.recording.reader import read_recording
+from fleet.recording.setpoint_panels import (NO_SETPOINT, attitude_setpoint_panel, motor_panel,
                                             position_setpoint_panel)
-from sitl.recording.setpoint_series import actuator_series, setpoint_series
-from sitl.recording.writer import RecordingWriter
+from fleet.recording.setpoint_series import actuator_series, setpoint_series
+from fleet.recording.writer import RecordingWriter
 
 SAMPLES = 150               # 3 s at 50 Hz
 STEP_US = 20_000

@@ -10,11 +10,11 @@ import sys
 import numpy as np
 import pytest
 
-from sitl.recording.flight_data import PlotError
-from sitl.recording.plot import FIGURE_DPI, FIGURE_SIZE_IN, draw_flight
-from sitl.recording.reader import RecordingError
-from sitl.recording.series import euler_from_q_wxyz
-from sitl.recording.tlog_reader import flight_from_tlog, scan_tlog
+from fleet.recording.flight_data import PlotError
+from fleet.recording.plot import FIGURE_DPI, FIGURE_SIZE_IN, draw_flight
+from fleet.recording.reader import RecordingError
+from fleet.recording.series import euler_from_q_wxyz
+from fleet.recording.tlog_reader import flight_from_tlog, scan_tlog
 import tlog_synthetic as synth
 
 STEPS = 200
@@ -220,7 +220,7 @@ def test_euler_of_the_quaternion_helper_round_trips():
 
 
 def run_sitl_plot(*args):
-    return subprocess.run([sys.executable, "-m", "sitl", "plot", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "fleet", "plot", *args], capture_output=True,
                           text=True, timeout=180)
 
 

@@ -1,11 +1,11 @@
 """Panels of the actual state: height, horizontal track, attitude, estimate error, summary.
-Each takes a matplotlib Axes and the FlightData (sitl/recording/flight_data.py)."""
+Each takes a matplotlib Axes and the FlightData (fleet/recording/flight_data.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from sitl.recording.flight_data import FlightData
+from fleet.recording.flight_data import FlightData
 
 LEGEND = {"loc": "best", "fontsize": "small"}
 

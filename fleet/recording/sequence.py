@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-# kinds of malformed payload (sitl/recording/writer.py decides which), in summary order
+# kinds of malformed payload (fleet/recording/writer.py decides which), in summary order
 AS_TEXT = "as_text"          # not UTF-8, not JSON, or nested too deep: kept as a JSON string
 NOT_OBJECT = "not_object"    # JSON, but not an object: kept verbatim
 OVERSIZE = "oversize"        # larger than the writer's limit: not kept, its size recorded

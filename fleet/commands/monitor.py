@@ -7,7 +7,8 @@ import math
 import sys
 import time
 
-from sitl.zenoh_router import DEFAULT_LISTEN
+from contract.cli_support import CliError, StopRequest, add_log_level_option, positive_number
+from fleet.zenoh_router import DEFAULT_LISTEN
 
 DEFAULT_REFRESH_S = 0.25  # wall s between screen redraws
 DEFAULT_WAIT_S = 3.0      # wall s --once collects samples for
@@ -16,9 +17,7 @@ STOP_POLL_S = 0.05        # wall s between checks for Ctrl-C / SIGTERM while wai
 
 
 def register(subparsers) -> None:
-    from contract.cli_support import positive_number
-    from sitl.cli import add_log_level_option
-    from sitl.monitor.model import STALE_AFTER_S
+    from fleet.monitor.model import STALE_AFTER_S
 
     parser = subparsers.add_parser(
         "monitor", help="live view of every vehicle on the Zenoh network",
@@ -43,10 +42,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from contract.cli_support import StopRequest
-    from sitl.cli import CliError
-    from sitl.monitor.live import LiveFleet
-    from sitl.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint
+    from fleet.monitor.live import LiveFleet
+    from fleet.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint
 
     try:
         parse_tcp_endpoint(args.zenoh_connect)
@@ -94,7 +91,7 @@ def finite_or_null(value):
 
 
 def print_snapshot(snapshot: dict, args, clear: bool = False) -> None:
-    from sitl.monitor.render import CLEAR_HOME, render
+    from fleet.monitor.render import CLEAR_HOME, render
 
     if args.json:
         text = json.dumps(finite_or_null(snapshot), allow_nan=False)

@@ -1,4 +1,4 @@
-"""Reads a recording (see sitl/recording/__init__.py); tolerates one truncated last line."""
+"""Reads a recording (see fleet/recording/__init__.py); tolerates one truncated last line."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sitl.recording import FORMAT_NAME
-from sitl.recording.sequence import SequenceTracker
+from fleet.recording import FORMAT_NAME
+from fleet.recording.sequence import SequenceTracker
 
 
 class RecordingError(Exception):

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sitl.recording.flight_data import FlightData
-from sitl.recording.state_panels import LEGEND, say, shade_armed
+from fleet.recording.flight_data import FlightData
+from fleet.recording.state_panels import LEGEND, say, shade_armed
 
 NO_SETPOINT = "no setpoint recorded"
 

@@ -1,7 +1,7 @@
 """A MAVLink telemetry log (.tlog: 8-byte big-endian epoch microseconds + one raw frame per
 record, as autopilot/mavlink/tlog.py, QGroundControl and MAVProxy write it) as FlightData.
 
-Records come from sitl/recording/tlog_records.py (pymavlink's decoder; every byte outside a
+Records come from fleet/recording/tlog_records.py (pymavlink's decoder; every byte outside a
 decoded record is counted as skipped). Only the messages of the vehicle, system id
 1 + instance and component 1, are used:
 LOCAL_POSITION_NED (x, y, z m NED) and ATTITUDE (roll, pitch, yaw rad) are the actual state (a
@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from contract import ports
-from sitl.recording.flight_data import FlightData, MotorCommands, PlotError, Track
-from sitl.recording.reader import RecordingError, read_file_bytes
-from sitl.recording.series import MIN_QUATERNION_NORM, Malformed, Series, euler_from_q_wxyz
-from sitl.recording.tlog_records import tlog_messages
+from fleet.recording.flight_data import FlightData, MotorCommands, PlotError, Track
+from fleet.recording.reader import RecordingError, read_file_bytes
+from fleet.recording.series import MIN_QUATERNION_NORM, Malformed, Series, euler_from_q_wxyz
+from fleet.recording.tlog_records import tlog_messages
 
 TLOG_SUFFIX = ".tlog"
 AUTOPILOT_COMPONENT_ID = 1            # MAV_COMP_ID_AUTOPILOT1, MAVLink common.xml

@@ -3,7 +3,7 @@
 Stops on Ctrl-C, SIGTERM or after --duration wall seconds; flushes, prints per-key samples, seq
 gaps (dropped samples) and malformed payloads, and the reconnects to the router, exit 0. When
 the router goes away the recorder keeps running, says so, and goes on recording into the same
-file once the router is back (sitl/recording/session.py). File format: docs/recording.md.
+file once the router is back (fleet/recording/session.py). File format: docs/recording.md.
 """
 
 from __future__ import annotations
@@ -11,7 +11,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from sitl.zenoh_router import DEFAULT_LISTEN
+from contract.cli_support import CliError, StopRequest, add_log_level_option
+from fleet.zenoh_router import DEFAULT_LISTEN
 
 PROGRESS_INTERVAL_S = 5.0   # wall seconds between progress lines
 POLL_S = 0.1                # wall seconds: longest wait for a sample before checking for a stop
@@ -19,8 +20,7 @@ LINK_POLL_S = 0.25          # wall seconds between looks at the link to the rout
 
 
 def register(subparsers) -> None:
-    from sitl.cli import add_log_level_option
-    from sitl.recording.session import DEFAULT_KEYS
+    from fleet.recording.session import DEFAULT_KEYS
 
     parser = subparsers.add_parser(
         "record", help="record Zenoh telemetry to a JSON Lines file",
@@ -59,7 +59,7 @@ def _link_line(change, endpoint: str, elapsed_s: float) -> str:
 
 def _watch_link(link, writer, endpoint: str, started_s: float) -> None:
     """Report a change of the router link on stdout and in the recording."""
-    from sitl.recording.writer import LINK_KEY
+    from fleet.recording.writer import LINK_KEY
 
     change = link.poll()
     if change is not None:
@@ -101,12 +101,10 @@ def _print_summary(writer, link, why: str, elapsed_s: float, out: Path) -> None:
 
 
 def run(args) -> int:
-    from contract.cli_support import StopRequest
     from contract.zenoh_session import close_session
-    from sitl.cli import CliError
-    from sitl.recording.session import RouterLink, SampleQueue, parse_key_list
-    from sitl.recording.writer import RecordingWriteError, RecordingWriter
-    from sitl.zenoh_router import ZenohError, open_client
+    from fleet.recording.session import RouterLink, SampleQueue, parse_key_list
+    from fleet.recording.writer import RecordingWriteError, RecordingWriter
+    from fleet.zenoh_router import ZenohError, open_client
 
     if args.duration is not None and not args.duration > 0:
         raise CliError(f"--duration must be a positive number of seconds, got {args.duration:g}")

@@ -1,11 +1,12 @@
-"""`sitl bridge`: a local UDP MAVLink endpoint for the vehicles on a Zenoh network (sitl/mavlink_bridge.py)."""
+"""`sitl bridge`: a local UDP MAVLink endpoint for the vehicles on a Zenoh network (fleet/bridge.py)."""
 
 from __future__ import annotations
 
 import json
 import time
 
-from sitl.zenoh_router import DEFAULT_LISTEN
+from contract.cli_support import CliError, StopRequest, add_log_level_option, instance_number
+from fleet.zenoh_router import DEFAULT_LISTEN
 
 STARTUP_OPEN_S = 30.0      # wall s to wait for the router at start
 PROGRESS_PERIOD_S = 10.0   # wall s between two status lines
@@ -13,9 +14,6 @@ NO_VEHICLE_HINT_S = 5.0    # wall s without any vehicle frame before saying what
 
 
 def register(subparsers) -> None:
-    from contract.cli_support import instance_number
-    from sitl.cli import add_log_level_option
-
     parser = subparsers.add_parser(
         "bridge", help="give a ground station a local UDP endpoint for vehicles on the Zenoh network",
         description="Forward every vehicle's MAVLink from mavlink/{i}/out to a UDP ground station and "
@@ -35,9 +33,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from contract.cli_support import CliError, StopRequest
-    from sitl.mavlink_bridge import MavlinkBridge, parse_address
-    from sitl.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint
+    from fleet.bridge import MavlinkBridge, parse_address
+    from fleet.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint
 
     try:
         parse_tcp_endpoint(args.zenoh_connect)

@@ -1,6 +1,6 @@
 """What `sitl plot` draws, whatever the file: `FlightData`, built from a `sitl record`
 recording here (truth as the actual, the estimate beside it) or from a .tlog by
-sitl/recording/tlog_reader.py (the vehicle's estimate as the actual, no truth)."""
+fleet/recording/tlog_reader.py (the vehicle's estimate as the actual, no truth)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sitl.recording.reader import Recording
+from fleet.recording.reader import Recording
 from contract import autopilot_keys
 from contract import sitl_keys
-from sitl.recording.series import Series, StateSeries, state_series
-from sitl.recording.setpoint_series import actuator_series, setpoint_series
+from fleet.recording.series import Series, StateSeries, state_series
+from fleet.recording.setpoint_series import actuator_series, setpoint_series
 
 MIN_ACTUAL_SAMPLES = 2          # fewer cannot draw a line
 

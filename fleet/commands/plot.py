@@ -5,11 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from contract.cli_support import CliError, add_log_level_option, instance_number
+
 
 def register(subparsers) -> None:
-    from contract.cli_support import instance_number
-    from sitl.cli import add_log_level_option
-
     parser = subparsers.add_parser(
         "plot", help="draw a recording (from `sitl record`) or a .tlog as one PNG",
         description="Draw height, horizontal track, attitude, estimate error, setpoints against "
@@ -27,9 +26,9 @@ def register(subparsers) -> None:
 
 def _load(path: Path, instance: int):
     """(FlightData, what was read) for a .tlog or a recording."""
-    from sitl.recording.flight_data import flight_from_recording
-    from sitl.recording.reader import read_recording
-    from sitl.recording.tlog_reader import flight_from_tlog, is_tlog
+    from fleet.recording.flight_data import flight_from_recording
+    from fleet.recording.reader import read_recording
+    from fleet.recording.tlog_reader import flight_from_tlog, is_tlog
 
     if is_tlog(path):
         return flight_from_tlog(path, instance), "tlog"
@@ -38,9 +37,8 @@ def _load(path: Path, instance: int):
 
 
 def run(args) -> int:
-    from sitl.cli import CliError
-    from sitl.recording.plot import PlotError, draw_flight
-    from sitl.recording.reader import RecordingError
+    from fleet.recording.plot import PlotError, draw_flight
+    from fleet.recording.reader import RecordingError
 
     try:
         flight, what = _load(args.recording, args.instance)

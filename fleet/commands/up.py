@@ -10,9 +10,10 @@ import sys
 import time
 from pathlib import Path
 
-from sitl.launcher import StopRequested, raise_on_stop_signals
-from sitl.stack import POLL_S, READY_TIMEOUT_S, Stack, StackConfig, StackError, StackPorts
-from sitl.zenoh_router import DEFAULT_LISTEN, ZenohError
+from contract.cli_support import CliError, add_log_level_option
+from fleet.launcher import StopRequested, raise_on_stop_signals
+from fleet.stack import POLL_S, READY_TIMEOUT_S, Stack, StackConfig, StackError, StackPorts
+from fleet.zenoh_router import DEFAULT_LISTEN, ZenohError
 
 
 def add_stack_arguments(parser, default_speed: float) -> None:
@@ -39,8 +40,6 @@ def add_stack_arguments(parser, default_speed: float) -> None:
 
 
 def register(subparsers) -> None:
-    from sitl.cli import add_log_level_option
-
     parser = subparsers.add_parser(
         "up", help="run a whole stack: Zenoh router + N simulator/autopilot pairs",
         description="Start an embedded Zenoh router (or join one) and N sitl/autopilot pairs; print one "
@@ -78,8 +77,6 @@ def progress(text: str) -> None:
 
 
 def run(args) -> int:
-    from sitl.cli import CliError
-
     try:
         config = stack_config(args, args.vehicles, args.zenoh_listen)
         config.validate()

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from contract import autopilot_keys
-from sitl.recording.reader import Recording
-from sitl.recording.series import (Malformed, Series, SkipCounts, checked_payloads,
+from fleet.recording.reader import Recording
+from fleet.recording.series import (Malformed, Series, SkipCounts, checked_payloads,
                                    euler_from_q_wxyz, padded, time_usec_of, unit_quaternion_of,
                                    vector_of)
 

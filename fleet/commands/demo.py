@@ -17,19 +17,18 @@ import socket
 import sys
 import time
 
+from contract.cli_support import CliError, add_log_level_option
 from gcs_scripts.common import ScriptError
-from sitl.commands.up import add_stack_arguments, stack_config
-from sitl.flight_metrics import CALM_AIR_BOUNDS, bound_failures
-from sitl.launcher import StopRequested, raise_on_stop_signals
-from sitl.stack import Stack, StackError
-from sitl.zenoh_router import ZenohError, free_tcp_endpoint
+from fleet.commands.up import add_stack_arguments, stack_config
+from fleet.flight_metrics import CALM_AIR_BOUNDS, bound_failures
+from fleet.launcher import StopRequested, raise_on_stop_signals
+from fleet.stack import Stack, StackError
+from fleet.zenoh_router import ZenohError, free_tcp_endpoint
 
 DEFAULT_SPEED = 0.0  # as fast as possible: see the module docstring
 
 
 def register(subparsers) -> None:
-    from sitl.cli import add_log_level_option
-
     parser = subparsers.add_parser(
         "demo", help="fly a measured takeoff / hover / land on a fresh one-vehicle stack",
         description=__doc__.split("\n\n")[0].removeprefix("`sitl demo`: "))
@@ -57,8 +56,7 @@ def progress(text: str) -> None:
 
 
 def run(args) -> int:
-    from sitl.cli import CliError
-    from sitl.demo_flight import fly_measured
+    from fleet.demo_flight import fly_measured
 
     if not 1.0 <= args.alt <= 100.0:
         raise CliError(f"--alt {args.alt:g} m is outside 1..100 m")

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sitl.recording.reader import Recording
+from fleet.recording.reader import Recording
 
 MAX_TIME_USEC = (1 << 63) - 1   # int64, the arrays' time type
 MIN_QUATERNION_NORM = 1e-6      # a shorter q_wxyz has no direction: the sample is skipped

@@ -1,4 +1,4 @@
-"""Writes a recording (JSON Lines, see sitl/recording/__init__.py) and counts seq gaps and
+"""Writes a recording (JSON Lines, see fleet/recording/__init__.py) and counts seq gaps and
 malformed payloads.
 
 Lines go through a buffered file that is flushed at least every FLUSH_INTERVAL_S, and each
@@ -22,8 +22,8 @@ import json
 import time
 from pathlib import Path
 
-from sitl.recording import FORMAT_NAME, FORMAT_VERSION
-from sitl.recording.sequence import AS_TEXT, NOT_OBJECT, OVERSIZE, UNREADABLE, SequenceTracker
+from fleet.recording import FORMAT_NAME, FORMAT_VERSION
+from fleet.recording.sequence import AS_TEXT, NOT_OBJECT, OVERSIZE, UNREADABLE, SequenceTracker
 
 FLUSH_INTERVAL_S = 0.5        # wall seconds between flushes (the contract: at most 1 s)
 BUFFER_BYTES = 1 << 16        # file buffer; a flush also happens whenever it fills

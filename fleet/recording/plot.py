@@ -2,19 +2,19 @@
 
 Panels (4 rows x 2): height, horizontal track; attitude, estimate - truth position; position
 setpoint vs actual, roll / pitch setpoint vs actual; motors (speeds and commands), summary.
-The figure draws a FlightData (sitl/recording/flight_data.py), built from a `sitl record`
-recording or from a .tlog (sitl/recording/tlog_reader.py).
+The figure draws a FlightData (fleet/recording/flight_data.py), built from a `sitl record`
+recording or from a .tlog (fleet/recording/tlog_reader.py).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from sitl.recording.flight_data import FlightData, PlotError, flight_from_recording
-from sitl.recording.reader import Recording
-from sitl.recording.setpoint_panels import (attitude_setpoint_panel, motor_panel,
+from fleet.recording.flight_data import FlightData, PlotError, flight_from_recording
+from fleet.recording.reader import Recording
+from fleet.recording.setpoint_panels import (attitude_setpoint_panel, motor_panel,
                                             position_setpoint_panel)
-from sitl.recording.state_panels import (attitude_panel, error_panel, height_panel,
+from fleet.recording.state_panels import (attitude_panel, error_panel, height_panel,
                                          summary_panel, track_panel)
 
 FIGURE_SIZE_IN = (13.0, 15.0)   # inches

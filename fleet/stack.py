@@ -16,10 +16,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sitl.launcher import Child, Supervisor
-from sitl.readiness import ReadinessMonitor
+from fleet.launcher import Child, Supervisor
+from fleet.readiness import ReadinessMonitor
 from contract import ports
-from sitl.zenoh_router import DEFAULT_LISTEN, open_client_retrying, open_router
+from fleet.zenoh_router import DEFAULT_LISTEN, open_client_retrying, open_router
 
 MAX_VEHICLES = 10  # ports are base+i: API 14540+i must stay below the GCS port 14550
 READY_TIMEOUT_S = 120.0  # wall seconds for every autopilot to report ready (numba compiles first)

@@ -2,7 +2,7 @@
 
 The session is a Zenoh *client* of the router (`sitl up` runs one on tcp/127.0.0.1:7447). A
 client reconnects by itself when the router goes away and comes back. Opening fails at once when
-the router is not up, so `open_client_retrying` (sitl/zenoh_router.py) retries until its deadline. Samples arrive on Zenoh's
+the router is not up, so `open_client_retrying` (fleet/zenoh_router.py) retries until its deadline. Samples arrive on Zenoh's
 threads; each one is folded into the model under a lock with its arrival time on the monotonic
 clock, and a snapshot is taken under the same lock.
 """
@@ -14,7 +14,7 @@ import time
 
 from contract import autopilot_keys
 from contract import sitl_keys
-from sitl.monitor.model import Fleet
+from fleet.monitor.model import Fleet
 
 # every key of every instance under both roots: truth, status, estimate and whatever else
 SUBSCRIPTIONS = (f"{sitl_keys.ROOT}/*/*", f"{autopilot_keys.ROOT}/*/*")

@@ -1,0 +1,62 @@
+"""The two command lines: `sitl` (fleet.cli, the installed command) has every subcommand,
+`python -m sitl` (sitl.cli) the daemon's own and one error line naming the fleet's; sitl and
+autopilot import neither the fleet nor each other."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+from fleet import cli as fleet_cli
+from sitl import cli as sitl_cli
+
+REPO = Path(__file__).resolve().parents[2]
+ALL_COMMANDS = {"run", "airframes", "up", "demo", "monitor", "record", "plot", "bridge"}
+
+
+def subcommands(parser) -> set[str]:
+    action = next(a for a in parser._actions if a.dest == "command")
+    return set(action.choices)
+
+
+def imported_packages(package: str) -> dict[str, set[str]]:
+    """Top-level package of every import in package/**.py, per file."""
+    found = {}
+    for path in sorted((REPO / package).rglob("*.py")):
+        names = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                names |= {alias.name.split(".")[0] for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split(".")[0])
+        found[str(path.relative_to(REPO))] = names
+    return found
+
+
+def test_installed_sitl_has_every_subcommand():
+    assert subcommands(fleet_cli.build_parser()) == ALL_COMMANDS
+
+
+def test_daemon_command_line_has_run_and_airframes_and_names_the_rest():
+    own = subcommands(sitl_cli.build_parser())
+    assert own == {"run", "airframes"}, own
+    assert set(sitl_cli.FLEET_COMMANDS) == ALL_COMMANDS - own, sitl_cli.FLEET_COMMANDS
+
+
+@pytest.mark.parametrize("command", sitl_cli.FLEET_COMMANDS)
+def test_fleet_command_through_the_daemon_is_one_error_line(command, capsys):
+    assert sitl_cli.main([command, "--help"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1, (out, err)
+    assert f"sitl {command}" in err and f"python -m fleet {command}" in err, err
+
+
+@pytest.mark.parametrize("package, forbidden", [("sitl", {"fleet", "autopilot"}),
+                                                ("autopilot", {"fleet", "sitl"}),
+                                                ("contract", {"fleet", "sitl", "autopilot"})])
+def test_process_packages_import_no_fleet_nor_each_other(package, forbidden):
+    offending = {path: sorted(names & forbidden)
+                 for path, names in imported_packages(package).items() if names & forbidden}
+    assert not offending, offending
