@@ -19,11 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from contract import ports
-from gcs_scripts.common import MAV, ScriptError, Vehicle, connect
-from gcs_scripts.takeoff_hover_land import FlightTimeline, fly
 from fleet.flight_metrics import FlightMetrics, MetricsError, StepTimes, compute_flight_metrics
 from fleet.stack import Stack
 from fleet.truth_recorder import PositionRecorder, TruthRecorder
+from gcs_scripts.common import MAV, ScriptError, Vehicle, connect
+from gcs_scripts.takeoff_hover_land import FlightTimeline, fly
 
 TRUTH_TAIL_WAIT_S = 3.0  # wall seconds to wait for the truth samples up to the disarm to arrive
 MIN_TRUTH_SAMPLES = 100  # fewer than this (2 s at 50 Hz) and ground truth is not used

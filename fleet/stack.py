@@ -16,9 +16,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from contract import ports
 from fleet.launcher import Child, Supervisor
 from fleet.readiness import ReadinessMonitor
-from contract import ports
 from fleet.zenoh_router import DEFAULT_LISTEN, open_client_retrying, open_router
 
 MAX_VEHICLES = 10  # ports are base+i: API 14540+i must stay below the GCS port 14550

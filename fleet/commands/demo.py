@@ -18,12 +18,12 @@ import sys
 import time
 
 from contract.cli_support import CliError, add_log_level_option
-from gcs_scripts.common import ScriptError
 from fleet.commands.up import add_stack_arguments, stack_config
 from fleet.flight_metrics import CALM_AIR_BOUNDS, bound_failures
 from fleet.launcher import StopRequested, raise_on_stop_signals
 from fleet.stack import Stack, StackError
 from fleet.zenoh_router import ZenohError, free_tcp_endpoint
+from gcs_scripts.common import ScriptError
 
 DEFAULT_SPEED = 0.0  # as fast as possible: see the module docstring
 

@@ -8,9 +8,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fleet.recording.reader import Recording
 from contract import autopilot_keys
 from contract import sitl_keys
+from fleet.recording.reader import Recording
 from fleet.recording.series import Series, StateSeries, state_series
 from fleet.recording.setpoint_series import actuator_series, setpoint_series
 
