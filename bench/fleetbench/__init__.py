@@ -3,7 +3,7 @@
     python bench/fleet_load.py [--vehicles 10] [--speed 1] [--duration 60]
     python -m bench.fleetbench ...          (the same, from the repository root)
 
-Starts the stack in this process (sitl.stack.Stack: the Zenoh router runs here, the simulators
+Starts the stack in this process (fleet.stack.Stack: the Zenoh router runs here, the simulators
 and autopilots are children) on its own router endpoint and ports (--port-offset), then runs
 `sitl record` (all keys) and `sitl monitor --json` as subprocesses for --duration wall seconds
 and prints:

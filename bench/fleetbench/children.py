@@ -14,9 +14,9 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def sitl_command(stderr_path: Path, *argv: str) -> subprocess.Popen:
-    """`python -m sitl ARGV` from the repository, stdout piped, stderr to stderr_path."""
+    """`python -m fleet ARGV` (the `sitl` command) from the repository, stdout piped, stderr to stderr_path."""
     with open(stderr_path, "w") as stderr:   # a file: a full stderr pipe would stall the child
-        return subprocess.Popen([sys.executable, "-m", "sitl", *argv], cwd=REPO, text=True,
+        return subprocess.Popen([sys.executable, "-m", "fleet", *argv], cwd=REPO, text=True,
                                 stdout=subprocess.PIPE, stderr=stderr)
 
 

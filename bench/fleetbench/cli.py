@@ -9,8 +9,8 @@ import time
 from pathlib import Path
 
 from contract.cli_support import positive_number
-from sitl.stack import MAX_VEHICLES, Stack, StackConfig, StackError, StackPorts
-from sitl.zenoh_router import free_tcp_endpoint
+from fleet.stack import MAX_VEHICLES, Stack, StackConfig, StackError, StackPorts
+from fleet.zenoh_router import free_tcp_endpoint
 
 from . import __doc__ as PACKAGE_DOC
 from .key_kinds import UNRECORDED_KEYS

@@ -11,7 +11,7 @@ CLOCK_TICKS_PER_S = os.sysconf("SC_CLK_TCK")
 ROOT_ROLE = "bench (router, launcher)"
 # (module, subcommand, role) of the stack's and the bench's children, by their command line
 CHILD_ROLES = (("sitl", "run", "sitl run"), ("autopilot", "run", "autopilot run"),
-               ("sitl", "record", "sitl record"), ("sitl", "monitor", "sitl monitor"))
+               ("fleet", "record", "sitl record"), ("fleet", "monitor", "sitl monitor"))
 
 
 def _stat_fields(pid: int) -> list[str] | None:

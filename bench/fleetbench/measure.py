@@ -8,7 +8,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sitl.stack import Stack
+from fleet.stack import Stack
 
 from .children import sitl_command, stop_process, wait_for_line
 from .cpu import CpuWindow

@@ -6,8 +6,8 @@ import bisect
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sitl.recording.reader import read_recording
-from sitl.recording.sequence import SequenceTracker
+from fleet.recording.reader import read_recording
+from fleet.recording.sequence import SequenceTracker
 
 from .key_kinds import US_PER_S, kind_and_instance
 
