@@ -37,13 +37,13 @@ from contract.physical_constants import STANDARD_GRAVITY_M_S2
 from contract.ports import system_id
 from autopilot.battery import Battery, motor_max_power_w
 from autopilot.commander import Commander
-from autopilot.core_steering import SendTimer
+from autopilot.hil.core_steering import SendTimer
 from autopilot.events import EventBus
 from autopilot.flight_core import FLIGHT_CORE_PARAMS, FlightCore
-from autopilot.hil_link import (
+from autopilot.hil.link import (
     ID_HIL_GPS, ID_HIL_SENSOR, ID_HIL_STATE_QUATERNION, HilAddress, HilLink,
 )
-from autopilot.hil_messages import HilPacker, gps_fix_from_hil_gps, ground_truth_from_hil_state
+from autopilot.hil.messages import HilPacker, gps_fix_from_hil_gps, ground_truth_from_hil_state
 from autopilot.mavlink.endpoints import EndpointConfig
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.params import ParamStore, all_param_defs

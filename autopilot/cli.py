@@ -81,7 +81,7 @@ def build_app(args, should_stop=lambda: False):
     """AutopilotApp from the parsed arguments; CliError for anything the user can fix."""
     from autopilot.airframe import AirframeConfigError
     from autopilot.app import AppConfig, AutopilotApp
-    from autopilot.hil_link import HilAddressError, parse_hil_address
+    from autopilot.hil.link import HilAddressError, parse_hil_address
     from autopilot.mavlink.endpoints import EndpointError, default_endpoints
     from autopilot.mavlink.tlog import TlogError
 

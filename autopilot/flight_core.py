@@ -20,7 +20,7 @@ from typing import Mapping
 import numpy as np
 
 from autopilot.airframe import AutopilotAirframe
-from autopilot.allocation import Allocator
+from autopilot.control.allocation import Allocator
 from autopilot.control.cascade import ControlCascade
 from autopilot.control.outputs import ControlOutputs
 from autopilot.control.params import CONTROL_PARAMS
@@ -116,7 +116,7 @@ class FlightCore:
 
     def on_ground_truth(self, t_us: int, truth) -> None:
         """Fly on the simulator's truth instead of the estimator (debugging; ``truth`` has the
-        fields of autopilot.hil_messages.GroundTruth: q_ned_frd, omega_frd_rad_s, lat_deg,
+        fields of autopilot.hil.messages.GroundTruth: q_ned_frd, omega_frd_rad_s, lat_deg,
         lon_deg, alt_m, vel_ned_m_s, accel_frd_m_s2, all SI). Once called, the filters stop."""
         self._estimator.on_ground_truth(int(t_us), truth.q_ned_frd, truth.omega_frd_rad_s, truth.lat_deg,
                                         truth.lon_deg, truth.alt_m, truth.vel_ned_m_s, truth.accel_frd_m_s2)

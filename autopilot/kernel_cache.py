@@ -11,7 +11,7 @@ from contract.kernel_cache import ensure_fresh_cache
 
 # every module with @njit functions, and the modules whose constants they read
 KERNEL_FILES: tuple[str, ...] = (
-    "allocation.py", "control/attitude_control.py", "control/cascade.py", "control/position_control.py",
+    "control/allocation.py", "control/attitude_control.py", "control/cascade.py", "control/position_control.py",
     "control/rate_control.py", "estimator/attitude_filter.py", "estimator/imu_step.py",
     "estimator/position_filter.py", "estimator/snapshot.py", "estimator/local_frame.py",
     physical_constants.__file__,   # an absolute path: the constants the kernels compile in

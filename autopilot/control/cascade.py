@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from autopilot.airframe import AutopilotAirframe
-from autopilot.allocation import Allocator
+from autopilot.control.allocation import Allocator
 from autopilot.control import attitude_control as att
 from autopilot.control import position_control as pos
 from autopilot.control import rate_control as rc

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from autopilot.airframe import STANDARD_GRAVITY_M_S2, autopilot_airframe_from_dict, load_autopilot_airframe
-from autopilot.allocation import Allocator
+from autopilot.control.allocation import Allocator
 
 AIRFRAMES = ("quad_x", "quad_plus", "hex_x", "tri", "tcopter")
 

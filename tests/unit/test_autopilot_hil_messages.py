@@ -6,8 +6,8 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.hil_link import HilAddressError, parse_hil_address
-from autopilot.hil_messages import (
+from autopilot.hil.link import HilAddressError, parse_hil_address
+from autopilot.hil.messages import (
     HilPacker, deg_from_deg_e7, gps_fix_from_hil_gps, ground_truth_from_hil_state, m_from_cm_accuracy,
     m_s2_from_milli_g,
 )

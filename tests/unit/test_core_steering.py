@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from autopilot import core_steering as cs
+from autopilot.hil import core_steering as cs
 
 
 class FakeOs:

@@ -1,4 +1,4 @@
-"""The autopilot's direct HIL framing (autopilot/hil_frames.py) against pymavlink: layouts, decoded
+"""The autopilot's direct HIL framing (autopilot/hil/frames.py) against pymavlink: layouts, decoded
 values of random messages (MAVLink 2 trailing-zero truncation included), byte-identical
 HIL_ACTUATOR_CONTROLS, and rejection of anything it must leave to pymavlink."""
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot import hil_frames as hf
+from autopilot.hil import frames as hf
 from contract import mavlink_v2 as v2
 
 RNG = np.random.default_rng(7)

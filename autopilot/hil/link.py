@@ -21,13 +21,13 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.hil_frames import (
+from autopilot.hil.frames import (
     SensorFrame, decode_hil_gps, decode_hil_sensor, decode_hil_state_quaternion, frame_message_id,
 )
 
 from contract.rate_limited_log import RateLimitedLog
 
-log = logging.getLogger("autopilot.hil_link")
+log = logging.getLogger("autopilot.hil_link")  # the name log lines have always carried
 
 BUSY_POLL_S = 200e-6             # non-blocking polling before blocking: a loopback reply in a few us
 RECONNECT_PERIOD_S = 0.5         # TCP connect retry period, wall time (PX4 retries every 500 us; we are gentler)
@@ -98,7 +98,7 @@ class HilLink:
     simulator to on_message(msg_id, msg): HIL_SENSOR as the link's one reused SensorFrame,
     HIL_GPS / HIL_STATE_QUATERNION as objects with pymavlink's attribute names, anything else as
     the pymavlink message. A UDP datagram with one well-formed HIL frame is decoded directly
-    (autopilot/hil_frames.py); everything else goes through pymavlink."""
+    (autopilot/hil/frames.py); everything else goes through pymavlink."""
 
     def __init__(self, address: HilAddress, clock: Callable[[], float] = time.monotonic) -> None:
         self.address = address

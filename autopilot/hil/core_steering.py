@@ -21,7 +21,7 @@ import os
 import time
 from typing import Callable
 
-log = logging.getLogger("autopilot.core_steering")
+log = logging.getLogger("autopilot.core_steering")  # the name log lines have always carried
 
 WINDOW = 128                     # sends averaged per decision
 SHARED_CORE_SEND_S = 60e-6       # a loopback UDP send costs ~5-15 us; a preempted one the peer's step

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.hil_frames import ActuatorPacker
+from autopilot.hil.frames import ActuatorPacker
 from contract.physical_constants import STANDARD_GRAVITY_M_S2
 
 # HIL_ACTUATOR_CONTROLS.mode bits as PX4 sets them (SimulatorMavlink: mode_flag_custom = 1,
