@@ -36,7 +36,7 @@ from autopilot.airframe import load_autopilot_airframe
 from contract.physical_constants import STANDARD_GRAVITY_M_S2
 from contract.ports import system_id
 from autopilot.battery import Battery, motor_max_power_w
-from autopilot.commander import Commander
+from autopilot.commander.state_machine import Commander
 from autopilot.hil.core_steering import SendTimer
 from autopilot.events import EventBus
 from autopilot.flight_core import FLIGHT_CORE_PARAMS, FlightCore
@@ -49,7 +49,7 @@ from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.params import ParamStore, all_param_defs
 from autopilot.mavlink.tlog import TlogWriter, tlog_path
 from autopilot.mavlink.zenoh_endpoint import ZenohMavlinkEndpoint
-from autopilot.mavlink.px4_modes import encode_custom_mode
+from autopilot.commander.px4_modes import encode_custom_mode
 from autopilot.navigator import Navigator
 from autopilot.loop_stats import LoopStats
 from autopilot.telemetry import AutopilotTelemetry

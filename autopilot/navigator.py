@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 
-from autopilot.commander_params import CommanderConfig
+from autopilot.commander.params import CommanderConfig
 from autopilot.setpoint import Setpoint
 
 # Our choices (not PX4 values):

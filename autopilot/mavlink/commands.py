@@ -15,7 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.events import WARNING
 from autopilot.mavlink import messages as m
 from autopilot.mavlink.identity import CAPABILITIES, flight_sw_version, middleware_sw_version, vehicle_uid
-from autopilot.mavlink.px4_modes import FLAG_CUSTOM_MODE_ENABLED, mode_name, normalize_requested_mode
+from autopilot.commander.px4_modes import FLAG_CUSTOM_MODE_ENABLED, mode_name, normalize_requested_mode
 
 ARM_FORCE_MAGIC = 21196        # MAV_CMD_COMPONENT_ARM_DISARM param2: force (MAVLink common.xml)
 TAKEOFF_ALT_MIN_AMSL_M = -500.0   # below the Dead Sea shore (-430 m): no real place to take off from

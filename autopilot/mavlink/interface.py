@@ -23,7 +23,7 @@ from autopilot.mavlink.framing import RxCounters, decode_datagram
 from autopilot.mavlink.ftp import nak_payload
 from autopilot.mavlink.missions import HANDLED as MISSION_MESSAGES, MissionProtocol
 from autopilot.mavlink.param_protocol import ParamProtocol
-from autopilot.mavlink.px4_modes import decode_custom_mode
+from autopilot.commander.px4_modes import decode_custom_mode
 from autopilot.mavlink.streams import STREAM_PROFILES, StreamScheduler
 from autopilot.mavlink.vehicle_messages import VehicleMessages
 

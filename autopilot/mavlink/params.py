@@ -35,7 +35,7 @@ from autopilot.param_def import ParamDef
 PARAM_SOURCES: tuple[str, ...] = (
     "autopilot.control.params:CONTROL_PARAMS",       # control cascade
     "autopilot.estimator.params:ESTIMATOR_PARAMS",   # estimator
-    "autopilot.commander_params:PARAMS",             # commander, navigator, land detector
+    "autopilot.commander.params:PARAMS",             # commander, navigator, land detector
     "autopilot.battery:PARAMS",
     "autopilot.mavlink.link_params:PARAMS",
 )

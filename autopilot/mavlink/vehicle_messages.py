@@ -27,7 +27,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.mavlink import messages as m
 from autopilot.mavlink import setpoint_messages as sm
-from autopilot.mavlink.px4_modes import base_mode_flags, encode_custom_mode
+from autopilot.commander.px4_modes import base_mode_flags, encode_custom_mode
 
 S = mavlink
 SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | S.MAV_SYS_STATUS_SENSOR_3D_MAG
@@ -38,7 +38,7 @@ CONTROLS = (S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | S.MAV_SYS_STATUS_SENS
             | S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 PREARM = S.MAV_SYS_STATUS_PREARM_CHECK
 
-# Commander check name (autopilot/commander_checks.py) -> the SYS_STATUS health bit its
+# Commander check name (autopilot/commander/checks.py) -> the SYS_STATUS health bit its
 # failure clears; the other checks (position estimate, estimator, home) only clear PREARM_CHECK.
 CHECK_SENSOR_BITS = {
     "gyro": S.MAV_SYS_STATUS_SENSOR_3D_GYRO,

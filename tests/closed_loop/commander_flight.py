@@ -5,7 +5,7 @@ event as (t_s, text)."""
 from __future__ import annotations
 
 from autopilot.airframe import load_autopilot_airframe
-from autopilot.commander import Commander
+from autopilot.commander.state_machine import Commander
 from autopilot.events import EventBus
 from autopilot.mavlink.params import ParamStore, all_param_defs
 from autopilot.navigator import Navigator

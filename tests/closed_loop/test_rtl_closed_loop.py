@@ -133,7 +133,7 @@ def test_reposition_15_m_north_at_5_m_s(then):
 
 
 def test_rtl_climbs_to_the_return_altitude_and_lands_at_home():
-    from autopilot.commander_params import PARAMS
+    from autopilot.commander.params import PARAMS
     return_alt = next(p.default for p in PARAMS if p.name == "RTL_RETURN_ALT")
     f = flown("rtl")
     # RTL_LAND_DELAY 0: the loiter at RTL_DESCEND_ALT ends within the step it starts

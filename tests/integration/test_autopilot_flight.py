@@ -11,7 +11,7 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.mavlink.px4_modes import decode_custom_mode, mode_name
+from autopilot.commander.px4_modes import decode_custom_mode, mode_name
 from autopilot_process import Processes, free_port
 
 # The simulator runs at 2x real time: a wall-clock ground station must look alive in sim time

@@ -173,8 +173,8 @@ class Rig:
 
     def __init__(self, overrides: dict[str, float] | None = None, flags: EstimatorFlags | None = None,
                  gps_fix_type: int = 3) -> None:
-        from autopilot.commander import Commander
-        from autopilot.commander_params import DefaultParams
+        from autopilot.commander.state_machine import Commander
+        from autopilot.commander.params import DefaultParams
         from autopilot.events import EventBus
         from autopilot.navigator import Navigator
 

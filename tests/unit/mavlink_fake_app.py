@@ -17,15 +17,15 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.battery import PARAMS as BATTERY_PARAMS, Battery
-from autopilot.commander_checks import Check
-from autopilot.commander_status import LANDED_STATE_ON_GROUND, Home, Result, VehicleStatus
+from autopilot.commander.checks import Check
+from autopilot.commander.status import LANDED_STATE_ON_GROUND, Home, Result, VehicleStatus
 from autopilot.estimator.estimate import Estimate, EstimatorFlags, TestRatios
 from autopilot.events import EventBus, WARNING
 from autopilot.mavlink.endpoints import EndpointConfig
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link_params import PARAMS as LINK_PARAMS
 from autopilot.mavlink.params import ParamStore
-from autopilot.mavlink.px4_modes import MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, \
+from autopilot.commander.px4_modes import MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, \
     SUB_AUTO_TAKEOFF, mode_name
 from autopilot.param_def import ParamDef
 from autopilot.setpoint import Setpoint

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from autopilot.mavlink.px4_modes import MAIN_AUTO, SUB_AUTO_LAND, SUB_AUTO_RTL
+from autopilot.commander.px4_modes import MAIN_AUTO, SUB_AUTO_LAND, SUB_AUTO_RTL
 from commander_fakes import Rig, healthy_flags
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from autopilot.commander import UPDATE_PERIOD_US
+from autopilot.commander.state_machine import UPDATE_PERIOD_US
 from commander_fakes import DT_US, Rig
 
 STEP_S = UPDATE_PERIOD_US / 1e6   # the commander steps at 50 Hz of sim time

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import pytest
 
-from autopilot.commander_status import (
+from autopilot.commander.status import (
     LANDED_STATE_IN_AIR, LANDED_STATE_LANDING, LANDED_STATE_ON_GROUND, LANDED_STATE_TAKEOFF,
 )
-from autopilot.mavlink.px4_modes import (
+from autopilot.commander.px4_modes import (
     MAIN_ACRO, MAIN_ALTCTL, MAIN_AUTO, MAIN_MANUAL, MAIN_OFFBOARD, MAIN_POSCTL, MAIN_STABILIZED,
     SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_MISSION, SUB_AUTO_READY, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF,
 )

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import math
 
-from autopilot.commander_params import CommanderConfig, DefaultParams
-from autopilot.landing_detector import Hysteresis, LandDetector, ThrustModel
+from autopilot.commander.params import CommanderConfig, DefaultParams
+from autopilot.commander.landing_detector import Hysteresis, LandDetector, ThrustModel
 
 DT_US = 4000          # 250 Hz, the HIL_SENSOR rate
 HOVER = ThrustModel(hover=0.5, minimum=0.12, hover_estimated=False)

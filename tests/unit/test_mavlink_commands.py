@@ -6,7 +6,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.mavlink.identity import CAPABILITIES
-from autopilot.mavlink.px4_modes import FLAG_CUSTOM_MODE_ENABLED, MAIN_AUTO, SUB_AUTO_RTL
+from autopilot.commander.px4_modes import FLAG_CUSTOM_MODE_ENABLED, MAIN_AUTO, SUB_AUTO_RTL
 from mavlink_fake_app import HOME_ALT_M, HOME_LAT_DEG, HOME_LON_DEG, Bench, of_type
 from dataclasses import replace
 

@@ -18,7 +18,7 @@ from mavsdk.plugins.telemetry.telemetry import Telemetry
 
 from autopilot.mavlink.endpoints import EndpointConfig
 from autopilot.mavlink.interface import MavlinkInterface
-from autopilot.mavlink.px4_modes import MAIN_AUTO, SUB_AUTO_LOITER, SUB_AUTO_RTL
+from autopilot.commander.px4_modes import MAIN_AUTO, SUB_AUTO_LOITER, SUB_AUTO_RTL
 from mavlink_fake_app import DT_US, HOME_ALT_M, HOME_LAT_DEG, FakeApp
 
 

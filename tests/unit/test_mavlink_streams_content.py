@@ -5,8 +5,8 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.commander_checks import Check
-from autopilot.mavlink.px4_modes import MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LOITER
+from autopilot.commander.checks import Check
+from autopilot.commander.px4_modes import MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LOITER
 from mavlink_fake_app import HOME_ALT_M, HOME_LAT_DEG, Bench, estimate, of_type
 from dataclasses import replace
 
@@ -149,7 +149,7 @@ def test_sequence_numbers_increase_per_link(bench):
 
 
 def test_sensor_bit_map_names_real_commander_checks():
-    from autopilot.commander_checks import preflight_checks
+    from autopilot.commander.checks import preflight_checks
     from autopilot.mavlink.vehicle_messages import CHECK_SENSOR_BITS
     names = {c.name for c in preflight_checks(None, -1, -1, False)}
     assert set(CHECK_SENSOR_BITS) <= names, set(CHECK_SENSOR_BITS) - names

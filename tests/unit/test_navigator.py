@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from autopilot.commander_params import CommanderConfig, DefaultParams
+from autopilot.commander.params import CommanderConfig, DefaultParams
 from autopilot.navigator import CARROT_LEAD_M, Navigator, land_descent_speed_m_s, stopping_point
 
 DT_US = 4000

@@ -1,7 +1,7 @@
 """PX4 custom_mode encoding and base_mode flags (px4_custom_mode.h, mavlink_messages.cpp)."""
 from pymavlink import mavutil
 
-from autopilot.mavlink import px4_modes as pm
+from autopilot.commander import px4_modes as pm
 
 
 def test_custom_mode_bit_layout_main_16_23_sub_24_31():

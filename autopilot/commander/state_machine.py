@@ -1,4 +1,4 @@
-"""Commander: arming, PX4 flight modes, landed state, auto-disarm and failsafes.
+"""Commander: arming, PX4 flight modes, landed state, auto-disarm and failsafes (decided in failsafes.py).
 
     cmd = Commander(core, params, navigator, events)
     cmd.update(t_us)              # once per HIL_SENSOR, after core.on_sensor
@@ -19,23 +19,23 @@ import logging
 import math
 
 from autopilot import events as ev
-from autopilot.commander_checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
-from autopilot.commander_params import (
-    DLL_ACT_DISABLED, DLL_ACT_DISARM, DLL_ACT_HOLD, DLL_ACT_LAND, DLL_ACT_RTL, DLL_ACT_TERMINATE,
-    BORROWED_PARAM_NAMES, PARAMS, CommanderConfig,
+from autopilot.commander import failsafes
+from autopilot.commander.checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
+from autopilot.commander.params import (
+    DLL_ACT_DISABLED, DLL_ACT_HOLD, BORROWED_PARAM_NAMES, PARAMS, CommanderConfig,
 )
-from autopilot.commander_status import (
+from autopilot.commander.status import (
     LANDED_STATE_IN_AIR, LANDED_STATE_LANDING, LANDED_STATE_ON_GROUND, LANDED_STATE_TAKEOFF, Home,
     Result, VehicleStatus,
 )
-from autopilot.landing_detector import LandDetector, ThrustModel
-from autopilot.mavlink.px4_modes import (
+from autopilot.commander.landing_detector import LandDetector, ThrustModel
+from autopilot.commander.px4_modes import (
     MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF, mode_name,
 )
 from autopilot.navigator import Navigator
 from contract.physical_constants import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
 
-_log = logging.getLogger(__name__)
+_log = logging.getLogger("autopilot.commander")  # the name log lines have always carried
 
 # Modes this autopilot flies; everything else is refused by name.
 SUPPORTED_MODES = frozenset({
@@ -82,8 +82,7 @@ class Commander:
         self._home: Home | None = None
         self._gps_fix_type = -1
         self._gps_fix_t_us = -1
-        self._gcs_last_us = -1
-        self._gcs_lost = False
+        self._gcs_link = failsafes.GcsLinkWatch()
         self._failsafe: str | None = None
         self._checks = preflight_checks(None, -1, -1, False)
         self._checks_t_us = -CHECKS_REFRESH_US
@@ -98,9 +97,7 @@ class Commander:
         heartbeats also arrive while the simulation is paused, and the GCS-loss timeout counts
         simulation time only. t_us is accepted for the interface contract and ignored.
         """
-        self._gcs_last_us = self._t_us
-        if self._gcs_lost:
-            self._gcs_lost = False
+        if self._gcs_link.heartbeat(self._t_us):
             self._failsafe = None
             self._status = None
             self._emit(ev.INFO, "GCS link regained", "failsafe")
@@ -159,7 +156,7 @@ class Commander:
                 sub_mode=self.sub_mode, mode_name=self.mode_name, landed_state=self.landed_state,
                 ground_contact=self._land.ground_contact, maybe_landed=self._land.maybe_landed,
                 landed=self._land.landed, checks=self._checks, home=self._home,
-                failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_lost)
+                failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_link.lost)
         return self._status
 
     # ------------------------------------------------------------------ the iteration
@@ -393,11 +390,8 @@ class Commander:
             self._disarm("auto: no takeoff")
 
     def _check_gcs_link(self, t_us: int, est) -> None:
-        if self._gcs_last_us < 0 or self._gcs_lost:
+        if not self._gcs_link.check_lost(t_us, self._config.com_dl_loss_t):
             return
-        if t_us - self._gcs_last_us <= self._config.com_dl_loss_t * 1_000_000:
-            return
-        self._gcs_lost = True
         self._status = None
         action = self._config.nav_dll_act
         if action == DLL_ACT_DISABLED:
@@ -410,20 +404,18 @@ class Commander:
         self._run_failsafe_action(action, "GCS link lost")
 
     def _run_failsafe_action(self, action: int, cause: str) -> None:
-        if action in (DLL_ACT_TERMINATE, DLL_ACT_DISARM):
-            self._emit(ev.CRITICAL, f"Failsafe: {cause}, stopping motors", "failsafe")
+        response = failsafes.link_loss_response(action, self._home is not None)
+        if response == failsafes.HOLD and action != DLL_ACT_HOLD:
+            self._emit(ev.WARNING, f"NAV_DLL_ACT {action} is not a PX4 action; holding", "failsafe")
+        self._emit(ev.CRITICAL, f"Failsafe: {cause}, {failsafes.ANNOUNCEMENTS[response]}", "failsafe")
+        if response == failsafes.DISARM:
             self._disarm(f"failsafe: {cause}")
             return
-        if action == DLL_ACT_RTL and self._home is not None:
-            self._emit(ev.CRITICAL, f"Failsafe: {cause}, returning", "failsafe")
+        if response == failsafes.RETURN:
             result = self.request_rtl()
-        elif action in (DLL_ACT_RTL, DLL_ACT_LAND):
-            self._emit(ev.CRITICAL, f"Failsafe: {cause}, landing", "failsafe")
+        elif response == failsafes.LAND:
             result = self.request_land()
         else:
-            if action != DLL_ACT_HOLD:
-                self._emit(ev.WARNING, f"NAV_DLL_ACT {action} is not a PX4 action; holding", "failsafe")
-            self._emit(ev.CRITICAL, f"Failsafe: {cause}, holding", "failsafe")
             result = self.request_hold()
         if not result.ok:  # e.g. no position estimate: the last resort is to descend in place
             self._emit(ev.CRITICAL, f"Failsafe action refused ({result.reason})", "failsafe")

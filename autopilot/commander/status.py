@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from autopilot.commander_checks import Check
+from autopilot.commander.checks import Check
 
 # MAV_LANDED_STATE (MAVLink common.xml)
 LANDED_STATE_UNDEFINED = 0

@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.commander_params import CommanderConfig
+from autopilot.commander.params import CommanderConfig
 
 # Thrust fractions of the range THR_MIN..THR_HOVER (PX4 docs, land_detector.md, "MC Land Detector States")
 GROUND_CONTACT_THRUST_FRACTION = 0.3

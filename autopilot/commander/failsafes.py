@@ -1,0 +1,55 @@
+"""Failsafe decisions of the commander: the GCS-link watch and the response to a link loss.
+
+The commander carries the responses out (a disarm, a mode request) and announces them; what it
+asks here is pure logic on simulation time.
+- GcsLinkWatch: lost once no GCS heartbeat came for COM_DL_LOSS_T (counted only after the
+  first heartbeat); regained at the next heartbeat.
+- link_loss_response: what NAV_DLL_ACT asks for (PX4 values; RTL without a home lands, an
+  unknown action holds).
+"""
+from __future__ import annotations
+
+from autopilot.commander.params import DLL_ACT_DISARM, DLL_ACT_LAND, DLL_ACT_RTL, DLL_ACT_TERMINATE
+
+DISARM = "disarm"
+RETURN = "return"
+LAND = "land"
+HOLD = "hold"
+# how each response is announced ("Failsafe: <cause>, <announcement>")
+ANNOUNCEMENTS = {DISARM: "stopping motors", RETURN: "returning", LAND: "landing", HOLD: "holding"}
+
+
+class GcsLinkWatch:
+    """When the last GCS heartbeat came (simulation time) and whether the link counts as lost."""
+
+    def __init__(self) -> None:
+        self.last_heartbeat_us = -1
+        self.lost = False
+
+    def heartbeat(self, t_us: int) -> bool:
+        """A heartbeat at t_us; True when it ends a loss (the link is regained)."""
+        self.last_heartbeat_us = t_us
+        if self.lost:
+            self.lost = False
+            return True
+        return False
+
+    def check_lost(self, t_us: int, timeout_s: float) -> bool:
+        """True once, at the first check more than timeout_s after the last heartbeat."""
+        if self.last_heartbeat_us < 0 or self.lost:
+            return False
+        if t_us - self.last_heartbeat_us <= timeout_s * 1_000_000:
+            return False
+        self.lost = True
+        return True
+
+
+def link_loss_response(action: int, home_set: bool) -> str:
+    """DISARM, RETURN, LAND or HOLD for a NAV_DLL_ACT value (not DLL_ACT_DISABLED)."""
+    if action in (DLL_ACT_TERMINATE, DLL_ACT_DISARM):
+        return DISARM
+    if action == DLL_ACT_RTL and home_set:
+        return RETURN
+    if action in (DLL_ACT_RTL, DLL_ACT_LAND):
+        return LAND
+    return HOLD
