@@ -50,7 +50,7 @@ from autopilot.mavlink.params import ParamStore, all_param_defs
 from autopilot.mavlink.tlog import TlogWriter, tlog_path
 from autopilot.mavlink.zenoh_endpoint import ZenohMavlinkEndpoint
 from autopilot.commander.px4_modes import encode_custom_mode
-from autopilot.navigator import Navigator
+from autopilot.navigator.navigator import Navigator
 from autopilot.loop_stats import LoopStats
 from autopilot.telemetry import AutopilotTelemetry
 

@@ -32,7 +32,7 @@ from autopilot.commander.landing_detector import LandDetector, ThrustModel
 from autopilot.commander.px4_modes import (
     MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF, mode_name,
 )
-from autopilot.navigator import Navigator
+from autopilot.navigator.navigator import Navigator
 from contract.physical_constants import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
 
 _log = logging.getLogger("autopilot.commander")  # the name log lines have always carried

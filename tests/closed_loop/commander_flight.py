@@ -8,7 +8,7 @@ from autopilot.airframe import load_autopilot_airframe
 from autopilot.commander.state_machine import Commander
 from autopilot.events import EventBus
 from autopilot.mavlink.params import ParamStore, all_param_defs
-from autopilot.navigator import Navigator
+from autopilot.navigator.navigator import Navigator
 from closed_loop_harness import ClosedLoop
 
 STEPS_PER_S = 250          # HIL_SENSOR rate

@@ -176,7 +176,7 @@ class Rig:
         from autopilot.commander.state_machine import Commander
         from autopilot.commander.params import DefaultParams
         from autopilot.events import EventBus
-        from autopilot.navigator import Navigator
+        from autopilot.navigator.navigator import Navigator
 
         self.params = DefaultParams(overrides)
         self.core = FakeCore(flags)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from autopilot.commander.params import CommanderConfig, DefaultParams
-from autopilot.navigator import CARROT_LEAD_M, Navigator, land_descent_speed_m_s, stopping_point
+from autopilot.navigator.navigator import CARROT_LEAD_M, Navigator, land_descent_speed_m_s, stopping_point
 
 DT_US = 4000
 HOME = (0.0, 0.0, 0.0)
