@@ -6,7 +6,9 @@ import math
 import numpy as np
 
 from autopilot.commander.params import CommanderConfig, DefaultParams
-from autopilot.navigator.navigator import CARROT_LEAD_M, Navigator, land_descent_speed_m_s, stopping_point
+from autopilot.navigator.carrot import CARROT_LEAD_M, stopping_point
+from autopilot.navigator.land import land_descent_speed_m_s
+from autopilot.navigator.navigator import Navigator
 
 DT_US = 4000
 HOME = (0.0, 0.0, 0.0)
