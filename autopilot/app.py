@@ -46,7 +46,8 @@ from autopilot.hil.link import (
 from autopilot.hil.messages import HilPacker, gps_fix_from_hil_gps, ground_truth_from_hil_state
 from autopilot.mavlink.endpoints import EndpointConfig
 from autopilot.mavlink.interface import MavlinkInterface
-from autopilot.mavlink.params import ParamStore, all_param_defs
+from autopilot.params.definitions import all_param_defs
+from autopilot.params.store import ParamStore
 from autopilot.mavlink.tlog import TlogWriter, tlog_path
 from autopilot.mavlink.zenoh_endpoint import ZenohMavlinkEndpoint
 from autopilot.commander.px4_modes import encode_custom_mode
@@ -89,7 +90,7 @@ class AppConfig:
 
 
 def app_param_defs():
-    """Every parameter of the autopilot (the sources listed in autopilot/mavlink/params.py)."""
+    """Every parameter of the autopilot (the sources listed in autopilot/params/definitions.py)."""
     return all_param_defs()
 
 

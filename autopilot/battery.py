@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from autopilot.param_def import ParamDef
+from autopilot.params.definitions import ParamDef
 
 PARAMS = (
     ParamDef("BAT1_CAPACITY", 5100.0, "mAh", 100.0, 100000.0,

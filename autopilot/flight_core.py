@@ -28,7 +28,7 @@ from autopilot.estimator.estimate import Estimate
 from autopilot.estimator.estimator import Estimator
 from autopilot.estimator.params import ESTIMATOR_PARAMS
 from autopilot.estimator.view import EstimateView
-from autopilot.param_def import ParamDef
+from autopilot.params.definitions import ParamDef
 from autopilot.setpoint import Setpoint
 
 # HIL_SENSOR fields_updated bits (MAVLink common.xml HIL_SENSOR_UPDATED_FLAGS)

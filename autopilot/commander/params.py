@@ -1,6 +1,6 @@
 """Parameters of the commander, the navigator and the land detector (PX4 names and defaults).
 
-Each default names its PX4 source file. The parameter table (autopilot/mavlink/params.py) gathers
+Each default names its PX4 source file. The parameter table (autopilot/params/definitions.py) gathers
 this module's PARAMS with the other subsystems' tuples; the commander reads them through
 CommanderConfig, a typed snapshot refreshed when the table changes.
 """
@@ -10,7 +10,7 @@ from dataclasses import dataclass, fields
 from typing import Protocol
 
 from autopilot.control.params import CONTROL_PARAMS
-from autopilot.param_def import ParamDef
+from autopilot.params.definitions import ParamDef
 
 # GCS link loss actions, NAV_DLL_ACT values (PX4 commander_params.c)
 DLL_ACT_DISABLED = 0

@@ -12,7 +12,7 @@ defaults are this project's, tuned in tests/closed_loop.
 """
 from __future__ import annotations
 
-from autopilot.param_def import ParamDef
+from autopilot.params.definitions import ParamDef
 
 
 def _rate_axis(axis: str, short: str, p: float, i: float, d: float, int_lim: float) -> tuple[ParamDef, ...]:

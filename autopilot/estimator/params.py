@@ -5,7 +5,7 @@ params_magnetometer.yaml, params_gyro_bias.yaml, params_accel_bias.yaml, params_
 """
 from __future__ import annotations
 
-from autopilot.param_def import ParamDef
+from autopilot.params.definitions import ParamDef
 
 ESTIMATOR_PARAMS: tuple[ParamDef, ...] = (
     # --- IMU noise: process noise of both filters

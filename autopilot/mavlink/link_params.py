@@ -1,7 +1,7 @@
 """Parameters owned by the MAVLink interface itself."""
 from __future__ import annotations
 
-from autopilot.param_def import ParamDef
+from autopilot.params.definitions import ParamDef
 
 PARAMS = (
     ParamDef(

@@ -7,7 +7,8 @@ from __future__ import annotations
 from autopilot.airframe import load_autopilot_airframe
 from autopilot.commander.state_machine import Commander
 from autopilot.events import EventBus
-from autopilot.mavlink.params import ParamStore, all_param_defs
+from autopilot.params.definitions import all_param_defs
+from autopilot.params.store import ParamStore
 from autopilot.navigator.navigator import Navigator
 from closed_loop_harness import ClosedLoop
 

@@ -24,10 +24,10 @@ from autopilot.events import EventBus, WARNING
 from autopilot.mavlink.endpoints import EndpointConfig
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link_params import PARAMS as LINK_PARAMS
-from autopilot.mavlink.params import ParamStore
+from autopilot.params.store import ParamStore
 from autopilot.commander.px4_modes import MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, \
     SUB_AUTO_TAKEOFF, mode_name
-from autopilot.param_def import ParamDef
+from autopilot.params.definitions import ParamDef
 from autopilot.setpoint import Setpoint
 
 HOME_LAT_DEG, HOME_LON_DEG, HOME_ALT_M = 47.397742, 8.545594, 488.0   # PX4 SITL default home

@@ -6,7 +6,7 @@ import pytest
 from autopilot.battery import (
     CHARGE_STATE_CRITICAL, CHARGE_STATE_LOW, CHARGE_STATE_OK, PARAMS, Battery, motor_max_power_w,
 )
-from autopilot.mavlink.params import ParamStore
+from autopilot.params.store import ParamStore
 
 CH = (0, 1, 2, 3)
 

@@ -7,8 +7,8 @@ import time
 
 import pytest
 
-from autopilot.mavlink import param_storage
-from autopilot.mavlink.param_storage import ParamFileError, load_param_file, save_param_file
+from autopilot.params import storage as param_storage
+from autopilot.params.storage import ParamFileError, load_param_file, save_param_file
 
 
 def test_round_trip(tmp_path):
@@ -62,7 +62,7 @@ def test_non_finite_values_are_refused_before_touching_the_file(tmp_path):
 
 WRITER = r"""
 import sys
-from autopilot.mavlink.param_storage import save_param_file
+from autopilot.params.storage import save_param_file
 path = sys.argv[1]
 i = 0
 print("ready", flush=True)
@@ -104,7 +104,7 @@ def test_killed_writer_never_leaves_a_broken_file(tmp_path):
 
 PAUSING_WRITER = r"""
 import os, sys, time
-from autopilot.mavlink import param_storage
+from autopilot.params import storage as param_storage
 path, pause_in = sys.argv[1], sys.argv[2]
 param_storage.save_param_file(path, {"X": 1.0})           # the old, complete file
 def announce_and_hang(*args):
@@ -137,8 +137,8 @@ def test_kill_at_a_known_point_of_the_write(tmp_path, pause_in, expected):
 
 
 def test_param_store_removes_temp_files_of_a_crashed_writer(tmp_path):
-    from autopilot.mavlink.params import ParamStore
-    from autopilot.param_def import ParamDef
+    from autopilot.params.store import ParamStore
+    from autopilot.params.definitions import ParamDef
     path = tmp_path / "params.json"
     save_param_file(path, {"A": 2.0})
     stale = tmp_path / ".params.json.abc123.tmp"

@@ -4,10 +4,9 @@ import struct
 
 import pytest
 
-from autopilot.mavlink.params import (
-    INT_PARAM_MIN, ParamStore, all_param_defs, float32, gather_param_defs, markdown_table,
-)
-from autopilot.param_def import ParamDef
+from autopilot.params.definitions import INT_PARAM_MIN, ParamDef, all_param_defs, float32, gather_param_defs
+from autopilot.params.markdown import markdown_table
+from autopilot.params.store import ParamStore
 
 DEFS = (
     ParamDef("MIS_TAKEOFF_ALT", 2.5, "m", 0.0, 80.0, "takeoff altitude above home"),
@@ -150,7 +149,7 @@ def test_project_table_builds():
 
 
 def test_set_that_cannot_be_saved_is_applied_and_says_so(tmp_path, monkeypatch):
-    from autopilot.mavlink import param_storage
+    from autopilot.params import storage as param_storage
     store = ParamStore(DEFS, tmp_path / "p.json")
     monkeypatch.setattr(param_storage.os, "replace", lambda a, b: (_ for _ in ()).throw(OSError(30, "Read-only")))
     r = store.set("MIS_TAKEOFF_ALT", 3.0)

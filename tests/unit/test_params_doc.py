@@ -3,7 +3,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from autopilot.mavlink.params import ParamStore, all_param_defs, markdown_table
+from autopilot.params.definitions import all_param_defs
+from autopilot.params.markdown import markdown_table
+from autopilot.params.store import ParamStore
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "parameters.md"
 
@@ -16,13 +18,13 @@ def test_parameters_doc_is_current():
         stale = [line for line in actual.splitlines() if line not in expected.splitlines()]
         raise AssertionError(
             "docs/parameters.md is out of date; regenerate with "
-            "`python -m autopilot.mavlink.params --markdown > docs/parameters.md`\n"
+            "`python -m autopilot.params --markdown > docs/parameters.md`\n"
             f"missing: {missing[:5]}\nstale: {stale[:5]}"
         )
 
 
 def test_markdown_command_prints_the_table():
-    out = subprocess.run([sys.executable, "-m", "autopilot.mavlink.params", "--markdown"],
+    out = subprocess.run([sys.executable, "-m", "autopilot.params", "--markdown"],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout == markdown_table(all_param_defs())

@@ -63,7 +63,7 @@ def test_set_float_echoes_value_and_persists(bench):
     msgs = bench.exchange(lambda mav: mav.param_set_send(1, 1, b"MIS_TAKEOFF_ALT", 12.5, M.MAV_PARAM_TYPE_REAL32))
     pv = of_type(msgs, "PARAM_VALUE")
     assert len(pv) == 1 and pv[0].param_value == 12.5 and not of_type(msgs, "STATUSTEXT"), msgs
-    from autopilot.mavlink.params import ParamStore
+    from autopilot.params.store import ParamStore
     again = ParamStore(bench.app.params.definitions(), bench.app.params.path)
     assert again.get("MIS_TAKEOFF_ALT") == 12.5
 
@@ -116,7 +116,7 @@ def test_a_new_list_request_restarts_the_list(bench):
 
 
 def test_unwritable_parameter_file_is_reported_once_and_retried(bench, monkeypatch):
-    from autopilot.mavlink import param_storage
+    from autopilot.params import storage as param_storage
 
     def no_space(src, dst):
         raise OSError(28, "No space left on device")

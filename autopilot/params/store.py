@@ -1,123 +1,28 @@
-"""ParamStore: the autopilot's one parameter table.
-
-Every subsystem declares its parameters as a tuple of ParamDef in its own module;
-PARAM_SOURCES lists them ("module:ATTRIBUTE"), gather_param_defs() collects them (one
-definition per name, duplicates are an error), and the same table serves PARAM_VALUE, PARAM_SET validation, airframe defaults
-(`overrides`), persistence and docs/parameters.md.
+"""ParamStore: the autopilot's one parameter table (the definitions: definitions.py).
 
 Values are stored as MAVLink carries them: REAL32 parameters rounded to float32 (so the
 value echoed in PARAM_VALUE is bit-for-bit what is stored and what range checks saw), INT32
-parameters as Python ints.
-
-`python -m autopilot.mavlink.params --markdown` prints the table as Markdown.
+parameters as Python ints. Values set by a ground station persist per instance (storage.py).
 """
 from __future__ import annotations
 
-import argparse
-import importlib
 import logging
 import math
 import numbers
 import os
-import struct
-import sys
 from pathlib import Path
-from types import ModuleType
-from typing import Callable, Iterable, Mapping, NamedTuple, Sequence
+from typing import Callable, Iterable, Mapping, NamedTuple
 
-from autopilot.mavlink.param_storage import (
-    ParamFileError, load_param_file, remove_stale_temp_files, save_param_file,
-)
-from autopilot.param_def import ParamDef
+from autopilot.params.definitions import ParamDef, check_definition, float32, gather_param_defs
+from autopilot.params.storage import ParamFileError, load_param_file, remove_stale_temp_files, save_param_file
 
-# The tuples of ParamDef that form the autopilot's table ("module:attribute"); the app builds
-# its ParamStore from all_param_defs() and docs/parameters.md is generated from the same list.
-PARAM_SOURCES: tuple[str, ...] = (
-    "autopilot.control.params:CONTROL_PARAMS",       # control cascade
-    "autopilot.estimator.params:ESTIMATOR_PARAMS",   # estimator
-    "autopilot.commander.params:PARAMS",             # commander, navigator, land detector
-    "autopilot.battery:PARAMS",
-    "autopilot.mavlink.link_params:PARAMS",
-)
-
-# INT32 parameters travel bytewise in PARAM_VALUE's float field (PX4's encoding). Int32 bit
-# patterns outside this range are float32 signalling NaNs, which float conversions on the way
-# (pymavlink unpacks to a Python float) silently alter, so int parameters must stay inside it.
-INT_PARAM_MIN = -4194304       # 0xFFC00000
-INT_PARAM_MAX = 2139095040     # 0x7F800000
-
-_log = logging.getLogger(__name__)
+_log = logging.getLogger("autopilot.mavlink.params")   # the name log lines have always carried
 
 
 class ParamSetResult(NamedTuple):
     ok: bool
     value: float          # the value the parameter holds after the call (unchanged if refused)
     reason: str           # why it was refused; when ok, empty (or "applied but not saved: ...")
-
-
-def float32(value: float) -> float:
-    """`value` rounded to the nearest float32, as a Python float. OverflowError if too large."""
-    return struct.unpack("<f", struct.pack("<f", value))[0]
-
-
-def gather_param_defs(sources: Iterable[ModuleType | Iterable[ParamDef]]) -> tuple[ParamDef, ...]:
-    """All ParamDef from modules (their PARAMS attribute) or iterables of ParamDef."""
-    seen: dict[str, str] = {}
-    out: list[ParamDef] = []
-    for n, source in enumerate(sources):
-        if isinstance(source, ModuleType):
-            label = source.__name__
-            defs = getattr(source, "PARAMS", None)
-            if defs is None:
-                raise ValueError(f"module {label} has no PARAMS tuple of ParamDef")
-        else:
-            label, defs = f"source {n}", source
-        for d in defs:
-            if not isinstance(d, ParamDef):
-                raise TypeError(f"{label}: expected ParamDef, got {d!r}")
-            if d.name in seen:
-                raise ValueError(f"parameter {d.name} is defined twice: in {seen[d.name]} and in {label}")
-            seen[d.name] = label
-            out.append(d)
-    return tuple(out)
-
-
-def _load_source(spec: str) -> tuple[ParamDef, ...]:
-    module_name, _, attribute = spec.partition(":")
-    defs = getattr(importlib.import_module(module_name), attribute or "PARAMS", None)
-    if defs is None:
-        raise ValueError(f"parameter source {spec}: {module_name} has no {attribute or 'PARAMS'}")
-    return tuple(defs)
-
-
-def all_param_defs(sources: Sequence[str] = PARAM_SOURCES) -> tuple[ParamDef, ...]:
-    """The autopilot's whole table, from PARAM_SOURCES (a duplicate name raises, naming both)."""
-    seen: dict[str, str] = {}
-    out: list[ParamDef] = []
-    for spec in sources:
-        defs = _load_source(spec)
-        for d in defs:
-            if d.name in seen:
-                raise ValueError(f"parameter {d.name} is defined twice: in {seen[d.name]} and in {spec}")
-            seen[d.name] = spec
-        out.extend(defs)
-    return gather_param_defs([out])
-
-
-def _check_definition(d: ParamDef) -> None:
-    if not all(math.isfinite(x) for x in (d.default, d.minimum, d.maximum)):
-        raise ValueError(f"parameter {d.name}: default and range must be finite")
-    if d.is_int:
-        for x in (d.default, d.minimum, d.maximum):
-            if not float(x).is_integer():
-                raise ValueError(f"integer parameter {d.name}: {x} is not an integer")
-        if d.minimum < INT_PARAM_MIN or d.maximum > INT_PARAM_MAX:
-            raise ValueError(
-                f"integer parameter {d.name}: range [{d.minimum}, {d.maximum}] exceeds "
-                f"[{INT_PARAM_MIN}, {INT_PARAM_MAX}], which PARAM_VALUE's bytewise encoding carries intact"
-            )
-    else:
-        float32(d.maximum), float32(d.minimum)  # raises OverflowError beyond float32
 
 
 class ParamStore:
@@ -137,7 +42,7 @@ class ParamStore:
     ) -> None:
         ordered = sorted(gather_param_defs([list(defs)]), key=lambda d: d.name)
         for d in ordered:
-            _check_definition(d)
+            check_definition(d)
         self._defs: tuple[ParamDef, ...] = tuple(ordered)
         self._index: dict[str, int] = {d.name: i for i, d in enumerate(self._defs)}
         self._defaults: list[float] = [self._stored_form(d, d.default) for d in self._defs]
@@ -318,47 +223,3 @@ class ParamStore:
     def _report(self, problem: str) -> None:
         _log.warning("%s", problem)
         self.load_problems.append(problem)
-
-
-# ----- docs ------------------------------------------------------------------------------
-def _format_number(d: ParamDef, x: float) -> str:
-    return str(int(x)) if d.is_int else f"{x:g}"
-
-
-def markdown_table(defs: Iterable[ParamDef]) -> str:
-    """docs/parameters.md: every parameter with type, default, range, unit and description."""
-    rows = sorted(defs, key=lambda d: d.name)
-    lines = [
-        "# Parameters",
-        "",
-        "Generated by `python -m autopilot.mavlink.params --markdown` from the parameter table",
-        "(the ParamDef tuples listed in `autopilot.mavlink.params.PARAM_SOURCES`);",
-        "do not edit by hand. INT32 parameters travel bytewise in PARAM_VALUE's float field, as in",
-        "PX4. Values set by a ground station persist per instance (see docs/mavlink.md).",
-        "",
-        "| name | type | default | min | max | unit | description |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for d in rows:
-        kind = "INT32" if d.is_int else "REAL32"
-        desc = d.description.replace("|", "\\|").replace("\n", " ")
-        lines.append(
-            f"| {d.name} | {kind} | {_format_number(d, d.default)} | {_format_number(d, d.minimum)} | "
-            f"{_format_number(d, d.maximum)} | {d.unit or '-'} | {desc} |"
-        )
-    return "\n".join(lines) + "\n"
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m autopilot.mavlink.params", description=__doc__.splitlines()[0])
-    parser.add_argument("--markdown", action="store_true", help="print the parameter table as Markdown")
-    args = parser.parse_args(argv)
-    if not args.markdown:
-        parser.print_help()
-        return 2
-    sys.stdout.write(markdown_table(all_param_defs()))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
