@@ -80,10 +80,11 @@ def build_parser() -> argparse.ArgumentParser:
 def build_app(args, should_stop=lambda: False):
     """AutopilotApp from the parsed arguments; CliError for anything the user can fix."""
     from autopilot.airframe import AirframeConfigError
-    from autopilot.app import AppConfig, AutopilotApp
+    from autopilot.app import AutopilotApp
     from autopilot.hil.link import HilAddressError, parse_hil_address
     from autopilot.mavlink.endpoints import EndpointError, default_endpoints
     from autopilot.mavlink.tlog import TlogError
+    from autopilot.wiring import AppConfig
 
     hil_text = args.hil or f"udp:{LOOPBACK_HOST}:{hil_port(args.instance)}"
     try:
@@ -118,7 +119,7 @@ def build_app(args, should_stop=lambda: False):
 def cmd_run(args) -> int:
     stop = StopRequest()
     stop.install()
-    from autopilot.app import StartupCancelled
+    from autopilot.warmup import StartupCancelled
     try:
         app = build_app(args, stop.is_set)
     except StartupCancelled as exc:

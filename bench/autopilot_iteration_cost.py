@@ -28,9 +28,10 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from autopilot.app import AppConfig, AutopilotApp  # noqa: E402
+from autopilot.app import AutopilotApp  # noqa: E402
 from autopilot.hil.link import HilAddress  # noqa: E402
 from autopilot.mavlink.endpoints import default_endpoints  # noqa: E402
+from autopilot.wiring import AppConfig  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 from sitl.actuators import ActuatorMap  # noqa: E402
 from sitl.airframe import load_airframe  # noqa: E402

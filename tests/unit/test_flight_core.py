@@ -238,7 +238,8 @@ def test_warm_up_stops_when_a_stop_is_requested():
     import pytest
 
     from autopilot.airframe import load_autopilot_airframe
-    from autopilot.app import WARM_UP_STEPS, StartupCancelled, app_param_defs, warm_up_flight_core
+    from autopilot.params.definitions import all_param_defs
+    from autopilot.warmup import WARM_UP_STEPS, StartupCancelled, warm_up_flight_core
 
     calls = []
 
@@ -246,7 +247,7 @@ def test_warm_up_stops_when_a_stop_is_requested():
         calls.append(1)
         return len(calls) > 100
 
-    params = {d.name: d.default for d in app_param_defs()}
+    params = {d.name: d.default for d in all_param_defs()}
     with pytest.raises(StartupCancelled, match="stop requested during the warm-up"):
         warm_up_flight_core(load_autopilot_airframe("quad_x"), params, stop_after_100)
     assert len(calls) == 101 < WARM_UP_STEPS, f"{len(calls)} stop checks for {WARM_UP_STEPS} steps"

@@ -1,0 +1,133 @@
+"""Building the autopilot's components from its AppConfig: the parameter table (airframe
+defaults, the per-instance file), the battery, the Zenoh telemetry and its MAVLink link, the
+.tlog opener, the HIL packer, and the routing of parameter changes and events. The app
+(app.py) calls these in order; each returns what it built."""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.battery import Battery, motor_max_power_w
+from autopilot.events import EventBus
+from autopilot.flight_core import FLIGHT_CORE_PARAMS
+from autopilot.hil.link import HilAddress
+from autopilot.hil.messages import HilPacker
+from autopilot.mavlink.endpoints import EndpointConfig
+from autopilot.mavlink.tlog import TlogWriter, tlog_path
+from autopilot.mavlink.zenoh_endpoint import ZenohMavlinkEndpoint
+from autopilot.params.definitions import all_param_defs
+from autopilot.params.store import ParamStore
+from autopilot.telemetry import AutopilotTelemetry
+
+log = logging.getLogger("autopilot")   # the app's logger: these lines have always carried its name
+
+MAV_TYPES = {"QUADROTOR": mavlink.MAV_TYPE_QUADROTOR, "HEXAROTOR": mavlink.MAV_TYPE_HEXAROTOR,
+             "TRICOPTER": mavlink.MAV_TYPE_TRICOPTER}
+# SYS_AUTOSTART reported per frame type (PX4 airframe numbers: 4001 generic quadcopter,
+# 6001 generic hexarotor x)
+SYS_AUTOSTART_BY_TYPE = {"QUADROTOR": 4001, "HEXAROTOR": 6001}
+
+
+@dataclass(frozen=True)
+class AppConfig:
+    airframe: str
+    instance: int
+    hil: HilAddress
+    endpoints: tuple[EndpointConfig, ...]
+    state_dir: Path | None = None
+    use_ground_truth: bool = False
+    zenoh: bool = True
+    zenoh_connect: str | None = None
+    zenoh_mavlink: bool = True        # with zenoh: a MAVLink link on mavlink/{i}/out and /in
+    tlog_dir: Path | None = None      # a .tlog per MAVLink link per run in this directory (None: none)
+    hil_timeout_s: float = 1.0
+    stats_period_s: float = 0.0       # > 0: log loop statistics this often (wall)
+
+
+def open_params(config: AppConfig, airframe) -> ParamStore:
+    """Every parameter (autopilot/params/definitions.py), the airframe's defaults and
+    SYS_AUTOSTART applied, the instance's stored values loaded from config.state_dir."""
+    defs = all_param_defs()
+    names = {d.name for d in defs}
+    overrides = {}
+    for name, value in airframe.param_overrides.items():
+        if name in names:
+            overrides[name] = value
+        else:
+            log.warning("airframe %s: parameter %s is not in the table; ignored", airframe.name, name)
+    autostart = SYS_AUTOSTART_BY_TYPE.get(airframe.mav_type)
+    if autostart is not None and "SYS_AUTOSTART" in names:
+        overrides.setdefault("SYS_AUTOSTART", autostart)
+    path = None
+    if config.state_dir is not None:
+        path = Path(config.state_dir) / f"params_instance{config.instance}.json"
+    store = ParamStore(defs, path, overrides)
+    for problem in store.load_problems:
+        log.warning("%s", problem)
+    return store
+
+
+def make_battery(airframe, params: ParamStore) -> Battery:
+    """The battery model, drawn by the airframe's motor channels."""
+    channels, powers = [], []
+    for ch in airframe.channels:
+        if ch.kind == "motor":
+            rotor = airframe.rotors[ch.target]
+            channels.append(ch.index)
+            powers.append(motor_max_power_w(rotor.km_nm_s2, rotor.w_max_rad_s))
+    return Battery(params, channels, powers)
+
+
+def route_param_changes(params: ParamStore, core, battery: Battery) -> None:
+    """Apply each parameter change to the flight core (its parameters) and the battery (BAT*)."""
+    core_param_names = frozenset(d.name for d in FLIGHT_CORE_PARAMS)
+
+    def on_param_change(name: str, value: float) -> None:
+        if name in core_param_names:
+            try:
+                core.apply_params({name: value})
+            except ValueError as exc:
+                log.error("parameter %s=%s not applied to the flight core: %s", name, value, exc)
+        if name.startswith(("BAT", "SIM_BAT")):
+            battery.apply_params(params)
+    params.subscribe(on_param_change)
+
+
+def make_telemetry(config: AppConfig) -> AutopilotTelemetry | None:
+    """The Zenoh session (None with zenoh off)."""
+    return AutopilotTelemetry(config.instance, config.zenoh_connect) if config.zenoh else None
+
+
+def publish_events(events: EventBus, telemetry: AutopilotTelemetry, time_us: Callable[[], int]) -> None:
+    """Every event also goes to Zenoh, stamped with the vehicle's time."""
+    events.subscribe(lambda event: telemetry.publish_event(time_us(), event))
+
+
+def zenoh_mavlink_links(config: AppConfig, telemetry: AutopilotTelemetry | None) -> tuple:
+    """The MAVLink link on mavlink/{i}/out|in, when Zenoh and zenoh_mavlink are on."""
+    if telemetry is not None and config.zenoh_mavlink:
+        return (ZenohMavlinkEndpoint(telemetry),)
+    return ()
+
+
+def tlog_opener(config: AppConfig, start_unix_s: float):
+    """link name -> a new TlogWriter in config.tlog_dir (tlog.py names it); None without a dir."""
+    directory = config.tlog_dir
+    if directory is None:
+        return None
+
+    def open_tlog(link_name: str) -> TlogWriter:
+        writer = TlogWriter.open(tlog_path(directory, config.instance, link_name, start_unix_s))
+        log.info("MAVLink %s link logged to %s", link_name, writer.path)
+        return writer
+    return open_tlog
+
+
+def make_packer(system_id: int, airframe) -> HilPacker:
+    """The HIL message packer, speaking as the autopilot component of this vehicle type."""
+    return HilPacker(system_id, mavlink.MAV_COMP_ID_AUTOPILOT1,
+                     MAV_TYPES.get(airframe.mav_type, mavlink.MAV_TYPE_GENERIC))
