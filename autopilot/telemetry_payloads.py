@@ -2,7 +2,7 @@
 
 UTF-8 JSON objects, SI units, frames in the field names. Every payload carries `seq` (0, 1, 2 ...
 per key, so a recorder counts what it missed) and `time_usec`, the vehicle's flight time in
-microseconds (equal to sim time with one simulator; see autopilot/app.py). A value that is not
+microseconds (equal to sim time with one simulator; see autopilot/clock.py). A value that is not
 set (an axis not under position control) is JSON null. The estimate keeps the NaN spelling of
 json.dumps for a value not yet known (lat/lon before the origin is set), as before.
 """
