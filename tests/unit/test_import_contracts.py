@@ -8,17 +8,18 @@ import sys
 from pathlib import Path
 
 import pytest
-from importlinter.cli import lint_imports
 
 REPO = Path(__file__).resolve().parents[2]
 
 
-def test_the_import_contracts_hold(capsys, monkeypatch):
-    monkeypatch.chdir(REPO)
-    monkeypatch.syspath_prepend(str(REPO))
-    status = lint_imports(config_filename=str(REPO / "pyproject.toml"), no_cache=True)
-    report = capsys.readouterr().out
-    assert status == 0, f"import contracts broken (lint-imports exit {status}):\n{report}"
+def test_the_import_contracts_hold():
+    # in a child: import-linter configures logging (disabling the loggers that exist), which
+    # would silence the loggers of the tests that run after this one in the same process
+    lint = ("import sys; from importlinter.cli import lint_imports; "
+            "sys.exit(lint_imports(config_filename='pyproject.toml', no_cache=True))")
+    done = subprocess.run([sys.executable, "-c", lint], cwd=REPO, capture_output=True, text=True, timeout=300)
+    report = done.stdout + done.stderr
+    assert done.returncode == 0, f"import contracts broken (lint-imports exit {done.returncode}):\n{report}"
     assert "0 broken" in report, report
 
 
