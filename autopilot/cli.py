@@ -12,9 +12,9 @@ import math
 import sys
 from pathlib import Path
 
+from contract.cli_support import (EXIT_INTERNAL_ERROR, CliError, StopRequest, add_log_level_option,
+                                  instance_number, port_number, run_main)
 from contract.ports import GCS_REMOTE_PORT, LOOPBACK_HOST, hil_port
-from contract.cli_support import (EXIT_INTERNAL_ERROR, LOG_LEVELS, CliError, StopRequest,
-                                        instance_number, port_number, run_main)
 
 log = logging.getLogger("autopilot.run")
 
@@ -72,7 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="no MAVLink link over Zenoh (mavlink/{i}/out and mavlink/{i}/in); telemetry stays")
     run.add_argument("--stats", type=float, default=0.0, metavar="S", nargs="?", const=5.0,
                      help="log the loop cost every S wall seconds (always printed on exit)")
-    run.add_argument("--log-level", choices=LOG_LEVELS, default="info", help="log verbosity on stderr")
+    add_log_level_option(run)
     run.set_defaults(handler=cmd_run)
     return parser
 

@@ -17,7 +17,6 @@ breakdown. --profile prints the top functions (cProfile, cumulative) of one run.
 from __future__ import annotations
 
 import argparse
-import math
 import socket
 import sys
 import time

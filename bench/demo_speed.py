@@ -11,7 +11,6 @@ figures only.
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 import time
 from pathlib import Path
@@ -22,11 +21,11 @@ sys.path.insert(0, str(REPO))
 from fleet.demo_flight import fly_measured  # noqa: E402
 from fleet.stack import Stack, StackConfig, StackPorts  # noqa: E402
 from fleet.zenoh_router import free_tcp_endpoint  # noqa: E402
+from bench.fleetbench.step_costs import last_step_costs  # noqa: E402
+from contract.step_costs import AUTOPILOT_PROCESS  # noqa: E402
 
 TARGET_REAL_TIME_FACTOR = 10.0  # project requirement for the demo at --speed 0 on 2 cores
 PORT_OFFSET = 9000  # away from the default ports of a stack the user may be running
-# `autopilot run` logs its loop cost on exit: "loop: iterations=N mean_us: on_sensor=.. total=X ..."
-AUTOPILOT_LOOP_COST = re.compile(r"loop: iterations=(\d+) mean_us: (.*?) max_total_us=(\d+)")
 
 
 def autopilot_loop_cost(log_path: Path) -> str | None:
@@ -35,11 +34,12 @@ def autopilot_loop_cost(log_path: Path) -> str | None:
         text = log_path.read_text(errors="replace")
     except OSError:
         return None
-    found = AUTOPILOT_LOOP_COST.findall(text)
-    if not found:
+    record = last_step_costs(text, AUTOPILOT_PROCESS)   # the JSON line it logs at exit
+    if record is None:
         return None
-    iterations, parts, max_us = found[-1]
-    return f"{parts} (mean us per iteration over {iterations} iterations; max total {max_us} us)"
+    parts = " ".join(f"{name}={value_us:.1f}" for name, value_us in record["mean_us"].items())
+    return (f"{parts} (mean us per iteration over {record['iterations']} iterations; "
+            f"max total {record['max_total_us']:.0f} us)")
 
 
 def run_once(args) -> dict:

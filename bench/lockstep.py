@@ -22,6 +22,12 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))   # bench.fleetbench and contract from this checkout
+
+from bench.fleetbench.step_costs import last_step_costs  # noqa: E402
+from contract.step_costs import SITL_PROCESS, STEP_COSTS_KIND  # noqa: E402
+
+STEP_COSTS_LINE = f'"kind": "{STEP_COSTS_KIND}"'   # the exit JSON line (contract/step_costs.py)
 RESPONDER = REPO / "tests" / "integration" / "scripted_autopilot.py"
 TARGET_REAL_TIME_FACTOR = 25.0
 
@@ -71,8 +77,7 @@ def main() -> int:
             raise RuntimeError(f"responder failed:\n{out.stderr}")
         result = json.loads(out.stdout.strip().splitlines()[-1])
         sim.send_signal(signal.SIGTERM)
-        summary = next(line for line in wait_for_line(sim, r"sitl stopped:", 30.0)
-                       if "sitl stopped:" in line)
+        exit_lines = wait_for_line(sim, STEP_COSTS_LINE, 30.0)   # logged right after "sitl stopped:"
         sim.wait(10)
     finally:
         if sim.poll() is None:
@@ -88,8 +93,10 @@ def main() -> int:
     print(f"steps per wall second: {result['replies'] / wall_s:.0f}; messages per wall second: "
           f"sim -> autopilot {sent / wall_s:.0f} (totals: {', '.join(f'{k} {v}' for k, v in sorted(result['counts'].items()))}), "
           f"autopilot -> sim {result['replies'] / wall_s:.0f}")
-    per_step = summary.split("per_step_us:", 1)[1].split("(on")[0].split()
-    costs = {k: float(v) for k, v in (item.split("=") for item in per_step)}
+    record = last_step_costs("\n".join(exit_lines), SITL_PROCESS)
+    if record is None:
+        raise RuntimeError("the simulator logged no step-costs line at exit:\n" + "\n".join(exit_lines[-20:]))
+    costs = record["per_step_us"]
     step_us = wall_s / max(result["replies"], 1) * 1e6
     print(f"wall time per step: {step_us:.1f} us; simulator side per step (us): "
           + ", ".join(f"{k} {v:.1f}" for k, v in costs.items()))
