@@ -58,7 +58,7 @@ def port_number(text: str) -> int:
 def add_log_level_option(parser: argparse.ArgumentParser) -> None:
     """The --log-level option every subcommand that logs shares (default: info)."""
     parser.add_argument("--log-level", choices=LOG_LEVELS, default="info",
-                        help="log verbosity on stderr (default: info)")
+                        help="log verbosity on stderr (default: %(default)s)")
 
 
 def configure_logging(level: str) -> None:
