@@ -8,7 +8,7 @@ import logging
 import math
 
 from contract.cli_support import (EXIT_INTERNAL_ERROR, CliError, StopRequest, add_log_level_option,
-                                  instance_number, port_number)
+                                  instance_number, non_negative_number, port_number)
 from contract.ports import hil_port
 
 log = logging.getLogger("sitl.run")
@@ -25,16 +25,6 @@ def _vector3(text: str) -> tuple[float, float, float]:
     return values
 
 
-def _non_negative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0.0):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return value
-
-
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "run", help="run one simulator instance (PX4 HIL protocol, lockstep)",
@@ -49,7 +39,7 @@ def register(subparsers) -> None:
                         help="bundled airframe name (see `sitl airframes`) or path to a .toml file")
     parser.add_argument("--instance", type=instance_number, default=0,
                         help="instance number i: HIL port 4560+i, Zenoh keys sitl/i/*")
-    parser.add_argument("--speed", type=_non_negative_float, default=1.0,
+    parser.add_argument("--speed", type=non_negative_number, default=1.0,
                         help="1 = real time, k = k x real time, 0 = as fast as the autopilot replies")
     parser.add_argument("--seed", type=int, default=0, help="seed of sensor noise and turbulence")
     parser.add_argument("--tcp", action="store_true",
@@ -58,7 +48,7 @@ def register(subparsers) -> None:
                         help="run free in real time (x speed) with the latest actuator values")
     parser.add_argument("--wind", type=_vector3, default=(0.0, 0.0, 0.0), metavar="N,E,D",
                         help="mean wind, NED m/s (the velocity of the air)")
-    parser.add_argument("--turbulence", type=_non_negative_float, default=0.0, metavar="M_S",
+    parser.add_argument("--turbulence", type=non_negative_number, default=0.0, metavar="M_S",
                         help="turbulence standard deviation per axis, m/s")
     parser.add_argument("--home", default=None, metavar="LAT,LON,ALT",
                         help="home: latitude, longitude (deg), altitude AMSL (m); default PX4's "
