@@ -144,7 +144,7 @@ class AutopilotApp:
         self.params = self._open_params(config)
         warm_s = warm_up_flight_core(self.airframe, self.params.as_dict(), should_stop)
         log.info("flight core kernels ready in %.2f s", warm_s)
-        self.core = FlightCore(self.airframe, self.params.as_dict())
+        self.core = FlightCore(self.airframe, self.params.as_dict(), ground_truth=config.use_ground_truth)
         self._core_param_names = frozenset(d.name for d in FLIGHT_CORE_PARAMS)
         self.navigator = Navigator()
         self.commander = Commander(self.core, self.params, self.navigator, self.events)

@@ -2,7 +2,7 @@
 
 No sockets, no MAVLink, no clock: time is the t_us the caller passes (the HIL_SENSOR time).
 
-    core = FlightCore(airframe, params)
+    core = FlightCore(airframe, params)                 # ground_truth=True: fly on on_ground_truth
     core.on_sensor(t_us, accel, gyro, mag, abs_pressure_hpa, temperature_c, fields_updated)
     core.on_gps(t_us, lat_deg, lon_deg, alt_m, vel_ned_m_s, eph_m, epv_m, fix_type, satellites)
     core.control(t_us, setpoint, armed, out_controls)   # fills HIL_ACTUATOR_CONTROLS.controls[16]
@@ -26,6 +26,7 @@ from autopilot.control.outputs import ControlOutputs
 from autopilot.control.params import CONTROL_PARAMS
 from autopilot.estimator.estimate import Estimate
 from autopilot.estimator.estimator import Estimator
+from autopilot.estimator.ground_truth import GroundTruthEstimator
 from autopilot.estimator.params import ESTIMATOR_PARAMS
 from autopilot.estimator.view import EstimateView
 from autopilot.param_def import ParamDef
@@ -66,12 +67,14 @@ def resolve_params(airframe: AutopilotAirframe, params: Mapping[str, float]) -> 
 class FlightCore:
     """The flight stack's math core; see the module docstring."""
 
-    def __init__(self, airframe: AutopilotAirframe, params: Mapping[str, float]) -> None:
+    def __init__(self, airframe: AutopilotAirframe, params: Mapping[str, float], ground_truth: bool = False) -> None:
+        """ground_truth: estimate from on_ground_truth (the simulator's truth, GroundTruthEstimator)
+        instead of the filters (Estimator)."""
         if not isinstance(airframe, AutopilotAirframe):
             raise TypeError(f"airframe must be an AutopilotAirframe, got {type(airframe).__name__}")
         self._airframe = airframe
         self._params = resolve_params(airframe, params)
-        self._estimator = Estimator(self._params)
+        self._estimator = (GroundTruthEstimator if ground_truth else Estimator)(self._params)
         self._allocator = Allocator(airframe)
         self._cascade = ControlCascade(airframe, self._allocator, self._params)
         self._estimate_cache: Estimate | None = None
@@ -115,9 +118,9 @@ class FlightCore:
         self._estimate_cache = None
 
     def on_ground_truth(self, t_us: int, truth) -> None:
-        """Fly on the simulator's truth instead of the estimator (debugging; ``truth`` has the
-        fields of autopilot.hil_messages.GroundTruth: q_ned_frd, omega_frd_rad_s, lat_deg,
-        lon_deg, alt_m, vel_ned_m_s, accel_frd_m_s2, all SI). Once called, the filters stop."""
+        """The simulator's truth as the estimate, for a core built with ground_truth=True (debugging;
+        ``truth`` has the fields of autopilot.hil_messages.GroundTruth: q_ned_frd, omega_frd_rad_s,
+        lat_deg, lon_deg, alt_m, vel_ned_m_s, accel_frd_m_s2, all SI). RuntimeError otherwise."""
         self._estimator.on_ground_truth(int(t_us), truth.q_ned_frd, truth.omega_frd_rad_s, truth.lat_deg,
                                         truth.lon_deg, truth.alt_m, truth.vel_ned_m_s, truth.accel_frd_m_s2)
         self._estimate_cache = None
@@ -141,7 +144,7 @@ class FlightCore:
         if not isinstance(out_controls, np.ndarray) or out_controls.shape != (16,) \
                 or out_controls.dtype != np.float64:
             raise ValueError("out_controls must be a float64 numpy array of shape (16,)")
-        self._cascade.run(int(t_us), self._estimator, setpoint, bool(armed), out_controls)
+        self._cascade.run(int(t_us), self._view, setpoint, bool(armed), out_controls)
 
     @property
     def outputs(self) -> ControlOutputs:

@@ -1,7 +1,7 @@
 """The autopilot's numba kernels, guarded by contract/kernel_cache.py: imu_step.py compiles
 attitude_filter.py's and position_filter.py's code into its own, cascade.py the control modules'
-and attitude_filter.py's, so a change in any of these files must recompile all of them. Run first
-by the package (autopilot/__init__.py)."""
+and attitude_filter.py's, and they all compile in estimator/layout.py's constants, so a change in
+any of these files must recompile all of them. Run first by the package (autopilot/__init__.py)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -13,7 +13,7 @@ from contract.kernel_cache import ensure_fresh_cache
 KERNEL_FILES: tuple[str, ...] = (
     "allocation.py", "control/attitude_control.py", "control/cascade.py", "control/position_control.py",
     "control/rate_control.py", "estimator/attitude_filter.py", "estimator/imu_step.py",
-    "estimator/position_filter.py", "estimator/snapshot.py", "estimator/local_frame.py",
+    "estimator/position_filter.py", "estimator/snapshot.py", "estimator/local_frame.py", "estimator/layout.py",
     physical_constants.__file__,   # an absolute path: the constants the kernels compile in
 )
 PACKAGE_DIR = Path(__file__).resolve().parent

@@ -23,6 +23,8 @@ from autopilot.control import position_control as pos
 from autopilot.control import rate_control as rc
 from autopilot.control.outputs import ControlOutputs
 from autopilot.estimator.attitude_filter import quat_to_dcm
+from autopilot.estimator.layout import (NAV_ACCEL_NED_M_S2, NAV_OMEGA_FRD_RAD_S, NAV_POS_NED_M, NAV_Q_NED_FRD,
+                                        NAV_VEL_NED_M_S)
 from autopilot.setpoint import Setpoint
 
 CONTROL_RATE_HZ = 250.0      # HIL_SENSOR rate the filter coefficients are designed for
@@ -30,18 +32,58 @@ NOMINAL_DT_S = 1.0 / CONTROL_RATE_HZ
 MAX_DT_S = 0.02              # a longer gap between control calls is integrated as 20 ms
 MIN_DT_S = 1e-4
 
-# output vector layout
+# ---- inputs of one pass (ControlCascade._inputs): the setpoint in position_control's SP_* slots, then
+IN_SETPOINT = 0
+IN_DT_S = pos.SP_SIZE                  # time since the previous pass
+IN_ROTOR_FORCE_FRD_N = IN_DT_S + 1     # 3: the rotors' force of the previous allocation, body FRD
+N_INPUTS = IN_ROTOR_FORCE_FRD_N + 3
+
+# ---- parameters (ControlCascade._params): each stage's gain vector in its module's layout, then the airframe
+P_POS_GAINS = 0                                # position_control G_* slots
+P_ATT_GAINS = P_POS_GAINS + pos.G_SIZE         # attitude_control A_* slots
+P_RATE_GAINS = P_ATT_GAINS + att.A_SIZE        # rate_control R_* slots
+P_GYRO_FILTER = P_RATE_GAINS + rc.R_SIZE       # rate_control C_* slots (filter coefficients)
+P_MASS_KG = P_GYRO_FILTER + rc.C_SIZE
+P_THRUST_MAX_N = P_MASS_KG + 1                 # collective thrust of all rotors at full speed
+N_PARAMS = P_THRUST_MAX_N + 1
+
+# ---- memory between passes (ControlCascade._memory): integrators, filters, yaw hold
+M_ACCEL_LPF_NED_M_S2 = 0                       # 3: low-passed estimated acceleration (velocity D term)
+M_RATE_FILTER = 3                              # rate_control F_* slots (gyro filters' state)
+M_VEL_INT_NED_M_S2 = M_RATE_FILTER + rc.F_SIZE  # 3: velocity integrator, acceleration units
+M_RATE_INT_FRD_RAD_S2 = M_VEL_INT_NED_M_S2 + 3  # 3: body-rate integrator, angular acceleration units
+M_YAW_HOLD_RAD = M_RATE_INT_FRD_RAD_S2 + 3     # yaw held while the setpoint has none (NaN: not held)
+M_UNALLOCATED_FRD_NM = M_YAW_HOLD_RAD + 1      # 3: torque demanded but not allocated last pass
+N_MEMORY = M_UNALLOCATED_FRD_NM + 3
+
+# ---- output vector layout (ControlCascade._out)
 O_VEL_SP, O_ACC_SP, O_THR_SP, O_Q_SP, O_RATE_SP, O_ALPHA, O_TORQUE = 0, 3, 6, 9, 13, 16, 19
 O_THRUST_N, O_COLLECTIVE, O_AT_MIN, O_YAW_SP = 22, 23, 24, 25
 O_SIZE = 26
+N_DEMAND = 4                                   # demand: torque (3) N m, body FRD, then thrust N
 
 
 @njit(cache=True)
-def cascade_step(q, omega, xc, accel_ned, acc_f, yaw_now, sp, pg, ag, rg, fc, fstate, vel_int, rate_int, yaw_hold,
-                 unallocated, rotor_force_frd, mass_kg, J, thrust_max_n, dt, out, demand):
-    """One pass of the cascade; writes out[] and demand = [torque (3) N m, thrust N].
-    rotor_force_frd: the rotors' force of the previous allocation; its in-plane part (body x, y)
-    is cancelled by an acceleration feed-forward."""
+def cascade_step(nav, inputs, params, inertia, memory, out, demand):
+    """One pass of the cascade on the estimate nav (estimator/layout.py NAV_*), with the inputs,
+    parameters and memory laid out as above and the inertia (3x3, body FRD, kg m^2); writes
+    out[] and demand = [torque (3) N m, thrust N]. The in-plane part (body x, y) of the rotor
+    force of the previous allocation is cancelled by an acceleration feed-forward."""
+    q = nav[NAV_Q_NED_FRD:NAV_Q_NED_FRD + 4]
+    omega = nav[NAV_OMEGA_FRD_RAD_S:NAV_OMEGA_FRD_RAD_S + 3]
+    sp = inputs[IN_SETPOINT:IN_SETPOINT + pos.SP_SIZE]
+    dt = inputs[IN_DT_S]
+    rotor_force_frd = inputs[IN_ROTOR_FORCE_FRD_N:IN_ROTOR_FORCE_FRD_N + 3]
+    pg = params[P_POS_GAINS:P_POS_GAINS + pos.G_SIZE]
+    ag = params[P_ATT_GAINS:P_ATT_GAINS + att.A_SIZE]
+    rg = params[P_RATE_GAINS:P_RATE_GAINS + rc.R_SIZE]
+    fc = params[P_GYRO_FILTER:P_GYRO_FILTER + rc.C_SIZE]
+    mass_kg = params[P_MASS_KG]
+    acc_f = memory[M_ACCEL_LPF_NED_M_S2:M_ACCEL_LPF_NED_M_S2 + 3]
+    fstate = memory[M_RATE_FILTER:M_RATE_FILTER + rc.F_SIZE]
+    vel_int = memory[M_VEL_INT_NED_M_S2:M_VEL_INT_NED_M_S2 + 3]
+    rate_int = memory[M_RATE_INT_FRD_RAD_S2:M_RATE_INT_FRD_RAD_S2 + 3]
+    unallocated = memory[M_UNALLOCATED_FRD_NM:M_UNALLOCATED_FRD_NM + 3]
     vel_sp = out[O_VEL_SP:O_VEL_SP + 3]
     acc_sp = out[O_ACC_SP:O_ACC_SP + 3]
     thr_sp = out[O_THR_SP:O_THR_SP + 3]
@@ -49,21 +91,22 @@ def cascade_step(q, omega, xc, accel_ned, acc_f, yaw_now, sp, pg, ag, rg, fc, fs
     rate_sp = out[O_RATE_SP:O_RATE_SP + 3]
     alpha = out[O_ALPHA:O_ALPHA + 3]
     torque = out[O_TORQUE:O_TORQUE + 3]
-    pos.velocity_setpoint(xc[0:3], sp, pg, vel_sp)
+    pos.velocity_setpoint(nav[NAV_POS_NED_M:NAV_POS_NED_M + 3], sp, pg, vel_sp)
     R = np.empty((3, 3))
     quat_to_dcm(q, R)
     acc_ff = np.empty(3)
     for i in range(3):
         acc_ff[i] = -(R[i, 0] * rotor_force_frd[0] + R[i, 1] * rotor_force_frd[1]) / mass_kg
-    pos.filter_acceleration(accel_ned, pg, acc_f)
-    at_min = pos.velocity_control(xc[3:6], acc_f, vel_sp, acc_ff, pg, vel_int, dt, acc_sp, thr_sp)
+    pos.filter_acceleration(nav[NAV_ACCEL_NED_M_S2:NAV_ACCEL_NED_M_S2 + 3], pg, acc_f)
+    at_min = pos.velocity_control(nav[NAV_VEL_NED_M_S:NAV_VEL_NED_M_S + 3], acc_f, vel_sp, acc_ff, pg, vel_int, dt,
+                                  acc_sp, thr_sp)
     yaw = sp[pos.SP_YAW]
     if math.isnan(yaw):
-        if math.isnan(yaw_hold[0]):
-            yaw_hold[0] = yaw_now
-        yaw = yaw_hold[0]
+        if math.isnan(memory[M_YAW_HOLD_RAD]):
+            memory[M_YAW_HOLD_RAD] = _yaw_rad(q)
+        yaw = memory[M_YAW_HOLD_RAD]
     else:
-        yaw_hold[0] = math.nan
+        memory[M_YAW_HOLD_RAD] = math.nan
     out[O_YAW_SP] = yaw
     att.attitude_from_thrust(thr_sp, yaw, q_sp)
     att.attitude_control(q, q_sp, ag, rate_sp)
@@ -71,14 +114,20 @@ def cascade_step(q, omega, xc, accel_ned, acc_f, yaw_now, sp, pg, ag, rg, fc, fs
     deriv = np.empty(3)
     rc.filter_rates(omega, fc, fstate, dt, omega_f, deriv)
     rc.rate_control(rate_sp, omega_f, deriv, rg, rate_int, unallocated, dt, True, alpha)
-    rc.torque_from_alpha(alpha, omega_f, J, torque)
+    rc.torque_from_alpha(alpha, omega_f, inertia, torque)
     collective = math.sqrt(thr_sp[0] ** 2 + thr_sp[1] ** 2 + thr_sp[2] ** 2)
     out[O_COLLECTIVE] = collective
-    out[O_THRUST_N] = collective * thrust_max_n
+    out[O_THRUST_N] = collective * params[P_THRUST_MAX_N]
     out[O_AT_MIN] = 1.0 if at_min else 0.0
     for i in range(3):
         demand[i] = torque[i]
     demand[3] = out[O_THRUST_N]
+
+
+@njit(cache=True)
+def _yaw_rad(q):
+    """Yaw (ZYX Euler) of q = [w, x, y, z], body FRD -> NED."""
+    return math.atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
 
 
 class ControlCascade:
@@ -86,30 +135,26 @@ class ControlCascade:
 
     def __init__(self, airframe: AutopilotAirframe, allocator: Allocator, params: Mapping[str, float]) -> None:
         self._allocator = allocator
-        self._J = np.array(airframe.inertia_frd_kg_m2, dtype=np.float64)
-        self._mass_kg = airframe.mass_kg
-        self._pg = np.zeros(pos.G_SIZE)
-        self._ag = np.zeros(att.A_SIZE)
-        self._rg = np.zeros(rc.R_SIZE)
-        self._fc = np.zeros(rc.C_SIZE)
-        self._fstate = np.zeros(rc.F_SIZE)
-        self._vel_int = np.zeros(3)
-        self._rate_int = np.zeros(3)
-        self._yaw_hold = np.full(1, math.nan)
-        self._sp = np.zeros(pos.SP_SIZE)
+        self._inertia = np.array(airframe.inertia_frd_kg_m2, dtype=np.float64)
+        self._params = np.zeros(N_PARAMS)
+        self._params[P_MASS_KG] = airframe.mass_kg
+        self._params[P_THRUST_MAX_N] = allocator.thrust_max_n
+        self._memory = np.zeros(N_MEMORY)
+        self._memory[M_YAW_HOLD_RAD] = math.nan
+        self._inputs = np.zeros(N_INPUTS)
+        self._sp = self._inputs[IN_SETPOINT:IN_SETPOINT + pos.SP_SIZE]
+        self._unallocated = self._memory[M_UNALLOCATED_FRD_NM:M_UNALLOCATED_FRD_NM + 3]
         self._out = np.zeros(O_SIZE)
-        self._demand = np.zeros(4)
-        self._unallocated = np.zeros(3)
-        self._acc_f = np.zeros(3)          # low-passed estimated acceleration, NED m/s^2 (velocity D term)
+        self._demand = np.zeros(N_DEMAND)
         self._motor_u = np.zeros(allocator.n_rotors)
         self._servo_u = allocator.servo_neutral_u.copy()
         self._mode = "disarmed"
         self._t_us = 0
-        self._t_last: int | None = None
+        self._t_last_us: int | None = None
         self.apply_params(params)
 
     def apply_params(self, p: Mapping[str, float]) -> None:
-        g = self._pg
+        g = self._params[P_POS_GAINS:P_POS_GAINS + pos.G_SIZE]
         g[pos.G_XY_P], g[pos.G_Z_P] = p["MPC_XY_P"], p["MPC_Z_P"]
         g[pos.G_XY_VEL_P], g[pos.G_XY_VEL_I], g[pos.G_XY_VEL_D] = (
             p["MPC_XY_VEL_P_ACC"], p["MPC_XY_VEL_I_ACC"], p["MPC_XY_VEL_D_ACC"])
@@ -121,37 +166,36 @@ class ControlCascade:
         g[pos.G_THR_MIN], g[pos.G_THR_MAX], g[pos.G_THR_HOVER] = (
             p["MPC_THR_MIN"], p["MPC_THR_MAX"], p["MPC_THR_HOVER"])
         g[pos.G_ACC_D_ALPHA] = rc.first_order_alpha(p["MPC_VELD_LP"], CONTROL_RATE_HZ)
-        a = self._ag
+        a = self._params[P_ATT_GAINS:P_ATT_GAINS + att.A_SIZE]
         a[att.A_ROLL_P], a[att.A_PITCH_P], a[att.A_YAW_P] = p["MC_ROLL_P"], p["MC_PITCH_P"], p["MC_YAW_P"]
         a[att.A_YAW_WEIGHT] = p["MC_YAW_WEIGHT"]
         a[att.A_RATE_MAX:att.A_RATE_MAX + 3] = np.radians(
             [p["MC_ROLLRATE_MAX"], p["MC_PITCHRATE_MAX"], p["MC_YAWRATE_MAX"]])
+        r = self._params[P_RATE_GAINS:P_RATE_GAINS + rc.R_SIZE]
         for axis, (name, short) in enumerate((("ROLL", "RR"), ("PITCH", "PR"), ("YAW", "YR"))):
             o = rc.R_STRIDE * axis
-            self._rg[o + rc.R_P] = p[f"MC_{name}RATE_P"]
-            self._rg[o + rc.R_I] = p[f"MC_{name}RATE_I"]
-            self._rg[o + rc.R_D] = p[f"MC_{name}RATE_D"]
-            self._rg[o + rc.R_FF] = p[f"MC_{name}RATE_FF"]
-            self._rg[o + rc.R_INT_LIM] = p[f"MC_{short}_INT_LIM"]
-        rc.butterworth2_coefficients(p["IMU_GYRO_CUTOFF"], CONTROL_RATE_HZ, self._fc)
-        self._fc[rc.C_D_ALPHA] = rc.first_order_alpha(p["IMU_DGYRO_CUTOFF"], CONTROL_RATE_HZ)
+            r[o + rc.R_P] = p[f"MC_{name}RATE_P"]
+            r[o + rc.R_I] = p[f"MC_{name}RATE_I"]
+            r[o + rc.R_D] = p[f"MC_{name}RATE_D"]
+            r[o + rc.R_FF] = p[f"MC_{name}RATE_FF"]
+            r[o + rc.R_INT_LIM] = p[f"MC_{short}_INT_LIM"]
+        fc = self._params[P_GYRO_FILTER:P_GYRO_FILTER + rc.C_SIZE]
+        rc.butterworth2_coefficients(p["IMU_GYRO_CUTOFF"], CONTROL_RATE_HZ, fc)
+        fc[rc.C_D_ALPHA] = rc.first_order_alpha(p["IMU_DGYRO_CUTOFF"], CONTROL_RATE_HZ)
         self._idle_u = p["MOT_IDLE_U"]
 
     def reset(self) -> None:
-        self._vel_int[:] = 0.0
-        self._rate_int[:] = 0.0
-        self._fstate[:] = 0.0
-        self._yaw_hold[0] = math.nan
-        self._unallocated[:] = 0.0
-        self._acc_f[:] = 0.0
-        self._t_last = None
+        self._memory[:] = 0.0
+        self._memory[M_YAW_HOLD_RAD] = math.nan
+        self._t_last_us = None
         self._allocator.reset()
 
-    def run(self, t_us: int, estimator, setpoint: Setpoint, armed: bool, out_controls: np.ndarray) -> None:
+    def run(self, t_us: int, state, setpoint: Setpoint, armed: bool, out_controls: np.ndarray) -> None:
+        """One pass on the estimate view `state` (estimator/view.py EstimateView)."""
         self._t_us = t_us
         alloc = self._allocator
         if not armed or setpoint.idle:
-            if self._mode == "flying" or self._t_last is not None:
+            if self._mode == "flying" or self._t_last_us is not None:
                 self.reset()
             self._mode = "idle" if armed else "disarmed"
             self._motor_u[:] = self._idle_u if armed else 0.0
@@ -162,27 +206,27 @@ class ControlCascade:
             self._servo_u[:] = alloc.servo_neutral_u
             alloc.write_controls(out_controls, self._motor_u, self._servo_u)
             return
-        if self._t_last is None:
+        if self._t_last_us is None:
             dt = NOMINAL_DT_S
         else:
-            dt = min(MAX_DT_S, max(MIN_DT_S, (t_us - self._t_last) * 1e-6))
-        self._t_last = t_us
+            dt = min(MAX_DT_S, max(MIN_DT_S, (t_us - self._t_last_us) * 1e-6))
+        self._t_last_us = t_us
         self._mode = "flying"
         sp = self._sp
-        sp[0:3] = setpoint.pos_ned_m
-        sp[3:6] = setpoint.vel_ned_m_s
+        sp[pos.SP_POS:pos.SP_POS + 3] = setpoint.pos_ned_m
+        sp[pos.SP_VEL:pos.SP_VEL + 3] = setpoint.vel_ned_m_s
         sp[pos.SP_YAW] = setpoint.yaw_rad
         sp[pos.SP_MAX_UP] = setpoint.max_climb_m_s
         sp[pos.SP_MAX_DN] = setpoint.max_descent_m_s
         sp[pos.SP_MAX_XY] = setpoint.max_speed_xy_m_s
-        cascade_step(estimator.q, estimator.omega_frd, estimator.xc, estimator.accel_ned, self._acc_f,
-                     estimator.yaw_rad, sp,
-                     self._pg, self._ag, self._rg, self._fc, self._fstate, self._vel_int, self._rate_int,
-                     self._yaw_hold, self._unallocated, alloc.force_frd_n, self._mass_kg, self._J,
-                     alloc.thrust_max_n, dt, self._out, self._demand)
+        inputs = self._inputs
+        inputs[IN_DT_S] = dt
+        inputs[IN_ROTOR_FORCE_FRD_N:IN_ROTOR_FORCE_FRD_N + 3] = alloc.force_frd_n
+        cascade_step(state.nav, inputs, self._params, self._inertia, self._memory, self._out, self._demand)
         alloc.allocate(self._demand)
+        unallocated = self._unallocated
         for i in range(3):
-            self._unallocated[i] = self._demand[i] - alloc.achieved[i]
+            unallocated[i] = self._demand[i] - alloc.achieved[i]
         self._motor_u[:] = alloc.motor_u
         self._servo_u[:] = alloc.servo_u
         alloc.write_controls(out_controls, self._motor_u, self._servo_u)

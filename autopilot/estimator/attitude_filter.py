@@ -14,8 +14,9 @@ Noise convention: PX4's EKF2 figures are 1-sigma per 10 ms prediction step (EKF2
 default), so a figure sigma becomes a variance rate sigma^2 * 0.01 s per second here,
 independent of the IMU rate.
 
-State vector layout (float64 arrays, updated in place by the kernels):
-  q (4) [w, x, y, z] body FRD -> NED; bias (3) rad/s; P (6, 6)
+State and covariance: att_state [q (4) [w, x, y, z] body FRD -> NED, gyro bias (3) rad/s] and
+att_cov (6, 6) over [dtheta, dbias], laid out as estimator/layout.py says (ATT_*), updated in place
+by the kernels.
 """
 from __future__ import annotations
 
@@ -24,6 +25,11 @@ import math
 import numpy as np
 from numba import njit
 
+from autopilot.estimator.layout import (ATT_GYRO_BIAS_FRD_RAD_S, ATT_Q_NED_FRD, K_GRAVITY_DIR_VAR_RAD2,
+                                        K_GYRO_ANGLE_VAR_RATE_RAD2_S, K_GYRO_BIAS_LIM_RAD_S,
+                                        K_GYRO_BIAS_VAR_RATE_RAD2_S3, K_HEADING_GATE_SD, K_HEADING_VAR_RAD2,
+                                        K_MAG_DECL_RAD, ST_GRAV_ANGLE_RAD, ST_HEAD_FUSED, ST_HEAD_INNOV_RAD,
+                                        ST_HEAD_RATIO)
 from contract.physical_constants import STANDARD_GRAVITY_M_S2
 
 PX4_PREDICT_PERIOD_S = 0.01         # PX4 EKF2_PREDICT_US default (10000 us)
@@ -33,24 +39,6 @@ PX4_PREDICT_PERIOD_S = 0.01         # PX4 EKF2_PREDICT_US default (10000 us)
 # and the tilt rides on the gyro and the GPS-velocity tilt correction of the position filter.
 # Project choice, from closed-loop transits at 5 m/s (factor 0 lets the tilt wander during them).
 ACCEL_DEWEIGHT = 2.0
-
-# config vector indices
-CFG_Q_ANGLE = 0        # rad^2/s, gyro angle random walk variance rate
-CFG_Q_BIAS = 1         # (rad/s)^2/s, gyro bias random walk variance rate
-CFG_GRAV_VAR = 2       # rad^2, direction noise of the accelerometer as a gravity observation
-CFG_HEAD_VAR = 3       # rad^2, magnetic heading noise
-CFG_HEAD_GATE = 4      # SD
-CFG_DECL_RAD = 5       # rad
-CFG_BIAS_LIM = 6       # rad/s
-CFG_SIZE = 7
-
-# status vector indices (written by the kernels)
-ST_HEAD_RATIO = 0      # heading innovation test ratio
-ST_HEAD_INNOV = 1      # rad
-ST_HEAD_FUSED = 2      # 1.0 if the last heading sample was fused
-ST_GRAV_ANGLE = 3      # rad between measured and predicted down (last sample)
-ST_SIZE = 4
-
 
 @njit(cache=True)
 def quat_multiply(a, b, out):
@@ -164,8 +152,10 @@ def heading_from_mag(roll, pitch, mag, decl_rad):
 
 
 @njit(cache=True)
-def attitude_predict(q, bias, P, gyro, dt, cfg, omega_out):
+def attitude_predict(att_state, P, gyro, dt, params, omega_out):
     """Propagate q with the bias-corrected gyro, P with F P F^T + Q. omega_out <- gyro - bias."""
+    q = att_state[ATT_Q_NED_FRD:ATT_Q_NED_FRD + 4]
+    bias = att_state[ATT_GYRO_BIAS_FRD_RAD_S:ATT_GYRO_BIAS_FRD_RAD_S + 3]
     wx = gyro[0] - bias[0]
     wy = gyro[1] - bias[1]
     wz = gyro[2] - bias[2]
@@ -185,8 +175,8 @@ def attitude_predict(q, bias, P, gyro, dt, cfg, omega_out):
         F[i, 3 + i] = -dt
     FP = F @ P
     Pn = FP @ F.T
-    qa = cfg[CFG_Q_ANGLE] * dt
-    qb = cfg[CFG_Q_BIAS] * dt
+    qa = params[K_GYRO_ANGLE_VAR_RATE_RAD2_S] * dt
+    qb = params[K_GYRO_BIAS_VAR_RATE_RAD2_S3] * dt
     for i in range(3):
         Pn[i, i] += qa
         Pn[3 + i, 3 + i] += qb
@@ -196,16 +186,17 @@ def attitude_predict(q, bias, P, gyro, dt, cfg, omega_out):
 
 
 @njit(cache=True)
-def _apply_correction(q, bias, dx, bias_lim):
-    _rotate_body(q, dx[0], dx[1], dx[2])
+def _apply_correction(att_state, dx, bias_lim):
+    _rotate_body(att_state[ATT_Q_NED_FRD:ATT_Q_NED_FRD + 4], dx[0], dx[1], dx[2])
     for i in range(3):
-        b = bias[i] + dx[3 + i]
-        bias[i] = min(bias_lim, max(-bias_lim, b))
+        b = att_state[ATT_GYRO_BIAS_FRD_RAD_S + i] + dx[3 + i]
+        att_state[ATT_GYRO_BIAS_FRD_RAD_S + i] = min(bias_lim, max(-bias_lim, b))
 
 
 @njit(cache=True)
-def fuse_gravity(q, bias, P, accel, accel_ned, cfg, status):
+def fuse_gravity(att_state, P, accel, accel_ned, params, status):
     """Accelerometer direction as a (weak) observation of body-frame down."""
+    q = att_state[ATT_Q_NED_FRD:ATT_Q_NED_FRD + 4]
     n = math.sqrt(accel[0] ** 2 + accel[1] ** 2 + accel[2] ** 2)
     if n < 1e-3:
         return
@@ -214,12 +205,12 @@ def fuse_gravity(q, bias, P, accel, accel_ned, cfg, status):
     h = np.array([R[2, 0], R[2, 1], R[2, 2]])   # R^T e_z: NED down in body
     y = np.array([-accel[0] / n, -accel[1] / n, -accel[2] / n])
     dot = min(1.0, max(-1.0, h[0] * y[0] + h[1] * y[1] + h[2] * y[2]))
-    status[ST_GRAV_ANGLE] = math.acos(dot)
+    status[ST_GRAV_ANGLE_RAD] = math.acos(dot)
     mag_err = (n - STANDARD_GRAVITY_M_S2) / STANDARD_GRAVITY_M_S2
     # while the vehicle accelerates horizontally the specific force leans away from gravity by
     # a_h / g rad; de-weight the observation by that angle times ACCEL_DEWEIGHT
     ah2 = (accel_ned[0] ** 2 + accel_ned[1] ** 2) / STANDARD_GRAVITY_M_S2 ** 2
-    var = cfg[CFG_GRAV_VAR] + mag_err * mag_err + ACCEL_DEWEIGHT ** 2 * ah2
+    var = params[K_GRAVITY_DIR_VAR_RAD2] + mag_err * mag_err + ACCEL_DEWEIGHT ** 2 * ah2
     # H = [[h x], 0]; three scalar updates with the same linearisation
     H = np.zeros((3, 6))
     H[0, 1] = -h[2]
@@ -241,12 +232,13 @@ def fuse_gravity(q, bias, P, accel, accel_ned, cfg, status):
         for i in range(6):
             for j in range(6):
                 P[i, j] -= K[i] * PHt[j]
-    _apply_correction(q, bias, dx, cfg[CFG_BIAS_LIM])
+    _apply_correction(att_state, dx, params[K_GYRO_BIAS_LIM_RAD_S])
 
 
 @njit(cache=True)
-def fuse_heading(q, bias, P, mag, cfg, status, force_reset):
+def fuse_heading(att_state, P, mag, params, status, force_reset):
     """Magnetic heading, yaw only. Returns True if fused (or reset)."""
+    q = att_state[ATT_Q_NED_FRD:ATT_Q_NED_FRD + 4]
     R = np.empty((3, 3))
     quat_to_dcm(q, R)
     me_x = R[0, 0] * mag[0] + R[0, 1] * mag[1] + R[0, 2] * mag[2]
@@ -254,15 +246,15 @@ def fuse_heading(q, bias, P, mag, cfg, status, force_reset):
     status[ST_HEAD_FUSED] = 0.0
     if me_x * me_x + me_y * me_y < 1e-6:
         return False
-    innov = wrap_pi(cfg[CFG_DECL_RAD] - math.atan2(me_y, me_x))
-    status[ST_HEAD_INNOV] = innov
+    innov = wrap_pi(params[K_MAG_DECL_RAD] - math.atan2(me_y, me_x))
+    status[ST_HEAD_INNOV_RAD] = innov
     H = np.zeros(6)
     H[0] = R[2, 0]
     H[1] = R[2, 1]
     H[2] = R[2, 2]
     PHt = P @ H
-    S = H @ PHt + cfg[CFG_HEAD_VAR]
-    ratio = innov * innov / (cfg[CFG_HEAD_GATE] ** 2 * S)
+    S = H @ PHt + params[K_HEADING_VAR_RAD2]
+    ratio = innov * innov / (params[K_HEADING_GATE_SD] ** 2 * S)
     status[ST_HEAD_RATIO] = ratio
     if force_reset:
         _rotate_world_z(q, innov)
@@ -286,9 +278,9 @@ def fuse_heading(q, bias, P, mag, cfg, status, force_reset):
     Pn = A @ P @ A.T
     for i in range(6):
         for j in range(6):
-            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i]) + K[i] * K[j] * cfg[CFG_HEAD_VAR]
+            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i]) + K[i] * K[j] * params[K_HEADING_VAR_RAD2]
     dx = K * innov
-    _apply_correction(q, bias, dx, cfg[CFG_BIAS_LIM])
+    _apply_correction(att_state, dx, params[K_GYRO_BIAS_LIM_RAD_S])
     status[ST_HEAD_FUSED] = 1.0
     return True
 

@@ -6,6 +6,9 @@ read a few fields and use them at once, so they read this view instead: the arra
 views of the estimator's own arrays (no copy, no allocation), the angles are computed from the
 quaternion when read, and the flags and the geodetic position are computed at most once per
 estimator update. The values change with the next sensor sample: a reader that keeps one copies it.
+`nav` is the whole packed estimate (layout.py NAV_*), read-only, for the compiled control cascade.
+Any estimator with the Estimator interface works (Estimator, GroundTruthEstimator): nav, t_us,
+revision, origin, height_reference_m, flags().
 
 Same attribute names as Estimate for: t_us, q_ned_frd, roll_rad, pitch_rad, yaw_rad,
 omega_frd_rad_s, pos_ned_m, vel_ned_m_s, accel_ned_m_s2, lat_deg, lon_deg, alt_m, origin, flags.
@@ -16,7 +19,9 @@ import math
 
 import numpy as np
 
-from autopilot.estimator.snapshot import V_LAT, V_LON, V_SIZE, reproject_into
+from autopilot.estimator.layout import (N_SNAPSHOT, NAV_ACCEL_NED_M_S2, NAV_OMEGA_FRD_RAD_S, NAV_POS_NED_M,
+                                        NAV_Q_NED_FRD, NAV_VEL_NED_M_S, V_LAT_DEG, V_LON_DEG)
+from autopilot.estimator.snapshot import reproject_into
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -26,20 +31,21 @@ def _read_only(a: np.ndarray) -> np.ndarray:
 
 
 class EstimateView:
-    __slots__ = ("_est", "q_ned_frd", "omega_frd_rad_s", "pos_ned_m", "vel_ned_m_s", "accel_ned_m_s2",
+    __slots__ = ("_est", "nav", "q_ned_frd", "omega_frd_rad_s", "pos_ned_m", "vel_ned_m_s", "accel_ned_m_s2",
                  "_flags", "_flags_rev", "_geo", "_geo_rev")
 
     def __init__(self, estimator) -> None:
         self._est = estimator
-        xc = estimator.xc
-        self.q_ned_frd = _read_only(estimator.q)
-        self.omega_frd_rad_s = _read_only(estimator.omega_frd)
-        self.pos_ned_m = _read_only(xc[0:3])
-        self.vel_ned_m_s = _read_only(xc[3:6])
-        self.accel_ned_m_s2 = _read_only(estimator.accel_ned)
+        nav = _read_only(estimator.nav)
+        self.nav = nav
+        self.q_ned_frd = nav[NAV_Q_NED_FRD:NAV_Q_NED_FRD + 4]
+        self.omega_frd_rad_s = nav[NAV_OMEGA_FRD_RAD_S:NAV_OMEGA_FRD_RAD_S + 3]
+        self.pos_ned_m = nav[NAV_POS_NED_M:NAV_POS_NED_M + 3]
+        self.vel_ned_m_s = nav[NAV_VEL_NED_M_S:NAV_VEL_NED_M_S + 3]
+        self.accel_ned_m_s2 = nav[NAV_ACCEL_NED_M_S2:NAV_ACCEL_NED_M_S2 + 3]
         self._flags = None
         self._flags_rev = -1
-        self._geo = np.zeros(V_SIZE)
+        self._geo = np.zeros(N_SNAPSHOT)
         self._geo_rev = -1
 
     @property
@@ -78,21 +84,22 @@ class EstimateView:
         if self._geo_rev != est.revision:
             origin = est.origin
             if origin is None:
-                self._geo[V_LAT] = self._geo[V_LON] = math.nan
+                self._geo[V_LAT_DEG] = self._geo[V_LON_DEG] = math.nan
             else:
-                reproject_into(origin.lat_deg, origin.lon_deg, est.xc[0], est.xc[1], self._geo)
+                reproject_into(origin.lat_deg, origin.lon_deg, est.nav[NAV_POS_NED_M], est.nav[NAV_POS_NED_M + 1],
+                               self._geo)
             self._geo_rev = est.revision
         return self._geo
 
     @property
     def lat_deg(self) -> float:
-        return float(self._geodetic()[V_LAT])
+        return float(self._geodetic()[V_LAT_DEG])
 
     @property
     def lon_deg(self) -> float:
-        return float(self._geodetic()[V_LON])
+        return float(self._geodetic()[V_LON_DEG])
 
     @property
     def alt_m(self) -> float:
         ref = self._est.height_reference_m
-        return ref - float(self._est.xc[2]) if math.isfinite(ref) else math.nan
+        return ref - float(self._est.nav[NAV_POS_NED_M + 2]) if math.isfinite(ref) else math.nan

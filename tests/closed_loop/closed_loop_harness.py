@@ -98,7 +98,7 @@ class ClosedLoop:
         log.t_s.append(self.t_us * 1e-6)
         log.pos.append(truth.pos_ned_m)
         log.vel.append(truth.vel_ned_m_s)
-        log.est_pos.append(self.core._estimator.xc[0:3].copy())
+        log.est_pos.append(self.core.state.pos_ned_m.copy())
         q = truth.q_ned_frd
         cos_tilt = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
         log.tilt_deg.append(math.degrees(math.acos(max(-1.0, min(1.0, cos_tilt)))))

@@ -10,6 +10,7 @@ import pytest
 from autopilot.estimator.attitude_filter import euler_to_quat, quat_to_dcm
 from autopilot.estimator.baro import pressure_altitude_m
 from autopilot.estimator.estimator import Estimator
+from autopilot.estimator.layout import ACCEL_BIAS_FRD_M_S2
 from autopilot.estimator.local_frame import EARTH_RADIUS_M, LocalOrigin
 from autopilot.estimator.params import ESTIMATOR_PARAMS
 
@@ -167,10 +168,10 @@ def test_bad_imu_samples_and_time_are_rejected_without_corrupting_state():
     est = Estimator(defaults())
     syn = Synthetic(est, seed=5)
     run_static(est, syn, 2.0, attitude(0.0, 0.0, 0.0))
-    q_before = est.q.copy()
+    q_before = est.q_ned_frd.copy()
     est.on_sensor(syn.t_us + DT_US, [math.nan, 0.0, -G], [0.0, 0.0, 0.0], None, None, 15.0)
     est.on_sensor(syn.t_us + 2 * DT_US, [0.0, 0.0, -G], [1e6, 0.0, 0.0], None, None, 15.0)
-    assert est.bad_imu_samples == 2 and np.array_equal(est.q, q_before)
+    assert est.bad_imu_samples == 2 and np.array_equal(est.q_ned_frd, q_before)
     assert not est.snapshot().flags.gyro_ok
     est.on_sensor(syn.t_us, [0.0, 0.0, -G], [0.0, 0.0, 0.0], None, None, 15.0)   # time went back
     assert est.bad_time_samples == 1
@@ -250,7 +251,7 @@ def test_body_frame_accel_bias_survives_a_half_turn():
         worst_vel = max(worst_vel, float(np.hypot(e.vel_ned_m_s[0], e.vel_ned_m_s[1])))
     e = est.snapshot()
     worst_tilt = max(abs(e.roll_rad), abs(e.pitch_rad))
-    body_bias = est.xc[6:9]
+    body_bias = est.x_now[ACCEL_BIAS_FRD_M_S2:ACCEL_BIAS_FRD_M_S2 + 3]
     assert worst_vel < 0.12, f"horizontal velocity error up to {worst_vel:.3f} m/s in the 20 s after the turn"
     assert worst_tilt < math.radians(0.5), f"tilt error {math.degrees(worst_tilt):.2f} deg after the turn"
     assert np.max(np.abs(body_bias[:2] - bias[:2])) < 0.08, f"body bias {body_bias} vs {bias}"

@@ -184,7 +184,7 @@ def test_autopilot_airframe_geometry_matches_the_simulator(name):
 
 def test_ground_truth_mode_replaces_the_estimate():
     from types import SimpleNamespace
-    core = FlightCore(load_autopilot_airframe("quad_x"), {})
+    core = FlightCore(load_autopilot_airframe("quad_x"), {}, ground_truth=True)
     t = feed(core, 0, 50)
     truth = SimpleNamespace(q_ned_frd=(math.cos(0.25), 0.0, 0.0, math.sin(0.25)), omega_frd_rad_s=(0.0, 0.0, 0.1),
                             lat_deg=47.397742, lon_deg=8.545594, alt_m=500.0, vel_ned_m_s=(1.0, 0.0, 0.0),
