@@ -52,9 +52,6 @@ class AutopilotApp:
 
     def __init__(self, config: AppConfig, wall_clock: Callable[[], float] = time.monotonic,
                  should_stop: Callable[[], bool] = lambda: False) -> None:
-        if config.use_ground_truth and not hasattr(FlightCore, "on_ground_truth"):
-            raise RuntimeError("--use-ground-truth: this FlightCore has no ground-truth input "
-                               "(FlightCore.on_ground_truth)")
         self.config = config
         self._wall = wall_clock
         self.instance = config.instance
@@ -64,7 +61,7 @@ class AutopilotApp:
         self.params = wiring.open_params(config, self.airframe)
         warm_s = warm_up_flight_core(self.airframe, self.params.as_dict(), should_stop)
         log.info("flight core kernels ready in %.2f s", warm_s)
-        self.core = FlightCore(self.airframe, self.params.as_dict())
+        self.core = FlightCore(self.airframe, self.params.as_dict(), ground_truth=config.use_ground_truth)
         self.navigator = Navigator()
         self.commander = Commander(self.core, self.params, self.navigator, self.events)
         self.battery = wiring.make_battery(self.airframe, self.params)
