@@ -15,12 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from contract.physical_constants import EARTH_RADIUS_M
+from contract.map_projection import project, reproject
 
-
-# The farthest a point may lie from home on the sphere: the projection is singular at the
-# antipode, where every bearing reaches the same point.
-_MAX_ARC_RAD = math.pi * (1.0 - 1e-9)
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,62 +82,23 @@ def _three_finite(pos_ned_m) -> tuple[float, float, float]:
     return north_m, east_m, down_m
 
 
-def _wrap_lon_deg(lon_deg: float) -> float:
-    """Wrap a longitude into [-180, 180)."""
-    return (lon_deg + 180.0) % 360.0 - 180.0
-
-
 def ned_to_geodetic(home: GeoPoint, pos_ned_m) -> tuple[float, float, float]:
-    """NED offset from home (m) -> (lat_deg, lon_deg, alt_m AMSL).
-
-    Inverse azimuthal equidistant projection (PX4 ``MapProjection::reproject``): the point lies
-    at great-circle distance ``hypot(north, east)`` from home along bearing ``atan2(east, north)``.
-    """
+    """NED offset from home (m) -> (lat_deg, lon_deg, alt_m AMSL), by PX4's inverse map
+    projection (contract/map_projection.py ``reproject``)."""
     north_m, east_m, down_m = _three_finite(pos_ned_m)
-    x_rad = north_m / EARTH_RADIUS_M
-    y_rad = east_m / EARTH_RADIUS_M
-    c = math.hypot(x_rad, y_rad)  # arc from home, rad
-    if c > _MAX_ARC_RAD:
-        raise ValueError(
-            f"pos_ned_m {pos_ned_m!r} is {c * EARTH_RADIUS_M:.0f} m from home, beyond the antipode"
-        )
-    lat0 = math.radians(home.lat_deg)
-    alt_m = home.alt_m - down_m
-    if c == 0.0:
-        return home.lat_deg, home.lon_deg, alt_m
-    sin_c = math.sin(c)
-    cos_c = math.cos(c)
-    sin_lat0 = math.sin(lat0)
-    cos_lat0 = math.cos(lat0)
-    arg = cos_c * sin_lat0 + x_rad * sin_c * cos_lat0 / c
-    lat_rad = math.asin(min(1.0, max(-1.0, arg)))
-    d_lon_rad = math.atan2(y_rad * sin_c, c * cos_lat0 * cos_c - x_rad * sin_lat0 * sin_c)
-    # add the offset in degrees to home's own longitude so a zero offset returns it bit-exactly
-    lon_deg = home.lon_deg + math.degrees(d_lon_rad)
-    if not -180.0 <= lon_deg < 180.0:
-        lon_deg = _wrap_lon_deg(lon_deg)
-    return math.degrees(lat_rad), lon_deg, alt_m
+    try:
+        lat_deg, lon_deg = reproject(home.lat_deg, home.lon_deg, north_m, east_m)
+    except ValueError as error:
+        raise ValueError(f"pos_ned_m {pos_ned_m!r} from home: {error}") from None
+    return lat_deg, lon_deg, home.alt_m - down_m
 
 
 def geodetic_to_ned(home: GeoPoint, lat_deg: float, lon_deg: float, alt_m: float) -> np.ndarray:
-    """(lat_deg, lon_deg, alt_m AMSL) -> NED offset from home (m), shape (3,).
-
-    Azimuthal equidistant projection (PX4 ``MapProjection::project``). The arc from home is
-    computed with the haversine form, which equals PX4's ``acos`` of the dot product but keeps
-    full precision for points a few millimetres from home.
-    """
+    """(lat_deg, lon_deg, alt_m AMSL) -> NED offset from home (m), shape (3,), by PX4's map
+    projection (contract/map_projection.py ``project``)."""
     point = GeoPoint(lat_deg, lon_deg, alt_m)  # validates the inputs
-    lat0 = math.radians(home.lat_deg)
-    lon0 = math.radians(home.lon_deg)
-    lat = math.radians(point.lat_deg)
-    d_lon = math.radians(point.lon_deg) - lon0
-    sin_lat, cos_lat = math.sin(lat), math.cos(lat)
-    sin_lat0, cos_lat0 = math.sin(lat0), math.cos(lat0)
-    haversine = math.sin((lat - lat0) / 2.0) ** 2 + cos_lat * cos_lat0 * math.sin(d_lon / 2.0) ** 2
-    c = 2.0 * math.asin(min(1.0, math.sqrt(haversine)))  # arc from home, rad
-    if c > _MAX_ARC_RAD:
-        raise ValueError(f"({lat_deg}, {lon_deg}) is at the antipode of home, where the projection is undefined")
-    k = c / math.sin(c) if c > 0.0 else 1.0
-    north_m = k * (cos_lat0 * sin_lat - sin_lat0 * cos_lat * math.cos(d_lon)) * EARTH_RADIUS_M
-    east_m = k * cos_lat * math.sin(d_lon) * EARTH_RADIUS_M
+    try:
+        north_m, east_m = project(home.lat_deg, home.lon_deg, point.lat_deg, point.lon_deg)
+    except ValueError as error:
+        raise ValueError(f"home {home.lat_deg, home.lon_deg}: {error}") from None
     return np.array([north_m, east_m, home.alt_m - point.alt_m])

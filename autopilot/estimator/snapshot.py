@@ -18,7 +18,7 @@ from autopilot.estimator.layout import (ACCEL_BIAS_FRD_M_S2, ATT_GYRO_BIAS_FRD_R
                                         V_LON_DEG, V_OMEGA_FRD_RAD_S, V_PITCH_RAD, V_POS_NED_M, V_POS_STD_NED_M,
                                         V_Q_NED_FRD, V_ROLL_RAD, V_TILT_STD_RAD, V_VEL_NED_M_S, V_VEL_STD_NED_M_S,
                                         V_YAW_RAD, V_YAW_STD_RAD, VEL_NED_M_S)
-from autopilot.estimator.local_frame import EARTH_RADIUS_M
+from contract.physical_constants import EARTH_RADIUS_M
 
 
 @njit(cache=True)

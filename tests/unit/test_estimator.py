@@ -11,7 +11,8 @@ from autopilot.estimator.attitude_filter import euler_to_quat, quat_to_dcm
 from autopilot.estimator.baro import pressure_altitude_m
 from autopilot.estimator.estimator import Estimator
 from autopilot.estimator.layout import ACCEL_BIAS_FRD_M_S2
-from autopilot.estimator.local_frame import EARTH_RADIUS_M, LocalOrigin
+from autopilot.estimator.local_frame import LocalOrigin
+from contract.physical_constants import EARTH_RADIUS_M
 from autopilot.estimator.params import ESTIMATOR_PARAMS
 
 G = 9.80665

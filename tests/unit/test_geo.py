@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from contract.physical_constants import EARTH_RADIUS_M
 from sitl.geo import (
     DEFAULT_HOME,
-    EARTH_RADIUS_M,
     GeoPoint,
     geodetic_to_ned,
     ned_to_geodetic,
