@@ -24,11 +24,12 @@ import numpy as np
 
 from autopilot.setpoint import Setpoint
 from closed_loop_harness import ClosedLoop
+from sitl.flight_metrics import REACH_TOLERANCE_M
 
 CONVERGE_TIMEOUT_S = 40.0
 CLIMB_M = 10.0
 CLIMB_WINDOW_S = 8.0
-CLIMB_TOLERANCE_M = 0.3
+CLIMB_TOLERANCE_M = REACH_TOLERANCE_M   # "within 0.3 m of 10 m"
 SETTLE_S = 5.0
 WIND_RAMP_S = 3.0             # the wind's mean rises from 0 over this time (a gust front)
 HOVER_S = 10.0

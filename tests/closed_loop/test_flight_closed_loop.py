@@ -9,6 +9,7 @@ from functools import lru_cache
 import pytest
 
 from flight_profile import FlightFigures, fly_standard_profile, fly_transit
+from sitl.flight_metrics import CALM_AIR_BOUNDS, WIND_HOVER_RMS_HORIZONTAL_M
 
 AIRFRAMES = ("quad_x", "hex_x", "tri", "tcopter")
 WIND_NED_M_S = (0.0, 5.0, 0.0)  # 5 m/s from the west
@@ -16,11 +17,12 @@ WIND_NED_M_S = (0.0, 5.0, 0.0)  # 5 m/s from the west
 # sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4 ~ 1.0 m/s at h ~ 30 ft.
 TURBULENCE_M_S = (1.0, 1.0, 0.5)
 
-CLIMB_TIME_S = 8.0          # brief: within 0.3 m of 10 m within 8 s
-CLIMB_OVERSHOOT_M = 0.5     # brief: overshoot below 0.5 m
-HOVER_RMS_H_M = 0.3         # brief: hover 10 s, default noise
-HOVER_RMS_V_M = 0.2
-WIND_RMS_H_M = 1.0          # brief: 5 m/s wind
+# the project's bounds (sitl.flight_metrics), on this profile's figures
+CLIMB_TIME_S = CALM_AIR_BOUNDS.takeoff_time_s             # within 0.3 m of 10 m within 8 s
+CLIMB_OVERSHOOT_M = CALM_AIR_BOUNDS.overshoot_m           # overshoot below 0.5 m
+HOVER_RMS_H_M = CALM_AIR_BOUNDS.hover_rms_horizontal_m    # hover 10 s, default noise
+HOVER_RMS_V_M = CALM_AIR_BOUNDS.hover_rms_vertical_m
+WIND_RMS_H_M = WIND_HOVER_RMS_HORIZONTAL_M                # 5 m/s wind
 # Perfect sensors: the controllers' own error plus what the estimator's bias and tilt states
 # learn in the climb transient (a few cm, decaying over tens of seconds; the tricopter, whose
 # trim roll changes with thrust, shows it most).

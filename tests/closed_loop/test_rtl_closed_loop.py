@@ -18,11 +18,12 @@ import numpy as np
 import pytest
 
 from commander_flight import Flight
+from sitl.flight_metrics import CALM_AIR_BOUNDS
 
 MOVE_NORTH_M = 15.0
 MOVE_SPEED_M_S = 5.0
 TAKEOFF_M = 5.0
-LAND_ERROR_M = 0.5            # brief: land within 0.5 m of home (Return) / of the stopping point (Land)
+LAND_ERROR_M = CALM_AIR_BOUNDS.landing_distance_m   # within 0.5 m of home (Return) / of the stopping point (Land)
 NAV_ERROR_M = 1.5             # |truth - estimate| beyond the arming offset, anywhere in the flight
 SPEED_MARGIN = 1.15           # the reposition's 5 m/s, overshoot allowed
 RETURN_ALT_TOLERANCE_M = 1.0  # Return's climb ends within NAV_MC_ALT_RAD (0.8 m) of RTL_RETURN_ALT

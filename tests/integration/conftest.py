@@ -10,6 +10,16 @@ bounded waits and guaranteed cleanup.
 Every process started through `sitl_process` is stopped (SIGTERM, then SIGKILL) when the test
 ends, whatever happens in the test. The sim's stderr is collected by a reader thread; tests
 wait for lines with `wait_for_line(pattern, timeout_s)`.
+
+Stacks on fixed ports take their port slot (stack_support.py) from a fixture:
+
+    def test_y(port_slot, tmp_path):                     # one slot for the test
+        with Stack(fast_stack_config(port_slot, tmp_path)) as stack: ...
+
+    def test_z(port_slots):                              # several: each call is a new slot
+        a, b = port_slots(), port_slots()
+
+A module-scoped stack leases its slot from `slot_pool` (`with slot_pool.lease() as slot:`).
 """
 
 from __future__ import annotations
@@ -24,6 +34,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))   # scripted_autopilot, child_process importable
 
 from child_process import REPO_ROOT, ChildProcess, free_port  # noqa: E402
+from stack_support import SlotPool  # noqa: E402
 
 READY_TIMEOUT_S = 60.0      # wall: first start may compile the numba kernels
 READY_PATTERN = r"sitl ready:"
@@ -48,6 +59,33 @@ def free_udp_port():
 @pytest.fixture
 def free_tcp_port():
     return free_tcp_port_number
+
+
+@pytest.fixture(scope="session")
+def slot_pool() -> SlotPool:
+    """The port slots of this pytest-xdist worker (all of them without xdist)."""
+    return SlotPool.for_this_worker()
+
+
+@pytest.fixture
+def port_slot(slot_pool):
+    """A port slot of the test's own, given back when the test ends."""
+    with slot_pool.lease() as slot:
+        yield slot
+
+
+@pytest.fixture
+def port_slots(slot_pool):
+    """Factory: each call takes one more port slot; all are given back when the test ends."""
+    taken: list[int] = []
+
+    def take() -> int:
+        taken.append(slot_pool.take())
+        return taken[-1]
+
+    yield take
+    for slot in taken:
+        slot_pool.give_back(slot)
 
 
 class SitlProcess(ChildProcess):

@@ -1,16 +1,22 @@
 """Helpers for the end-to-end tests that run whole stacks: per-test ports, process trees.
 
-Every test that starts a stack takes its own `slot`, so its UDP ports never collide with another
-test's: slot k shifts every port of the default layout by 3000 + 100 k. With 100 per slot the
-ranges of one stack (HIL 4560+i, API 14540+i, GCS 14550, local 14580+i and 18570+i, i < 10)
-never reach the next slot's, and every port stays below Linux's ephemeral range (32768+).
+A test that starts a stack on fixed ports takes a *slot* from the `port_slot` / `port_slots`
+fixtures (tests/integration/conftest.py), never a number of its own: slot k shifts every port of
+the default layout by 3000 + 100 k. With 100 per slot the ranges of one stack (HIL 4560+i, API
+14540+i, GCS 14550, local 14580+i and 18570+i, i < 10) never reach the next slot's, and every
+port stays below Linux's ephemeral range (32768+), where the OS-chosen free ports live.
 
-Slots in use: test_stack_up 0-5 and 8-9, test_stack_demo 6-7, test_gcs_scripts 10-19, test_flight_* 20-49, test_autopilot_* 50-54, test_record_plot 55, test_monitor 56-59,
-test_docker_commands 60-61, test_mavlink_bridge 62-63, test_fleet_routers 64-65, test_record_reconnect 66-67.
+The slots 0..MAX_SLOT are split into one disjoint range per pytest-xdist worker
+(`worker_slot_range`); within a worker, `SlotPool` hands out the free slots of its range in turn
+(round robin, so a slot just given back is the last to be reused) and takes each back when its
+test (or module, for a module-scoped stack) is done: no two tests running at the same time ever
+share a slot.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
 import select
 import subprocess
 import time
@@ -28,6 +34,55 @@ def port_offset(slot: int) -> int:
     if not 0 <= slot <= MAX_SLOT:
         raise ValueError(f"slot {slot} outside 0..{MAX_SLOT}")
     return PORT_OFFSET_BASE + PORT_OFFSET_STEP * slot
+
+
+def worker_slot_range(worker_id: str | None, worker_count: int) -> range:
+    """The slots of one pytest-xdist worker ("gw0", "gw1", ...; None without xdist): the
+    slots 0..MAX_SLOT cut into worker_count equal disjoint ranges."""
+    index = 0 if worker_id is None else int(worker_id.removeprefix("gw"))
+    count = max(1, worker_count)
+    if not 0 <= index < count:
+        raise ValueError(f"worker {worker_id!r} outside the {count} workers")
+    per_worker = (MAX_SLOT + 1) // count
+    return range(index * per_worker, (index + 1) * per_worker)
+
+
+class SlotPool:
+    """Hands out the slots of one range, each to one holder at a time."""
+
+    def __init__(self, slots: range):
+        self.slots = slots
+        self._taken: set[int] = set()
+        self._next = 0            # index in slots where the search for a free one starts
+
+    @classmethod
+    def for_this_worker(cls) -> "SlotPool":
+        """The pool of this process's xdist worker (PYTEST_XDIST_WORKER / _COUNT), or all slots."""
+        worker = os.environ.get("PYTEST_XDIST_WORKER")
+        count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+        return cls(worker_slot_range(worker, count))
+
+    def take(self) -> int:
+        n = len(self.slots)
+        for i in range(n):
+            slot = self.slots[(self._next + i) % n]
+            if slot not in self._taken:
+                self._taken.add(slot)
+                self._next = (self._next + i + 1) % n
+                return slot
+        raise RuntimeError(f"all {n} port slots {self.slots} are in use")
+
+    def give_back(self, slot: int) -> None:
+        self._taken.discard(slot)
+
+    @contextlib.contextmanager
+    def lease(self):
+        """A slot for the duration of the with-block."""
+        slot = self.take()
+        try:
+            yield slot
+        finally:
+            self.give_back(slot)
 
 
 def ports_for_slot(slot: int) -> StackPorts:

@@ -13,7 +13,6 @@ from autopilot import keys as autopilot_keys
 from sitl.truth_recorder import PositionRecorder, TruthRecorder
 from stack_support import fast_stack_config
 
-SLOT = 50
 ALT_M = 5.0
 HOVER_S = 3.0
 # HIL_STATE_QUATERNION carries lat/lon in 1e-7 deg (1.1 cm) and alt in mm, and the autopilot flies
@@ -22,8 +21,8 @@ HOVER_S = 3.0
 TRUTH_TRACKING_M = 0.03
 
 
-def test_flight_on_ground_truth_follows_the_truth(tmp_path):
-    config = fast_stack_config(SLOT, tmp_path, autopilot_args=("--use-ground-truth",))
+def test_flight_on_ground_truth_follows_the_truth(tmp_path, port_slot):
+    config = fast_stack_config(port_slot, tmp_path, autopilot_args=("--use-ground-truth",))
     with Stack(config, progress=print) as stack:
         truth = TruthRecorder(stack.session, 0)
         estimate = PositionRecorder(stack.session, autopilot_keys.estimate_key(0))

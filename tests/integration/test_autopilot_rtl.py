@@ -13,19 +13,19 @@ from pymavlink.dialects.v20 import common as MAV
 from gcs_scripts import actions
 from gcs_scripts.common import connect
 from gcs_scripts.param import write_param
+from sitl.flight_metrics import CALM_AIR_BOUNDS
 from sitl.stack import Stack
 from autopilot import keys as autopilot_keys
 from sitl.truth_recorder import PositionRecorder, TruthRecorder
 from stack_support import fast_stack_config
 
-SLOT = 51
 TAKEOFF_M = 5.0
 NORTH_M = 15.0
 SPEED_M_S = 5.0
 RETURN_ALT_M = 20.0          # RTL_RETURN_ALT for this test (PX4 default 60 m: the closed-loop test flies it)
 DESCEND_ALT_M = 10.0         # RTL_DESCEND_ALT
 EARTH_RADIUS_M = 6371000.0   # PX4 lib/geo sphere
-LAND_ERROR_M = 0.5           # brief: land within 0.5 m of home
+LAND_ERROR_M = CALM_AIR_BOUNDS.landing_distance_m   # land within 0.5 m of home
 NAV_ERROR_M = 1.5            # truth - estimate drift bound (simulated GPS wander)
 
 
@@ -33,8 +33,8 @@ def _north_of(lat_deg: float, lon_deg: float, north_m: float) -> tuple[float, fl
     return lat_deg + math.degrees(north_m / EARTH_RADIUS_M), lon_deg
 
 
-def test_return_to_launch_over_mavlink_lands_at_home(tmp_path):
-    config = fast_stack_config(SLOT, tmp_path)
+def test_return_to_launch_over_mavlink_lands_at_home(tmp_path, port_slot):
+    config = fast_stack_config(port_slot, tmp_path)
     with Stack(config, progress=print) as stack:
         truth = TruthRecorder(stack.session, 0)
         estimate = PositionRecorder(stack.session, autopilot_keys.estimate_key(0))

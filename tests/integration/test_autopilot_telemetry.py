@@ -12,8 +12,11 @@ import zenoh
 from autopilot import keys
 from autopilot_process import Processes, free_port, mavlink_port_args
 from test_autopilot_lockstep import REPLY_TIMEOUT_S, SENSOR_PERIOD_US, ScriptedSim
+from zenoh_waits import wait_for_remote_subscriber, wait_until
 
 STEPS = 1000            # 4 s of sim time
+LINK_WAIT_S = 10.0      # wall: the autopilot's session linking to the test's
+DELIVERY_WAIT_S = 5.0   # wall: the last sample of the run reaching the test
 
 
 def _listening_session(port: int):
@@ -22,6 +25,20 @@ def _listening_session(port: int):
     config.insert_json5("scouting/multicast/enabled", "false")
     config.insert_json5("listen/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
     return zenoh.open(config)
+
+
+def wait_for_link(session, instance: int = 0) -> None:
+    """Until the autopilot's session and the test's exchange declarations (its mavlink/{i}/in
+    subscriber is known here), so the test's subscribers are known there."""
+    wait_for_remote_subscriber(session, keys.mavlink_in_key(instance), LINK_WAIT_S)
+
+
+def wait_for_last(samples, interval_us: int, what: str) -> None:
+    """Until the sample of the run's last interval (STEPS sensor periods) has arrived; samples()
+    returns what was received so far, each with its time_usec."""
+    end_us = STEPS * SENSOR_PERIOD_US
+    wait_until(lambda: any(p["time_usec"] > end_us - interval_us for p in samples()), DELIVERY_WAIT_S,
+               f"the last {what} sample (after {end_us - interval_us} us)", lambda: f"({len(samples())} received)")
 
 
 def _step(sim: ScriptedSim, k: int) -> None:
@@ -36,6 +53,10 @@ def test_status_and_estimate_rates_in_sim_time_and_payloads():
     session = _listening_session(zport)
     received = {"status": [], "estimate": []}
     lock = threading.Lock()
+
+    def on_hand(kind):
+        with lock:
+            return list(received[kind])
 
     def on(kind):
         def handler(sample):
@@ -52,10 +73,11 @@ def test_status_and_estimate_rates_in_sim_time_and_payloads():
                                  f"tcp/127.0.0.1:{zport}", *mavlink_port_args())
             sim.wait_for("HEARTBEAT", 20.0)
             ap.wait_for_line(r"zenoh telemetry on autopilot/0", 20.0)
-            time.sleep(1.0)                              # let the link to our session come up
+            wait_for_link(session)
             for k in range(1, STEPS + 1):
                 _step(sim, k)
-            time.sleep(0.5)
+            wait_for_last(lambda: on_hand("status"), 100_000, "status")
+            wait_for_last(lambda: on_hand("estimate"), 20_000, "estimate")
             assert ap.stop() == 0
     finally:
         sim.close()

@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot import keys
 from autopilot_process import Processes, free_port, mavlink_port_args
 from test_autopilot_lockstep import REPLY_TIMEOUT_S, SENSOR_PERIOD_US, ScriptedSim
-from test_autopilot_telemetry import _listening_session, _step
+from test_autopilot_telemetry import _listening_session, _step, wait_for_last, wait_for_link
 
 STEPS = 1000                 # 4 s of sim time
 GCS_SYSID = 255
@@ -100,7 +100,7 @@ def test_setpoint_actuators_events_and_mavlink_link_over_zenoh(tmp_path):
                                  f"tcp/127.0.0.1:{zport}", "--tlog-dir", str(tmp_path), *mavlink_port_args())
             sim.wait_for("HEARTBEAT", 20.0)
             ap.wait_for_line(r"zenoh telemetry on autopilot/0", 20.0)
-            time.sleep(1.0)                              # let the link to our session come up
+            wait_for_link(session)
             for k in range(1, STEPS + 1):
                 _step(sim, k)
                 if k == STEPS // 2:
@@ -111,7 +111,8 @@ def test_setpoint_actuators_events_and_mavlink_link_over_zenoh(tmp_path):
                     to_vehicle.put(gcs.command_long_encode(1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
                                                            1, 0, 0, 0, 0, 0, 0).pack(gcs))
                     to_vehicle.put(gcs.command_long_encode(1, 1, 31999, 0, 0, 0, 0, 0, 0, 0, 0).pack(gcs))
-            time.sleep(0.5)
+            wait_for_last(lambda: collector.get("setpoint"), 20_000, "setpoint")
+            wait_for_last(lambda: collector.get("actuators"), 20_000, "actuators")
             assert ap.stop() == 0
             dropped, received = ap.summary_value("mavlink_in_dropped"), ap.summary_value("mavlink_in_received")
             assert dropped == 1 and received >= 4, f"mavlink/0/in: {received} received, {dropped} dropped (the 10 kB put)"

@@ -4,7 +4,7 @@ engine: a Zenoh router opened by the test stands in for zenohd, then the `stack`
 and the `recorder` service's (with `--duration`) read it, and SIGINT stops the stack cleanly.
 
 What changes from the compose file: the router endpoint (a free loopback port instead of 7447),
-`--port-offset` of slot 60 (tests/integration/stack_support.py), SPEED=0 through compose's own
+`--port-offset` of the test's port slot (tests/integration/stack_support.py), SPEED=0 through compose's own
 `${SPEED:-1}`, logs and the recording under tmp_path. The processes start in tmp_path, like the
 image's WORKDIR /data, so they import the installed package.
 """
@@ -27,7 +27,6 @@ from sitl.zenoh_router import free_tcp_endpoint, open_router
 
 REPO = Path(__file__).resolve().parents[2]
 COMPOSE = REPO / "docker" / "compose.yaml"
-SLOT = 60
 READY_WALL_S = 120.0    # the first start compiles the numba kernels (sitl up's own ready wait)
 STOP_WALL_S = 20.0      # compose's stop_grace_period for the stack
 GONE_WALL_S = 5.0       # children gone after the launcher exited
@@ -92,10 +91,10 @@ def check_recording(endpoint: str, cwd: Path) -> None:
 
 
 @pytest.mark.timeout(360)
-def test_compose_commands_against_a_stand_in_router(tmp_path):
+def test_compose_commands_against_a_stand_in_router(tmp_path, port_slot):
     endpoint = free_tcp_endpoint()
     router = open_router(endpoint)   # zenohd's part: a router on loopback the others join
-    off = port_offset(SLOT)
+    off = port_offset(port_slot)
     argv = replace_option(compose_argv("stack", {"SPEED": "0"}), "--zenoh-connect", endpoint)
     argv += ["--port-offset", str(off), "--log-dir", str(tmp_path / "logs")]
     with open(tmp_path / "stack.stderr", "w") as stderr:

@@ -16,9 +16,9 @@ SPEED = 2.0            # sim s per wall s: the start-up (GPS checks) takes half 
 RATE_TOLERANCE = 0.2    # relative: two stacks on a loaded 2-core machine
 
 
-def test_monitor_on_one_router_sees_the_vehicle_behind_the_other(tmp_path):
-    a_config = fast_stack_config(64, tmp_path / "a", speed=SPEED)
-    b_config = fast_stack_config(65, tmp_path / "b", speed=SPEED, first_instance=1,
+def test_monitor_on_one_router_sees_the_vehicle_behind_the_other(tmp_path, port_slots):
+    a_config = fast_stack_config(port_slots(), tmp_path / "a", speed=SPEED)
+    b_config = fast_stack_config(port_slots(), tmp_path / "b", speed=SPEED, first_instance=1,
                                  zenoh_listen=free_tcp_endpoint(), zenoh_connect=a_config.zenoh_endpoint)
     assert b_config.embeds_router and b_config.zenoh_endpoint != a_config.zenoh_endpoint
     with Stack(a_config, progress=print), Stack(b_config, progress=print) as b_stack:

@@ -5,7 +5,9 @@ fails its test rather than skipping it.
 
 Each test starts its own --speed 0 stack on its own ports and watches the flight in the
 simulator's ground truth (Zenoh), so what is checked is what the vehicle did, not what the
-client believes.
+client believes. Each client flies another airframe, so that with `sitl demo` (quad_x,
+test_stack_demo) every airframe flies once through the whole stack; how well each one flies is
+measured in process, calm and windy (tests/closed_loop/test_takeoff_hover_land_closed_loop.py).
 """
 
 import shutil
@@ -49,9 +51,9 @@ def sleep_sim(truth: TruthRecorder, duration_s: float) -> None:
 
 
 @pytest.fixture
-def stack(request, tmp_path):
-    slot = request.param
-    with Stack(fast_stack_config(slot, tmp_path), progress=print) as running:
+def stack(request, port_slot, tmp_path):
+    airframe = request.param
+    with Stack(fast_stack_config(port_slot, tmp_path, airframe=airframe), progress=print) as running:
         truth = TruthRecorder(running.session, 0)
         try:
             yield running, truth
@@ -59,7 +61,7 @@ def stack(request, tmp_path):
             truth.close()
 
 
-@pytest.mark.parametrize("stack", [40], indirect=True)
+@pytest.mark.parametrize("stack", ["hex_x"], indirect=True)
 def test_mavsdk_health_arm_takeoff_hold_land(stack):
     import mavsdk
     from mavsdk.plugins.action import Action
@@ -91,7 +93,7 @@ def test_mavsdk_health_arm_takeoff_hold_land(stack):
         sdk.destroy()
 
 
-@pytest.mark.parametrize("stack", [41], indirect=True)
+@pytest.mark.parametrize("stack", ["tri"], indirect=True)
 def test_pymavlink_mavutil_arm_mode_takeoff_land(stack):
     from pymavlink import mavutil
 
@@ -152,7 +154,7 @@ class MavproxyConsole:
         return "\n".join(self.lines)
 
 
-@pytest.mark.parametrize("stack", [42], indirect=True)
+@pytest.mark.parametrize("stack", ["tcopter"], indirect=True)
 def test_mavproxy_mode_arm_takeoff_land(stack):
     mavproxy = shutil.which("mavproxy.py") or shutil.which("mavproxy.py", path=str(sys.prefix) + "/bin")
     assert mavproxy is not None, "mavproxy.py not found: install the test extra (pip install '.[test]')"

@@ -16,9 +16,9 @@ SCRIPT_WALL_S = 60.0  # wall bound on one script run at --speed 0
 
 
 @pytest.fixture(scope="module")
-def stack(tmp_path_factory):
-    config = fast_stack_config(10, tmp_path_factory.mktemp("gcs_scripts"))
-    with Stack(config, progress=print) as running:
+def stack(tmp_path_factory, slot_pool):
+    with slot_pool.lease() as slot, Stack(fast_stack_config(slot, tmp_path_factory.mktemp("gcs_scripts")),
+                                          progress=print) as running:
         yield running
 
 
@@ -121,7 +121,7 @@ def test_bad_flight_arguments_fail_before_connecting():
     assert time.monotonic() - t0 < 20.0, "argument errors must not wait for a vehicle"
 
 
-def test_sysid_picks_one_vehicle_on_the_shared_gcs_port(tmp_path):
+def test_sysid_picks_one_vehicle_on_the_shared_gcs_port(tmp_path, port_slot):
     """Two autopilots send to one GCS port; --sysid 2 must command vehicle 2 and only it."""
     import json
     import threading
@@ -133,7 +133,7 @@ def test_sysid_picks_one_vehicle_on_the_shared_gcs_port(tmp_path):
         with lock:
             modes[str(sample.key_expr)] = json.loads(sample.payload.to_bytes())["mode"]
 
-    with Stack(fast_stack_config(11, tmp_path, vehicles=2), progress=print) as two:
+    with Stack(fast_stack_config(port_slot, tmp_path, vehicles=2), progress=print) as two:
         sub = two.session.declare_subscriber("autopilot/*/status", on_status)
         try:
             done = run_script("set_mode", "--url", gcs_url(two), "--sysid", "2", "--mode", "POSCTL")

@@ -66,9 +66,10 @@ def test_restarted_autopilot_on_a_new_port_takes_over(sitl_process, free_udp_por
     sim, first = start(sitl_process, port)
     try:
         pending = first.run_until(600_000, wall_timeout_s=30.0)
+        mark = sim.line_count
     finally:
         first.close()                                   # the autopilot process "dies"
-    time.sleep(1.2)                                      # the sim pauses
+    sim.wait_for_line(r"simulation paused", timeout_s=10.0, after=mark)   # the sim pauses
     second = ScriptedAutopilot(port)                     # a new process: a new source port
     try:
         second.send_heartbeat()

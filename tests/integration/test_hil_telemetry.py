@@ -14,6 +14,7 @@ import zenoh
 
 from conftest import free_tcp_port_number
 from scripted_autopilot import ScriptedAutopilot, throttle_script
+from zenoh_waits import wait_for_remote_subscriber, wait_until
 
 TRUTH_INTERVAL_US = 20_000          # 50 Hz of sim time
 # docs/telemetry.md, sitl/{i}/truth: field -> (type, length of a list or None); 4 rotors, no servo
@@ -24,6 +25,7 @@ TRUTH_FIELDS = {
     "alt_m": (float, None), "rotor_rad_s": (list, 4), "servo_rad": (list, 0),
     "wind_ned_m_s": (list, 3), "on_ground": (bool, None), "armed": (bool, None),
 }
+DELIVERY_WAIT_S = 5.0               # wall: the last sample of a run reaching the subscriber
 STANDALONE_BASE_PORT = 7450          # docs/hil.md: a standalone sitl i listens on 7450 + i
 HOME_LAT_DEG, HOME_LON_DEG, HOME_ALT_M = 47.397742, 8.545594, 488.0   # PX4 SITL default home
 
@@ -49,6 +51,12 @@ class Collector:
         with self.lock:
             return [payload for k, payload in self.samples if k == key]
 
+    def wait_for_truth_until(self, key: str, end_us: int) -> None:
+        """Until the last truth sample due before sim time end_us (50 Hz) has arrived."""
+        wait_until(lambda: any(t["time_usec"] > end_us - TRUTH_INTERVAL_US for t in self.of(key)),
+                   DELIVERY_WAIT_S, f"the {key} sample of the last 20 ms before {end_us} us",
+                   lambda: f"({len(self.of(key))} samples)")
+
 
 def test_truth_published_at_50_hz_of_sim_time(sitl_process, free_udp_port):
     zenoh_port = free_tcp_port_number()
@@ -60,13 +68,13 @@ def test_truth_published_at_50_hz_of_sim_time(sitl_process, free_udp_port):
         sim = sitl_process("--hil-port", str(port), "--speed", "0", "--instance", "3",
                            "--zenoh-connect", f"tcp/127.0.0.1:{zenoh_port}")
         sim.wait_for_line("zenoh telemetry on sitl/3/truth", timeout_s=10.0)
-        time.sleep(0.5)                      # let the subscription reach the new publisher
+        wait_for_remote_subscriber(router, "sitl/3/reset")   # linked: our subscription reaches the sim
         ap = ScriptedAutopilot(port, throttle_script(1.0, armed=True, start_us=1_000_000))
         try:
-            ap.run_until(2_000_000, wall_timeout_s=30.0)
+            end_us = ap.run_until(2_000_000, wall_timeout_s=30.0)
         finally:
             ap.close()
-        time.sleep(0.3)                      # deliveries in flight
+        collector.wait_for_truth_until("sitl/3/truth", end_us)   # status goes before truth: here too
         truth = collector.of("sitl/3/truth")
         status = collector.of("sitl/3/status")
     finally:
@@ -132,13 +140,13 @@ def test_standalone_truth_on_the_documented_endpoint(sitl_process, free_udp_port
     collector = Collector()
     subscriber = subscriber_session.declare_subscriber(f"sitl/{instance}/truth", collector)
     try:
-        time.sleep(0.5)                      # let the subscription reach the simulator
+        wait_for_remote_subscriber(subscriber_session, f"sitl/{instance}/reset")   # linked to the sim
         ap = ScriptedAutopilot(port, throttle_script(1.0, armed=True, start_us=1_000_000))
         try:
-            ap.run_until(2_000_000, wall_timeout_s=30.0)
+            end_us = ap.run_until(2_000_000, wall_timeout_s=30.0)
         finally:
             ap.close()
-        time.sleep(0.3)                      # deliveries in flight
+        collector.wait_for_truth_until(f"sitl/{instance}/truth", end_us)
         truth = collector.of(f"sitl/{instance}/truth")
     finally:
         subscriber.undeclare()
@@ -188,14 +196,16 @@ def test_reset_over_zenoh_sets_bit_31_once_and_rests_the_vehicle(sitl_process, f
         sim = sitl_process("--hil-port", str(port), "--speed", "0", "--instance", "2",
                            "--zenoh-connect", f"tcp/127.0.0.1:{zenoh_port}")
         sim.wait_for_line("zenoh telemetry on sitl/2/truth", timeout_s=10.0)
-        time.sleep(0.5)                      # let the reset subscription reach the router
+        wait_for_remote_subscriber(router, "sitl/2/reset")
         ap = ScriptedAutopilot(port, throttle_script(1.0, armed=True))
         try:
             ap.send_heartbeat()
             ap.send_set_message_interval(115, 4000)       # HIL_STATE_QUATERNION every step
             reset_at_us = ap.run_until(1_500_000, wall_timeout_s=30.0)   # climbing, step pending
             router.put("sitl/2/reset", b"")
-            time.sleep(0.3)                  # delivered while the sim waits for the reply
+            # delivered while the sim waits for the reply: the sim takes the request only between
+            # steps, and nothing outside it shows that the flag is set, so this one is a fixed wait
+            time.sleep(0.3)
             ap.run_until(reset_at_us + 200_000, wall_timeout_s=30.0)
         finally:
             ap.close()

@@ -55,8 +55,8 @@ def _stop(proc: subprocess.Popen) -> tuple[int, str]:
 
 
 @pytest.mark.timeout(400)
-def test_fly_one_of_two_vehicles_through_the_bridge(tmp_path):
-    config = fast_stack_config(62, tmp_path, vehicles=2)
+def test_fly_one_of_two_vehicles_through_the_bridge(tmp_path, port_slot):
+    config = fast_stack_config(port_slot, tmp_path, vehicles=2)
     gcs_port = _free_udp_port()            # only the bridge sends here: the stack's GCS port is another
     with Stack(config, progress=print) as stack:
         flown = PositionRecorder(stack.session, sitl_keys.truth_key(1))

@@ -35,8 +35,8 @@ def monitor_argv(endpoint: str, *extra: str) -> list[str]:
     return [sys.executable, "-m", "sitl", "monitor", "--zenoh-connect", endpoint, *extra]
 
 
-def test_once_json_shows_both_vehicles_rates_and_bad_payloads(tmp_path):
-    config = fast_stack_config(56, tmp_path, vehicles=2, speed=SPEED)
+def test_once_json_shows_both_vehicles_rates_and_bad_payloads(tmp_path, port_slot):
+    config = fast_stack_config(port_slot, tmp_path, vehicles=2, speed=SPEED)
     with Stack(config, progress=lambda _text: None) as stack:
         stop = threading.Event()
         put_periodically(stack.session, "autopilot/7/status", b'{"armed": tru', BAD_PERIOD_S, stop)

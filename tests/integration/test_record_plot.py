@@ -20,7 +20,6 @@ from stack_support import port_offset
 from test_stack_up import finish, read_until_ready
 
 REPO = Path(__file__).resolve().parents[2]
-SLOT = 55
 READY_WALL_S = 90.0       # first start compiles the physics with numba (cached afterwards)
 RECORD_S = 5.0            # wall seconds recorded
 TRUTH_HZ = 50.0           # sitl/{i}/truth rate in sim time (docs/hil.md); --speed 1: wall too
@@ -46,9 +45,9 @@ def truth_line_counts(summary: str) -> tuple[int, int]:
 
 
 @pytest.fixture
-def idle_stack(tmp_path):
+def idle_stack(tmp_path, port_slot):
     zenoh = free_tcp_endpoint()
-    up = sitl("up", "--vehicles", "1", "--speed", "1", "--port-offset", str(port_offset(SLOT)),
+    up = sitl("up", "--vehicles", "1", "--speed", "1", "--port-offset", str(port_offset(port_slot)),
               "--zenoh-listen", zenoh, "--log-dir", str(tmp_path / "logs"))
     try:
         ready, lines = read_until_ready(up, READY_WALL_S)

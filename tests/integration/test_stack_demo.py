@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from sitl.flight_metrics import CALM_AIR_BOUNDS
 from stack_support import port_offset
 
 REPO = Path(__file__).resolve().parents[2]
@@ -29,8 +30,8 @@ def figure(out: str, label: str) -> float:
     return float(match.group(1))
 
 
-def test_demo_flies_and_prints_the_measured_figures():
-    done = run_demo("--port-offset", str(port_offset(6)))
+def test_demo_flies_and_prints_the_measured_figures(port_slot):
+    done = run_demo("--port-offset", str(port_offset(port_slot)))
     assert done.returncode == 0, done.stderr
     out = done.stdout
     assert "measured from ground truth" in out and out.rstrip().endswith("sitl demo: OK"), out
@@ -39,15 +40,17 @@ def test_demo_flies_and_prints_the_measured_figures():
     rms_v_m = figure(out, "hover RMS error, vertical")
     landing_m = figure(out, "landing distance from the takeoff point")
     rtf = figure(out, "real-time factor")
-    assert takeoff_s <= 8.0 and rms_h_m <= 0.3 and rms_v_m <= 0.2 and landing_m <= 0.5, out
+    b = CALM_AIR_BOUNDS
+    assert (takeoff_s <= b.takeoff_time_s and rms_h_m <= b.hover_rms_horizontal_m
+            and rms_v_m <= b.hover_rms_vertical_m and landing_m <= b.landing_distance_m), out
     assert "disarmed after landing: yes" in out, out
     assert rtf > 1.0, f"--speed 0 ran at {rtf}x real time"
 
 
-def test_demo_refuses_bad_arguments_and_a_taken_gcs_port():
+def test_demo_refuses_bad_arguments_and_a_taken_gcs_port(port_slot):
     bad = run_demo("--alt", "500", timeout_s=30)
     assert bad.returncode == 2 and "--alt 500 m is outside 1..100 m" in bad.stderr, bad.stderr
-    offset = port_offset(7)
+    offset = port_offset(port_slot)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
         taken.bind(("127.0.0.1", 14550 + offset))
         busy = run_demo("--port-offset", str(offset), timeout_s=30)

@@ -45,9 +45,8 @@ def wait_all_gone(pids: list[int], timeout_s: float) -> list[int]:
 
 
 @pytest.mark.parametrize("stop_signal", [signal.SIGTERM, signal.SIGINT], ids=["sigterm", "sigint"])
-def test_two_vehicles_ready_line_and_clean_stop(tmp_path, stop_signal):
-    slot = 0 if stop_signal == signal.SIGTERM else 1
-    proc, zenoh = start_up(slot, tmp_path, "--vehicles", "2")
+def test_two_vehicles_ready_line_and_clean_stop(tmp_path, port_slot, stop_signal):
+    proc, zenoh = start_up(port_slot, tmp_path, "--vehicles", "2")
     try:
         t0 = time.monotonic()
         ready, lines = read_until_ready(proc, READY_WALL_S)
@@ -56,7 +55,7 @@ def test_two_vehicles_ready_line_and_clean_stop(tmp_path, stop_signal):
             proc.kill()
             out, err = finish(proc)
             pytest.fail(f"no ready line within {READY_WALL_S} s; stdout {lines + out.splitlines()}; stderr {err}")
-        off = port_offset(slot)
+        off = port_offset(port_slot)
         expected = (f"ready: 2 vehicles; GCS udp 127.0.0.1:{14550 + off} (sysid 1, 2); "
                     f"API udp 127.0.0.1:{14540 + off}, {14541 + off}; zenoh {zenoh}")
         assert ready == expected, f"ready line {ready!r}, expected {expected!r}"
@@ -77,8 +76,8 @@ def test_two_vehicles_ready_line_and_clean_stop(tmp_path, stop_signal):
             proc.wait(timeout=5)
 
 
-def test_children_die_with_a_killed_launcher(tmp_path):
-    proc, _ = start_up(2, tmp_path)
+def test_children_die_with_a_killed_launcher(tmp_path, port_slot):
+    proc, _ = start_up(port_slot, tmp_path)
     try:
         ready, lines = read_until_ready(proc, READY_WALL_S)
         assert ready is not None, f"no ready line: {lines}"
@@ -94,8 +93,8 @@ def test_children_die_with_a_killed_launcher(tmp_path):
             proc.wait(timeout=5)
 
 
-def test_a_child_failing_at_start_is_reported_and_everything_stops(tmp_path):
-    proc, _ = start_up(3, tmp_path, "--airframe", "no_such_airframe")
+def test_a_child_failing_at_start_is_reported_and_everything_stops(tmp_path, port_slot):
+    proc, _ = start_up(port_slot, tmp_path, "--airframe", "no_such_airframe")
     out, err = finish(proc)
     assert proc.returncode == 1, f"exit code {proc.returncode}; stdout {out}; stderr {err}"
     assert "stopped unexpectedly" in err and "no_such_airframe" in err, err
@@ -103,14 +102,14 @@ def test_a_child_failing_at_start_is_reported_and_everything_stops(tmp_path):
     assert not descendants(proc.pid)
 
 
-def test_router_port_in_use_is_a_clear_error(tmp_path):
+def test_router_port_in_use_is_a_clear_error(tmp_path, port_slot):
     import socket
 
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as busy:
         busy.bind(("127.0.0.1", 0))
         busy.listen()
         endpoint = f"tcp/127.0.0.1:{busy.getsockname()[1]}"
-        argv = [sys.executable, "-m", "sitl", "up", "--port-offset", str(port_offset(4)), "--zenoh-listen", endpoint,
+        argv = [sys.executable, "-m", "sitl", "up", "--port-offset", str(port_offset(port_slot)), "--zenoh-listen", endpoint,
                 "--log-dir", str(tmp_path / "logs")]
         done = subprocess.run(argv, cwd=REPO, capture_output=True, text=True, timeout=30)
     assert done.returncode == 2, (done.returncode, done.stderr)
@@ -125,7 +124,7 @@ def test_bad_arguments_are_refused_without_traceback(tmp_path):
         assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr, (bad, done.stderr)
 
 
-def test_joining_an_existing_router(tmp_path):
+def test_joining_an_existing_router(tmp_path, port_slot):
     """--zenoh-connect: no embedded router; the children publish through the given one. The
     stack is started first and waits for the router (as under docker compose), saying so."""
     import json
@@ -133,7 +132,7 @@ def test_joining_an_existing_router(tmp_path):
     from sitl.zenoh_router import open_router
 
     endpoint = free_tcp_endpoint()
-    proc, _ = start_up(5, tmp_path, "--zenoh-connect", endpoint)
+    proc, _ = start_up(port_slot, tmp_path, "--zenoh-connect", endpoint)
     time.sleep(2.0)                                # the router comes up late
     router = open_router(endpoint)
     truth_times_us: list[int] = []
@@ -157,8 +156,8 @@ def test_joining_an_existing_router(tmp_path):
         router.close()
 
 
-def test_a_child_dying_after_ready_stops_the_stack(tmp_path):
-    proc, _ = start_up(8, tmp_path)
+def test_a_child_dying_after_ready_stops_the_stack(tmp_path, port_slot):
+    proc, _ = start_up(port_slot, tmp_path)
     try:
         ready, lines = read_until_ready(proc, READY_WALL_S)
         assert ready is not None, lines

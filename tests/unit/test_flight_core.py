@@ -1,9 +1,9 @@
-"""FlightCore: parameters, arming states, output channels, bad input, per-iteration cost; the
-autopilot airframe files (loading, errors, same geometry as the simulator's)."""
+"""FlightCore: parameters, arming states, output channels, bad input; the autopilot airframe
+files (loading, errors, same geometry as the simulator's). Its cost per iteration is measured by
+bench/flight_core_iteration.py."""
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -95,19 +95,6 @@ def test_estimate_is_cached_until_the_next_sample():
     assert core.estimate is first
     feed(core, t, 1)
     assert core.estimate is not first and core.estimate.t_us == first.t_us + 4000
-
-
-def test_cost_of_one_sensor_sample_plus_control():
-    core = FlightCore(load_autopilot_airframe("quad_x"), {})
-    out = np.zeros(16)
-    sp = Setpoint.hold([0.0, 0.0, -2.0])
-    t = feed(core, 0, 3000, sp, armed=True, out=out)   # compiled, converged, flying
-    n = 5000
-    start = time.perf_counter()
-    feed(core, t, n, sp, armed=True, out=out)
-    us = (time.perf_counter() - start) / n * 1e6
-    print(f"\nFlightCore on_sensor + control: {us:.1f} us per iteration (target 60)")
-    assert us < 150.0, f"{us:.1f} us per on_sensor + control"
 
 
 def test_setpoint_validation():

@@ -1,6 +1,5 @@
 """Garbage, truncated, corrupted and flooding input: counted or refused, never a crash."""
 import random
-import time
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
@@ -141,26 +140,25 @@ def test_decode_datagram_counts_exactly():
     assert (c.frames, c.garbage_bytes, c.truncated_frames) == (1, 2 + 4, 1), c
 
 
-def test_idle_poll_is_cheap():
+def test_an_idle_poll_sends_nothing_and_counts_nothing():
+    """Polls where no stream is due and nothing arrives do nothing (their cost: bench/mavlink_idle_poll.py)."""
     b = Bench()
     try:
         b.step(1)
+        b.client.drain()
         iface, t = b.iface, b.app.t_us
-        # skip the stream sends: measure polls where nothing is due and nothing arrives
-        n, spent = 0, 0.0
+        rx_before, ignored_before = str(iface.rx), dict(iface.ignored)
+        idle = 0
         for _ in range(5000):
             t += 100
             if t >= min(l.scheduler.next_due_us for l in iface.links):
                 iface.poll(t)
                 b.client.drain()
                 continue
-            t0 = time.perf_counter()
             iface.poll(t)
-            spent += time.perf_counter() - t0
-            n += 1
-        per_poll_us = spent / n * 1e6
-        print(f"idle poll: {per_poll_us:.2f} us over {n} polls")
-        # 250 polls per sim second at 25x real time = 6250 polls/s: 20 us each is 12.5 % of a core
-        assert per_poll_us < 20.0, per_poll_us
+            idle += 1
+            assert b.client.drain() == [], f"an idle poll at t={t} us sent something"
+        assert idle > 1000, f"only {idle} idle polls among 5000"
+        assert str(iface.rx) == rx_before and iface.ignored == ignored_before, (iface.rx, iface.ignored)
     finally:
         b.close()

@@ -145,6 +145,7 @@ def test_sample_queue_hands_over_samples_in_order_and_survives_its_session_closi
     from sitl.recording.session import SampleQueue
     from sitl.zenoh_router import open_client
     from sitl.zenoh_router import free_tcp_endpoint, open_router
+    from zenoh_waits import wait_for_remote_subscriber
 
     endpoint = free_tcp_endpoint()
     router = open_router(endpoint)
@@ -152,7 +153,8 @@ def test_sample_queue_hands_over_samples_in_order_and_survives_its_session_closi
     samples = SampleQueue()
     try:
         samples.subscribe(session, ["t/**", "u/*"])
-        time.sleep(0.5)                                   # subscriptions reach the router
+        for key in ("t/0/x", "u/1"):                      # both subscriptions reached the router
+            wait_for_remote_subscriber(router, key)
         for seq in range(200):
             router.put("t/0/x", json.dumps({"seq": seq}))
         router.put("u/1", b"\xff")
