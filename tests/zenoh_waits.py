@@ -29,9 +29,12 @@ def wait_until(condition, timeout_s: float, what: str, status=lambda: ""):
 
 
 def wait_for_remote_subscriber(session, key: str, timeout_s: float = 10.0) -> float:
-    """Wait until `session` knows a subscriber on `key` (another session's); the wall seconds it took."""
+    """Wait until `session` knows a subscriber on `key` in another session (its own subscribers
+    do not count); the wall seconds it took."""
+    import zenoh
+
     start = time.monotonic()
-    probe = session.declare_publisher(key)
+    probe = session.declare_publisher(key, allowed_destination=zenoh.Locality.REMOTE)
     try:
         wait_until(lambda: probe.matching_status.matching, timeout_s, f"a subscriber on {key} to reach this session")
     finally:
