@@ -74,7 +74,7 @@ def test_truth_published_at_50_hz_of_sim_time(sitl_process, free_udp_port):
             end_us = ap.run_until(2_000_000, wall_timeout_s=30.0)
         finally:
             ap.close()
-        collector.wait_for_truth_until("sitl/3/truth", end_us)   # status goes before truth: here too
+        collector.wait_for_truth_until("sitl/3/truth", end_us)   # the last status (1 Hz) went before
         truth = collector.of("sitl/3/truth")
         status = collector.of("sitl/3/status")
     finally:
