@@ -12,7 +12,7 @@ import pytest
 
 from mavsdk import ComponentType, Configuration, Mavsdk   # a test dependency (pyproject [test])
 from mavsdk.plugins.action.action import Action
-from mavsdk.plugins.info.info import Info
+from mavsdk.plugins.info.info import Info, InfoError, InfoResult
 from mavsdk.plugins.param.param import Param
 from mavsdk.plugins.telemetry.telemetry import Telemetry
 
@@ -68,10 +68,21 @@ def wait_for(predicate, timeout_s=10.0, what="condition"):
     raise AssertionError(f"{what} not reached within {timeout_s} s")
 
 
+def version_or_none(info: Info):
+    """MAVSDK's copy of AUTOPILOT_VERSION, None while its request is still being answered (it says
+    INFORMATION_NOT_RECEIVED_YET until then; a loaded machine can make that take a moment)."""
+    try:
+        return info.get_version()
+    except InfoError as error:
+        if error.result != InfoResult.INFORMATION_NOT_RECEIVED_YET:
+            raise
+        return None
+
+
 def test_mavsdk_identity_health_home_and_params(vehicle):
     app, iface, system = vehicle
     info, telem, param = Info(system), Telemetry(system), Param(system)
-    version = info.get_version()
+    version = wait_for(lambda: version_or_none(info), what="AUTOPILOT_VERSION received by MAVSDK")
     assert (version.flight_sw_major, version.flight_sw_minor) == (1, 14), version
     health = wait_for(lambda: (h := telem.health()).is_home_position_ok and h, what="home position ok")
     assert health.is_armable and health.is_global_position_ok and health.is_gyrometer_calibration_ok, health
