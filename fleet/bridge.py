@@ -27,13 +27,13 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink
 
 from contract import autopilot_keys
+from contract.mavlink_framing import SYSTEM_ID_OFFSET
 
 log = logging.getLogger("sitl.bridge")
 
 MAX_DATAGRAM_BYTES = 2048       # a MAVLink 2 frame is at most 280 bytes; GCSs send one a datagram
 MAX_LEARNED_PEERS = 8           # ground-station addresses kept besides --udp
-MAVLINK1_STX, MAVLINK2_STX = 0xFE, 0xFD
-SYSID_OFFSET = {MAVLINK1_STX: 3, MAVLINK2_STX: 5}   # byte of the sender's system id in each header
+SYSID_OFFSET = SYSTEM_ID_OFFSET   # byte of the sender's system id in each header, by start marker
 
 
 def frame_system_id(frame: bytes) -> int | None:

@@ -19,6 +19,10 @@ from typing import Any
 
 from pymavlink import mavutil
 
+from contract.ports import GCS_REMOTE_PORT, LOOPBACK_HOST
+
+GCS_URL = f"udpin:{LOOPBACK_HOST}:{GCS_REMOTE_PORT}"   # where every autopilot's GCS link sends
+
 MAV = mavutil.mavlink
 
 # Messages whose time_boot_ms carries the autopilot's clock (MAVLink common.xml: SYSTEM_TIME,
@@ -332,7 +336,7 @@ def connect(url: str, sysid: int | None = None, wall_timeout_s: float = 30.0, ec
             conn.close()
             raise ScriptError(f"no autopilot heartbeat on {url} within {wall_timeout_s:.0f} s: start a vehicle "
                               "(`sitl up`), or point --url at the port its GCS link sends to "
-                              "(udpin:127.0.0.1:14550 for `sitl up`, or a `sitl bridge --udp` address)")
+                              f"({GCS_URL} for `sitl up`, or a `sitl bridge --udp` address)")
         if now_s >= next_progress_s:
             next_progress_s = now_s + CONNECT_PROGRESS_S
             print_step(f"still waiting for a heartbeat on {url} ({now_s - start_s:.0f} of {wall_timeout_s:.0f} s)")
@@ -350,7 +354,7 @@ def connect(url: str, sysid: int | None = None, wall_timeout_s: float = 30.0, ec
 
 def add_connection_arguments(parser: Any) -> None:
     """The --url / --sysid options every script takes."""
-    parser.add_argument("--url", default="udpin:127.0.0.1:14550", help="pymavlink connection url (default %(default)s)")
+    parser.add_argument("--url", default=GCS_URL, help="pymavlink connection url (default %(default)s)")
     parser.add_argument("--sysid", type=int, default=None, help="system id of the vehicle (default: first heard)")
     parser.add_argument("--connect-timeout", type=float, default=30.0, help="wall seconds to wait for a heartbeat")
 

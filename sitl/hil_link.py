@@ -31,7 +31,7 @@ from typing import Callable
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from contract.mavlink_v2 import (CRC_EXTRA_BYTES, HIL_ACTUATOR_WIRE, ID_HIL_ACTUATOR_CONTROLS, crc_ok,
+from contract.mavlink_framing import (CRC_EXTRA_BYTES, HIL_ACTUATOR_WIRE, ID_HIL_ACTUATOR_CONTROLS, crc_ok,
                                  frame_message_id, full_payload)
 from contract.rate_limited_log import RateLimitedLog
 
@@ -53,7 +53,7 @@ _HEADER_LEN_V1 = 6
 
 # Fast path for the one message that arrives every step: a datagram holding exactly one unsigned
 # MAVLink 2 HIL_ACTUATOR_CONTROLS frame is checked and unpacked here directly (about 2 us instead
-# of pymavlink's ~7 us generic decode) with the layouts of contract/mavlink_v2.py; anything else
+# of pymavlink's ~7 us generic decode) with the layouts of contract/mavlink_framing.py; anything else
 # goes through pymavlink.
 _ACTUATORS_CRC_EXTRA = CRC_EXTRA_BYTES[ID_HIL_ACTUATOR_CONTROLS]
 

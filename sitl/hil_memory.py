@@ -16,9 +16,10 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from contract.mavlink_framing import CHECKSUM_LEN, HEADER_LEN, V2_MARKER
+
 PEER_ADDRESS = ("memory", 1)      # the source address the frames appear to come from
 _SENSOR_MSG_ID = mavlink.MAVLINK_MSG_ID_HIL_SENSOR
-_V2_HEADER_LEN = 10
 _TIME_USEC = struct.Struct("<Q")  # HIL_SENSOR.time_usec, first in wire order
 
 
@@ -41,11 +42,11 @@ def heartbeat_frame() -> bytes:
 
 def sensor_time_us(frame: bytes) -> int | None:
     """time_usec of a MAVLink 2 HIL_SENSOR frame, None for any other frame."""
-    if len(frame) < _V2_HEADER_LEN + 2 + _TIME_USEC.size or frame[0] != 0xFD:
+    if len(frame) < HEADER_LEN + CHECKSUM_LEN + _TIME_USEC.size or frame[0] != V2_MARKER:
         return None
     if frame[7] | (frame[8] << 8) | (frame[9] << 16) != _SENSOR_MSG_ID:
         return None
-    return _TIME_USEC.unpack_from(frame, _V2_HEADER_LEN)[0]
+    return _TIME_USEC.unpack_from(frame, HEADER_LEN)[0]
 
 
 class MemoryTransport:

@@ -19,7 +19,7 @@ import struct
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from contract.mavlink_v2 import V2_MARKER, crc16
+from contract.mavlink_framing import V2_MARKER, crc16
 from contract.physical_constants import STANDARD_GRAVITY_M_S2
 
 # --- identity and protocol constants -------------------------------------------------------------

@@ -8,7 +8,7 @@ exactly one well-formed, unsigned MAVLink 2 frame of one of the three messages i
 (length, message id, CRC with the message's CRC_EXTRA, via pymavlink's C CRC) and unpacked in
 one call; anything else (v1 frames, signed frames, several frames, unknown ids, a bad CRC) is
 left to pymavlink, which counts and reports it as before. Wire layouts, CRC extras and the
-frame checks are contract/mavlink_v2.py's, shared with the simulator.
+frame checks are contract/mavlink_framing.py's, shared with the simulator.
 
     frame = SensorFrame()                     # reused: one per link
     if decode_hil_sensor(datagram, frame): ...    # True: frame holds the message
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from contract.mavlink_v2 import (CHECKSUM_LEN, CRC_EXTRA_BYTES, HEADER_LEN, HIL_ACTUATOR_WIRE, HIL_GPS_WIRE,
+from contract.mavlink_framing import (CHECKSUM_LEN, CRC_EXTRA_BYTES, HEADER_LEN, HIL_ACTUATOR_WIRE, HIL_GPS_WIRE,
                                  HIL_SENSOR_WIRE, HIL_STATE_WIRE, ID_HIL_ACTUATOR_CONTROLS, ID_HIL_GPS,
                                  ID_HIL_SENSOR, ID_HIL_STATE_QUATERNION, V2_MARKER, crc16, crc_ok,
                                  frame_message_id, full_payload)

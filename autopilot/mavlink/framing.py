@@ -11,13 +11,10 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
-STX_V1 = 0xFE
-STX_V2 = 0xFD
-_HEADER_V1 = 6
-_HEADER_V2 = 10
-_CRC_LEN = 2
-_SIGNATURE_LEN = 13
-_IFLAG_SIGNED = 0x01
+from contract.mavlink_framing import IFLAG_SIGNED as _IFLAG_SIGNED
+from contract.mavlink_framing import V2_MARKER as STX_V2
+from contract.mavlink_framing import frame_length
+
 MAX_DECODE_ATTEMPTS = 32   # per datagram: bounds the work a garbage datagram can cost
 
 
@@ -43,20 +40,6 @@ def _next_start(data: bytes, start: int) -> int:
     return a if a < b else b
 
 
-def _frame_length(data: bytes, j: int, n: int) -> int | None:
-    """Total length of the frame starting at j, or None if even its header is cut off."""
-    if data[j] == STX_V2:
-        if j + 3 > n:
-            return None
-        length = _HEADER_V2 + data[j + 1] + _CRC_LEN
-        if data[j + 2] & _IFLAG_SIGNED:
-            length += _SIGNATURE_LEN
-        return length
-    if j + 2 > n:
-        return None
-    return _HEADER_V1 + data[j + 1] + _CRC_LEN
-
-
 def decode_datagram(decoder: mavlink.MAVLink, data: bytes, counters: RxCounters) -> list:
     """All valid messages in one datagram, in order; problems go to `counters`."""
     out: list = []
@@ -69,7 +52,7 @@ def decode_datagram(decoder: mavlink.MAVLink, data: bytes, counters: RxCounters)
             counters.garbage_bytes += n - i
             break
         counters.garbage_bytes += j - i
-        length = _frame_length(data, j, n)
+        length = frame_length(data, j)
         if length is None or j + length > n:
             counters.truncated_frames += 1
             i = j + 1

@@ -13,7 +13,7 @@ from typing import Sequence
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from contract.mavlink_v2 import CRC_EXTRA_BYTES, ID_PROTOCOL_VERSION, pack_frame
+from contract.mavlink_framing import CRC_EXTRA_BYTES, ID_PROTOCOL_VERSION, pack_frame
 
 from autopilot.mavlink.units import (
     UINT16_MAX, ca_i16, cdeg_heading, cm_s_i16, cm_s_u16, deg_e7, heading_deg_i16, mm, mm_u32, ms_u32,

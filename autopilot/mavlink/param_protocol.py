@@ -19,12 +19,12 @@ import struct
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.events import WARNING
+from contract.mavlink_framing import HEADER_LEN, V1_HEADER_LEN, V2_MARKER
 
 PARAMS_PER_POLL = 10
 TYPE_INT32 = mavlink.MAV_PARAM_TYPE_INT32
 TYPE_REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 _TYPE_NAMES = {TYPE_INT32: "INT32", TYPE_REAL32: "REAL32"}
-_HEADER_V1, _HEADER_V2 = 6, 10
 
 _log = logging.getLogger(__name__)
 
@@ -41,7 +41,7 @@ def float_bytes_as_int32(raw4: bytes) -> int:
 def raw_param_value_bytes(msg) -> bytes:
     """The 4 bytes of param_value (first payload field of PARAM_SET) straight from the frame."""
     frame = msg.get_msgbuf()
-    header = _HEADER_V2 if frame[0] == 0xFD else _HEADER_V1
+    header = HEADER_LEN if frame[0] == V2_MARKER else V1_HEADER_LEN
     payload_len = frame[1]
     raw = bytes(frame[header:header + min(4, payload_len)])
     return raw + bytes(4 - len(raw))      # MAVLink 2 trims trailing zero bytes

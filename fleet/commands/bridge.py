@@ -6,6 +6,7 @@ import json
 import time
 
 from contract.cli_support import CliError, StopRequest, add_log_level_option, instance_number
+from contract.ports import GCS_REMOTE_PORT, LOOPBACK_HOST
 from fleet.zenoh_router import DEFAULT_LISTEN
 
 STARTUP_OPEN_S = 30.0      # wall s to wait for the router at start
@@ -21,7 +22,7 @@ def register(subparsers) -> None:
     add_log_level_option(parser)
     parser.add_argument("--zenoh-connect", metavar="ENDPOINT", default=DEFAULT_LISTEN,
                         help="the Zenoh router to join (default %(default)s)")
-    parser.add_argument("--udp", metavar="HOST:PORT", default="127.0.0.1:14550",
+    parser.add_argument("--udp", metavar="HOST:PORT", default=f"{LOOPBACK_HOST}:{GCS_REMOTE_PORT}",
                         help="where the ground station listens (default %(default)s, QGroundControl's port)")
     parser.add_argument("--bind", metavar="HOST:PORT", default="127.0.0.1:0",
                         help="the bridge's own UDP address (default: loopback, a free port; printed)")

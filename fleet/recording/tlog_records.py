@@ -11,24 +11,12 @@ loses only the stray bytes.
 
 from __future__ import annotations
 
+from contract.mavlink_framing import IFLAG_SIGNED, frame_length
+from contract.mavlink_framing import V1_MARKER as STX_V1
+from contract.mavlink_framing import V2_MARKER as STX_V2
+
 RECORD_TIMESTAMP_BYTES = 8            # each record's epoch microseconds (uint64 big-endian)
-STX_V1, STX_V2 = 0xFE, 0xFD           # MAVLink 1 / 2 start markers
 STX_BYTES = (STX_V1, STX_V2)
-HEADER_V1, HEADER_V2 = 6, 10          # header bytes, start marker included
-CRC_BYTES, SIGNATURE_BYTES = 2, 13
-IFLAG_SIGNED = 0x01                   # MAVLink 2 incompat_flags: the only one defined (signing)
-
-
-def _frame_length(data: bytes, j: int) -> int | None:
-    """Length of the MAVLink frame whose start marker is data[j]; None if its header is cut."""
-    if data[j] == STX_V2:
-        if j + 3 > len(data):
-            return None
-        signature = SIGNATURE_BYTES if data[j + 2] & IFLAG_SIGNED else 0
-        return HEADER_V2 + data[j + 1] + CRC_BYTES + signature
-    if j + 2 > len(data):
-        return None
-    return HEADER_V1 + data[j + 1] + CRC_BYTES
 
 
 def _next_candidate(data: bytes, after: int) -> int:
@@ -45,7 +33,7 @@ def _decode_record(decoder, data: bytes, offset: int):
     j = offset + RECORD_TIMESTAMP_BYTES
     if j >= len(data) or data[j] not in STX_BYTES:
         return None, 0
-    length = _frame_length(data, j)
+    length = frame_length(data, j)
     if length is None or j + length > len(data):
         return None, 0
     if data[j] == STX_V2 and data[j + 2] & ~IFLAG_SIGNED:

@@ -10,7 +10,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.hil import frames as hf
-from contract import mavlink_v2 as v2
+from contract import mavlink_framing as v2
 
 RNG = np.random.default_rng(7)
 

@@ -219,9 +219,9 @@ def test_frames_are_byte_for_byte_pymavlinks(scale):
 
 def test_frames_without_the_fastcrc_binding(monkeypatch):
     """The pure-Python CRC fallback gives the same frame."""
-    import contract.mavlink_v2 as mavlink_v2
+    import contract.mavlink_framing as mavlink_framing
 
     sample = sensor_sample(4000, 7167)
     fast = HilPacker().pack_hil_sensor(sample)
-    monkeypatch.setattr(mavlink_v2, "_mcrf4xx", None)
+    monkeypatch.setattr(mavlink_framing, "_mcrf4xx", None)
     assert HilPacker().pack_hil_sensor(sample) == fast

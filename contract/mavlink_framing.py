@@ -1,5 +1,6 @@
-"""MAVLink 2 framing both ends of the HIL link share: frame layout, the HIL messages' wire
-layouts and CRC extras, the CRC itself, and the checks of a frame before a direct unpack.
+"""MAVLink framing every side shares: the frame layouts of MAVLink 1 and 2 and the length of a
+frame from its header, the HIL messages' wire layouts and CRC extras, the CRC itself, and the
+checks of a frame before a direct unpack.
 
 Each end packs and unpacks its hot-path messages with these precompiled structs instead of
 pymavlink's generic codec (a few microseconds instead of tens); anything that fails a check here
@@ -13,10 +14,15 @@ import struct
 
 from pymavlink.dialects.v20 import common as mavlink
 
+V1_MARKER = 0xFE                # MAVLink 1 start byte
 V2_MARKER = 0xFD                # MAVLink 2 start byte
-HEADER_LEN = 10                 # marker, len, incompat, compat, seq, sysid, compid, msgid (3)
+V1_HEADER_LEN = 6               # marker, len, seq, sysid, compid, msgid
+HEADER_LEN = 10                 # MAVLink 2: marker, len, incompat, compat, seq, sysid, compid, msgid (3)
 CHECKSUM_LEN = 2
-FRAME_OVERHEAD = HEADER_LEN + CHECKSUM_LEN   # an unsigned frame is this plus its payload
+SIGNATURE_LEN = 13              # MAVLink 2 signature: link id, 6-byte timestamp, 6-byte signature
+IFLAG_SIGNED = 0x01             # MAVLink 2 incompat_flags: the only flag defined (signing)
+FRAME_OVERHEAD = HEADER_LEN + CHECKSUM_LEN   # an unsigned MAVLink 2 frame is this plus its payload
+SYSTEM_ID_OFFSET = {V1_MARKER: 3, V2_MARKER: 5}   # byte of the sender's system id in each header
 
 ID_HIL_ACTUATOR_CONTROLS = 93   # MAVLink common.xml message ids
 ID_HIL_SENSOR = 107
@@ -58,6 +64,19 @@ def pack_frame(seq: int, system_id: int, component_id: int, message_id: int, pay
     body = bytes((len(payload), 0, 0, seq & 0xFF, system_id, component_id)) \
         + message_id.to_bytes(3, "little") + payload
     return bytes((V2_MARKER,)) + body + struct.pack("<H", crc16(body, crc_extra))
+
+
+def frame_length(data, j: int) -> int | None:
+    """Total length (header, payload, checksum, signature) of the MAVLink 1 or 2 frame whose
+    start marker is data[j]; None if even the bytes that give the length are cut off."""
+    if data[j] == V2_MARKER:
+        if j + 3 > len(data):
+            return None
+        signature = SIGNATURE_LEN if data[j + 2] & IFLAG_SIGNED else 0
+        return HEADER_LEN + data[j + 1] + CHECKSUM_LEN + signature
+    if j + 2 > len(data):
+        return None
+    return V1_HEADER_LEN + data[j + 1] + CHECKSUM_LEN
 
 
 def frame_message_id(data) -> int:
