@@ -26,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from autopilot.airframe import load_autopilot_airframe  # noqa: E402
 from autopilot.flight_core import FlightCore  # noqa: E402
 from autopilot.setpoint import Setpoint  # noqa: E402
+from floor_verdict import print_verdict  # noqa: E402  (bench/, the script's folder)
 
 G = 9.80665
 MAG_GAUSS = (0.2152, 0.0133, 0.4329)
@@ -82,10 +83,7 @@ def main() -> int:
     print(f"FlightCore on_sensor + control ({args.airframe}): {best:.1f} us per iteration, best of {args.repeats} "
           f"x {args.iterations} (all: {', '.join(f'{u:.1f}' for u in core_us)})")
     print(f"floor, the same loop with a core that does nothing: {floor:.2f} us per iteration")
-    print(f"ratio: {best / floor:.1f}x the floor; target {TARGET_US:g} us, bound {BOUND_US:g} us")
-    ok = best < BOUND_US
-    print(f"{'PASS' if ok else 'FAIL'}  {best:.1f} us {'<' if ok else '>='} {BOUND_US:g} us per iteration")
-    return 0 if ok else 1
+    return print_verdict(best, floor, BOUND_US, "iteration", digits=1, target_us=TARGET_US)
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tests" / "unit"))
 
+from floor_verdict import print_verdict  # noqa: E402  (bench/, the script's folder)
 from mavlink_fake_app import Bench  # noqa: E402
 
 POLL_STEP_US = 100
@@ -76,10 +77,7 @@ def main() -> int:
     print(f"idle MavlinkInterface.poll, {links} link(s): {best:.2f} us per poll, best of {args.repeats} "
           f"(all: {', '.join(f'{u:.2f}' for u in poll_us)})")
     print(f"floor, one empty non-blocking receive per link: {floor:.2f} us")
-    print(f"ratio: {best / floor:.1f}x the floor; bound {BOUND_US:g} us")
-    ok = best < BOUND_US
-    print(f"{'PASS' if ok else 'FAIL'}  {best:.2f} us {'<' if ok else '>='} {BOUND_US:g} us per idle poll")
-    return 0 if ok else 1
+    return print_verdict(best, floor, BOUND_US, "idle poll", digits=2)
 
 
 if __name__ == "__main__":
