@@ -34,6 +34,7 @@ from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.navigator.navigator import Navigator
 from autopilot.warmup import warm_up_flight_core
 from autopilot.wiring import AppConfig
+from contract.hil_timing import SENSOR_PERIOD_US
 from contract.ports import system_id
 
 log = logging.getLogger("autopilot")
@@ -41,7 +42,7 @@ log = logging.getLogger("autopilot")
 HEARTBEAT_PERIOD_S = 1.0          # wall, while no sensors flow (PX4 sends one; we repeat until answered)
 SILENT_POLL_PERIOD_S = 0.02       # wall, GCS endpoint polling while the HIL link is silent
 RECEIVE_WAIT_S = 0.05             # longest block in one receive (keeps wall-time duties on time)
-GROUND_TRUTH_INTERVAL_US = 4000   # HIL_STATE_QUATERNION once per HIL_SENSOR (PX4 asks 5000 us)
+GROUND_TRUTH_INTERVAL_US = SENSOR_PERIOD_US   # HIL_STATE_QUATERNION once per HIL_SENSOR (PX4 asks 5000 us)
 BATTERY_PERIOD_US = 20_000        # battery model steps at 50 Hz of sim time (the charge integrates the
                                   # current held over the step; PX4's battery_status runs at ~100 Hz)
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import logging
 
+from contract.hil_timing import SENSOR_PERIOD_US
+
 log = logging.getLogger("autopilot")   # the app's logger: these lines have always carried its name
 
 MAX_SIM_STEP_US = 1_000_000       # a larger forward leap of sim time counts as a new simulation
@@ -28,7 +30,7 @@ class Clocks:
         self.time_jumps = 0
         self.silent = True                # no HIL_SENSOR flowing: the schedule clock runs on wall time
         self._sim_offset_us = 0
-        self._nominal_step_us = 4000
+        self._nominal_step_us = SENSOR_PERIOD_US
         self._schedule_offset_us = 0      # accumulated wall duration of silent periods (start, outages)
         self._silent_since_wall = silent_since_wall
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from contract import physical_constants
+from contract import hil_timing, physical_constants
 from contract.kernel_cache import ensure_fresh_cache
 
 # every module with @njit functions, and the modules whose constants they read
@@ -14,7 +14,7 @@ KERNEL_FILES: tuple[str, ...] = (
     "control/allocation.py", "control/attitude_control.py", "control/cascade.py", "control/position_control.py",
     "control/rate_control.py", "estimator/attitude_filter.py", "estimator/imu_step.py",
     "estimator/position_filter.py", "estimator/snapshot.py", "estimator/local_frame.py", "estimator/layout.py",
-    physical_constants.__file__,   # an absolute path: the constants the kernels compile in
+    physical_constants.__file__, hil_timing.__file__,   # absolute paths: contract constants the kernels compile in
 )
 PACKAGE_DIR = Path(__file__).resolve().parent
 

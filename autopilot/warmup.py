@@ -10,6 +10,7 @@ import numpy as np
 
 from autopilot.flight_core import FlightCore
 from autopilot.setpoint import Setpoint
+from contract.hil_timing import SENSOR_PERIOD_US
 from contract.physical_constants import STANDARD_GRAVITY_M_S2
 
 WARM_UP_STEPS = 3500              # scratch iterations before the link opens: 14 s of sim time, past
@@ -37,7 +38,7 @@ def warm_up_flight_core(airframe, params: dict, should_stop: Callable[[], bool] 
     for k in range(1, WARM_UP_STEPS + 1):
         if should_stop():
             raise StartupCancelled(f"stop requested during the warm-up ({time.perf_counter() - start:.1f} s in)")
-        t_us = k * 4000
+        t_us = k * SENSOR_PERIOD_US
         core.on_sensor(t_us, accel, gyro, mag, 955.0, 20.0, 0x1FFF)
         if k % 25 == 0:
             core.on_gps(t_us, 47.397742, 8.545594, 488.0, (0.0, 0.0, 0.0), 0.5, 0.8, 3, 12)

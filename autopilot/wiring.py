@@ -17,6 +17,7 @@ from autopilot.flight_core import FLIGHT_CORE_PARAMS
 from autopilot.hil.link import HilAddress
 from autopilot.hil.messages import HilPacker
 from autopilot.mavlink.endpoints import EndpointConfig
+from autopilot.mavlink.messages import MAV_TYPES
 from autopilot.mavlink.tlog import TlogWriter, tlog_path
 from autopilot.mavlink.zenoh_endpoint import ZenohMavlinkEndpoint
 from autopilot.params.definitions import all_param_defs
@@ -25,8 +26,6 @@ from autopilot.telemetry import AutopilotTelemetry
 
 log = logging.getLogger("autopilot")   # the app's logger: these lines have always carried its name
 
-MAV_TYPES = {"QUADROTOR": mavlink.MAV_TYPE_QUADROTOR, "HEXAROTOR": mavlink.MAV_TYPE_HEXAROTOR,
-             "TRICOPTER": mavlink.MAV_TYPE_TRICOPTER}
 # SYS_AUTOSTART reported per frame type (PX4 airframe numbers: 4001 generic quadcopter,
 # 6001 generic hexarotor x)
 SYS_AUTOSTART_BY_TYPE = {"QUADROTOR": 4001, "HEXAROTOR": 6001}

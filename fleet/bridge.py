@@ -33,14 +33,13 @@ log = logging.getLogger("sitl.bridge")
 
 MAX_DATAGRAM_BYTES = 2048       # a MAVLink 2 frame is at most 280 bytes; GCSs send one a datagram
 MAX_LEARNED_PEERS = 8           # ground-station addresses kept besides --udp
-SYSID_OFFSET = SYSTEM_ID_OFFSET   # byte of the sender's system id in each header, by start marker
 
 
 def frame_system_id(frame: bytes) -> int | None:
     """The sender's system id from a MAVLink 1 or 2 frame header; None if it is not a frame."""
     if len(frame) < 8:
         return None
-    offset = SYSID_OFFSET.get(frame[0])
+    offset = SYSTEM_ID_OFFSET.get(frame[0])   # byte of the sender's system id, by start marker
     return None if offset is None else frame[offset]
 
 

@@ -28,8 +28,6 @@ from contract.physical_constants import STANDARD_GRAVITY_M_S2
 SIM_SYSTEM_ID = 1
 SIM_COMPONENT_ID = mavlink.MAV_COMP_ID_IMU  # 200
 
-SENSOR_RATE_HZ = 250          # HIL_SENSOR rate of PX4's simulators (Gazebo classic IMU 250 Hz)
-SENSOR_PERIOD_US = 1_000_000 // SENSOR_RATE_HZ  # 4000 us
 
 # HIL_SENSOR.fields_updated (7167, bit 31 after a reset) is set by the sensor suite: sitl/sensors/samples.py
 

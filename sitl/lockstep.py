@@ -42,7 +42,8 @@ from sitl.environment import isa
 from sitl.geo import ned_to_geodetic
 from contract.rate_limited_log import RateLimitedLog
 from sitl.hil_link import HilLink
-from sitl.hil_messages import SENSOR_PERIOD_US, SENSOR_RATE_HZ, HilPacker
+from contract.hil_timing import SENSOR_PERIOD_US, SENSOR_RATE_HZ
+from sitl.hil_messages import HilPacker
 
 log = logging.getLogger("sitl.lockstep")
 

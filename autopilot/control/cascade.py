@@ -26,8 +26,9 @@ from autopilot.estimator.attitude_filter import quat_to_dcm
 from autopilot.estimator.layout import (NAV_ACCEL_NED_M_S2, NAV_OMEGA_FRD_RAD_S, NAV_POS_NED_M, NAV_Q_NED_FRD,
                                         NAV_VEL_NED_M_S)
 from autopilot.setpoint import Setpoint
+from contract.hil_timing import SENSOR_RATE_HZ
 
-CONTROL_RATE_HZ = 250.0      # HIL_SENSOR rate the filter coefficients are designed for
+CONTROL_RATE_HZ = float(SENSOR_RATE_HZ)   # HIL_SENSOR rate the filter coefficients are designed for
 NOMINAL_DT_S = 1.0 / CONTROL_RATE_HZ
 MAX_DT_S = 0.02              # a longer gap between control calls is integrated as 20 ms
 MIN_DT_S = 1e-4

@@ -16,6 +16,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
+from contract.hil_timing import SENSOR_PERIOD_US
+
 
 def _check_fields(instance, positive: tuple[str, ...] = ()) -> None:
     """Every float field finite and >= 0; the ones named in ``positive`` > 0."""
@@ -123,7 +125,7 @@ class SensorParams:
     gps: GpsParams = field(default_factory=GpsParams)
     # Period assumed for the noise of the very first HIL_SENSOR sample, before two time stamps
     # exist: 250 Hz, the rate the lockstep loop samples the sensors at.
-    nominal_sensor_period_us: int = 4000
+    nominal_sensor_period_us: int = SENSOR_PERIOD_US
 
     def __post_init__(self) -> None:
         for name, kind in (("imu", ImuParams), ("magnetometer", MagnetometerParams),

@@ -25,7 +25,7 @@ from sitl.sensors import SensorSuite
 
 PHYSICS_DT_S = 0.001       # 1 kHz physics
 SUBSTEPS = 4               # physics steps per sensor step: 250 Hz sensors and control
-SENSOR_PERIOD_US = 4000
+from contract.hil_timing import SENSOR_PERIOD_US  # noqa: E402
 
 
 @dataclass

@@ -11,7 +11,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot_process import Processes, mavlink_port_args
 
-SENSOR_PERIOD_US = 4000
+from contract.hil_timing import SENSOR_PERIOD_US  # noqa: E402
 REPLY_TIMEOUT_S = 5.0     # wall; the first replies may wait for numba compilation in the child
 
 

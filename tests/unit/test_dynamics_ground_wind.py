@@ -18,7 +18,7 @@ from sitl.airframe import AIRFRAME_DIR, load_airframe
 from sitl.cli import build_parser
 from sitl.dynamics import Vehicle
 from sitl.environment import Wind
-from sitl.hil_messages import SENSOR_RATE_HZ
+from contract.hil_timing import SENSOR_RATE_HZ
 from sitl.lockstep import substeps_per_sensor_step
 
 AIRFRAMES = sorted(p.stem for p in AIRFRAME_DIR.glob("*.toml"))

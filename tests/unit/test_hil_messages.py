@@ -7,8 +7,8 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from sitl.dynamics.vehicle import Truth
+from contract.hil_timing import SENSOR_PERIOD_US
 from sitl.hil_messages import (
-    SENSOR_PERIOD_US,
     SIM_COMPONENT_ID,
     SIM_SYSTEM_ID,
     UINT16_UNKNOWN,
