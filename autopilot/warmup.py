@@ -9,8 +9,10 @@ from typing import Callable
 import numpy as np
 
 from autopilot.flight_core import FlightCore
+from autopilot.kernel_cache import PACKAGE_DIR
 from autopilot.setpoint import Setpoint
 from contract.hil_timing import SENSOR_PERIOD_US
+from contract.kernel_cache import compile_lock
 from contract.physical_constants import STANDARD_GRAVITY_M_S2
 
 WARM_UP_STEPS = 3500              # scratch iterations before the link opens: 14 s of sim time, past
@@ -26,8 +28,15 @@ def warm_up_flight_core(airframe, params: dict, should_stop: Callable[[], bool] 
     idle / hold / disarmed) so numba compiles or loads every kernel before the HIL link opens:
     otherwise the first lockstep steps stall on the compiler and the simulator pauses.
     Returns the wall seconds it took; StartupCancelled once should_stop() is true (checked
-    between iterations, so a stop during a cold compile waits for that kernel only)."""
+    between iterations, so a stop during a cold compile waits for that kernel only). Runs under
+    the package's compile lock: autopilots starting together compile once."""
     start = time.perf_counter()
+    with compile_lock(PACKAGE_DIR, should_stop):
+        _run_scratch_core(airframe, params, should_stop, start)
+    return time.perf_counter() - start
+
+
+def _run_scratch_core(airframe, params: dict, should_stop: Callable[[], bool], start: float) -> None:
     core = FlightCore(airframe, params)
     accel = np.array([0.0, 0.0, -STANDARD_GRAVITY_M_S2])  # at rest, level (FRD, m/s^2)
     gyro = np.zeros(3)
@@ -45,4 +54,3 @@ def warm_up_flight_core(airframe, params: dict, should_stop: Callable[[], bool] 
         core.control(t_us, hold if k % 3 == 0 else idle, k % 2 == 0, out)
         if k % 50 == 0:
             core.estimate, core.outputs   # noqa: B018  (snapshot kernels)
-    return time.perf_counter() - start

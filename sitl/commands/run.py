@@ -161,17 +161,22 @@ def build(args):
 
 def _warm_up(airframe, physics_hz: int) -> None:
     """Run the numba kernels once on scratch objects (compiling them, or loading them from the
-    cache) so that the first lockstep steps do not stall on a compiler."""
+    cache) so that the first lockstep steps do not stall on a compiler; under the dynamics
+    package's compile lock, so simulators starting together compile once."""
     import numpy as np
+
+    from contract.kernel_cache import compile_lock
+    from sitl.dynamics.cache_guard import PACKAGE_DIR
 
     from sitl.actuators import ActuatorMap
     from sitl.dynamics.vehicle import Vehicle
 
     from sitl.environment import Wind
 
-    scratch = Vehicle(airframe)
-    w_cmd_rad_s, servo_cmd_rad = np.zeros(scratch.n_rotors), np.zeros(scratch.n_servos)
-    ActuatorMap(airframe).apply(np.zeros(16), False, w_cmd_rad_s, servo_cmd_rad)
-    scratch.step_n(1, 1.0 / physics_hz, w_cmd_rad_s, servo_cmd_rad, np.zeros(3))
-    scratch.truth_view()
-    Wind((0.0, 0.0, 0.0), 1.0).advance(1.0 / physics_hz)   # turbulent: its kernel runs
+    with compile_lock(PACKAGE_DIR):
+        scratch = Vehicle(airframe)
+        w_cmd_rad_s, servo_cmd_rad = np.zeros(scratch.n_rotors), np.zeros(scratch.n_servos)
+        ActuatorMap(airframe).apply(np.zeros(16), False, w_cmd_rad_s, servo_cmd_rad)
+        scratch.step_n(1, 1.0 / physics_hz, w_cmd_rad_s, servo_cmd_rad, np.zeros(3))
+        scratch.truth_view()
+        Wind((0.0, 0.0, 0.0), 1.0).advance(1.0 / physics_hz)   # turbulent: its kernel runs

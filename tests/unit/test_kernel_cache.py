@@ -42,3 +42,48 @@ def test_a_changed_callee_source_clears_the_callers_cache(tmp_path):
     assert kc.ensure_fresh_cache(tmp_path, files)
     assert not any(e.exists() for e in cache_entries), [e for e in cache_entries if e.exists()]
     assert other.exists(), "only kernel cache entries are deleted"
+
+
+def _hold_lock_in_child(root: Path, held: "multiprocessing.synchronize.Event", release) -> None:
+    with kc.compile_lock(root):
+        held.set()
+        release.wait(10.0)
+
+
+def test_compile_lock_makes_a_second_process_wait_then_gives_it_the_lock(tmp_path):
+    import multiprocessing
+    import time
+
+    ctx = multiprocessing.get_context("fork")
+    held, release = ctx.Event(), ctx.Event()
+    child = ctx.Process(target=_hold_lock_in_child, args=(tmp_path, held, release))
+    child.start()
+    try:
+        assert held.wait(10.0), "the child never took the lock"
+        stops = []
+
+        def stop_after_a_few_polls() -> bool:
+            stops.append(time.monotonic())
+            return len(stops) >= 4
+
+        with kc.compile_lock(tmp_path, stop_after_a_few_polls) as locked:
+            assert not locked, "took a lock another process holds"
+        assert len(stops) == 4, f"polled {len(stops)} times"
+        release.set()
+        child.join(10.0)
+        t0 = time.monotonic()
+        with kc.compile_lock(tmp_path) as locked:
+            assert locked, "lock not taken after the holder released it"
+        assert time.monotonic() - t0 < 2.0
+    finally:
+        release.set()
+        child.join(10.0)
+        if child.is_alive():
+            child.kill()
+
+
+def test_compile_lock_on_an_unwritable_root_runs_the_body_unlocked(tmp_path):
+    missing = tmp_path / "file-not-dir"
+    missing.write_text("x")
+    with kc.compile_lock(missing) as locked:
+        assert locked is False
