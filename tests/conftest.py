@@ -34,3 +34,32 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         for name in markers_for(item.path):
             item.add_marker(name)
+
+
+# Warm-up order per xdist worker: on a cold numba cache one worker compiles the autopilot's
+# kernels while the other compiles the simulator's, each under its package's compile lock
+# (contract/kernel_cache.py); afterwards every test process and every child process loads the
+# machine code from the cache instead of compiling it again side by side.
+def _warm_autopilot() -> None:
+    from autopilot.airframe import load_autopilot_airframe
+    from autopilot.params.definitions import all_param_defs
+    from autopilot.params.store import ParamStore
+    from autopilot.warmup import warm_up_flight_core
+
+    airframe = load_autopilot_airframe("quad_x")
+    warm_up_flight_core(airframe, ParamStore(all_param_defs(), None, airframe.param_overrides).as_dict())
+
+
+def _warm_simulator() -> None:
+    from sitl.airframe import load_airframe
+    from sitl.warmup import warm_up_dynamics
+
+    warm_up_dynamics(load_airframe("quad_x"))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels(worker_id):
+    """Every kernel compiled (or loaded) once per test process before its first test."""
+    order = (_warm_simulator, _warm_autopilot) if worker_id.endswith("1") else (_warm_autopilot, _warm_simulator)
+    for warm in order:
+        warm()

@@ -10,6 +10,7 @@ import math
 from contract.cli_support import (EXIT_INTERNAL_ERROR, CliError, StopRequest, add_log_level_option,
                                   instance_number, non_negative_number, port_number)
 from contract.ports import hil_port
+from sitl.warmup import DEFAULT_PHYSICS_HZ
 
 log = logging.getLogger("sitl.run")
 
@@ -53,7 +54,7 @@ def register(subparsers) -> None:
     parser.add_argument("--home", default=None, metavar="LAT,LON,ALT",
                         help="home: latitude, longitude (deg), altitude AMSL (m); default PX4's "
                              "SITL home 47.397742,8.545594,488")
-    parser.add_argument("--physics-hz", type=int, default=1000,
+    parser.add_argument("--physics-hz", type=int, default=DEFAULT_PHYSICS_HZ,
                         help="physics substep rate, a multiple of the 250 Hz sensor rate")
     parser.add_argument("--no-noise", action="store_true", help="exact sensor readings (no noise, no bias)")
     parser.add_argument("--hil-port", type=port_number, default=None, metavar="PORT",
@@ -121,6 +122,7 @@ def build(args):
     from sitl.lockstep import LoopConfig, Simulation
     from sitl.sensors import SensorSuite
     from sitl.telemetry import ZenohTelemetry
+    from sitl.warmup import warm_up_dynamics
 
     try:
         airframe = load_airframe(args.airframe)
@@ -142,7 +144,7 @@ def build(args):
         raise CliError(str(exc)) from None
     vehicle = Vehicle(airframe)
     actuators = ActuatorMap(airframe)
-    _warm_up(airframe, config.physics_hz)
+    warm_up_dynamics(airframe, config.physics_hz)
     counters = LinkCounters()
     port = args.hil_port if args.hil_port is not None else hil_port(args.instance)
     try:
@@ -157,26 +159,3 @@ def build(args):
         telemetry.start()       # synchronous, a few ms; a failure only turns telemetry off
     sim = Simulation(config, vehicle, actuators, sensors, wind, home, link, packer, telemetry)
     return sim, link, telemetry, airframe.name
-
-
-def _warm_up(airframe, physics_hz: int) -> None:
-    """Run the numba kernels once on scratch objects (compiling them, or loading them from the
-    cache) so that the first lockstep steps do not stall on a compiler; under the dynamics
-    package's compile lock, so simulators starting together compile once."""
-    import numpy as np
-
-    from contract.kernel_cache import compile_lock
-    from sitl.dynamics.cache_guard import PACKAGE_DIR
-
-    from sitl.actuators import ActuatorMap
-    from sitl.dynamics.vehicle import Vehicle
-
-    from sitl.environment import Wind
-
-    with compile_lock(PACKAGE_DIR):
-        scratch = Vehicle(airframe)
-        w_cmd_rad_s, servo_cmd_rad = np.zeros(scratch.n_rotors), np.zeros(scratch.n_servos)
-        ActuatorMap(airframe).apply(np.zeros(16), False, w_cmd_rad_s, servo_cmd_rad)
-        scratch.step_n(1, 1.0 / physics_hz, w_cmd_rad_s, servo_cmd_rad, np.zeros(3))
-        scratch.truth_view()
-        Wind((0.0, 0.0, 0.0), 1.0).advance(1.0 / physics_hz)   # turbulent: its kernel runs
