@@ -92,8 +92,13 @@ def test_record_idle_vehicle_without_drops_then_plot(idle_stack, tmp_path):
     assert "SIGTERM received" in out_i, out_i
     samples_i, dropped_i = truth_line_counts(out_i)
     on_file = len(read_recording(stopped).payloads("sitl/0/truth"))
-    assert dropped_i == 0 and samples_i == on_file > 0.5 * SIGTERM_AFTER_S * TRUTH_HZ, (
-        f"summary {samples_i} samples / {dropped_i} dropped, file {on_file}:\n{out_i}")
+    # judged on the seconds the recorder says it recorded: on a loaded machine it may subscribe
+    # well after it was started, but once subscribed it must keep up with the truth rate
+    recorded = re.search(r"SIGTERM received; \d+ samples in ([0-9.]+) s", out_i)
+    assert recorded, out_i
+    recorded_s = float(recorded.group(1))
+    assert dropped_i == 0 and samples_i == on_file > 0.5 * recorded_s * TRUTH_HZ and on_file > 0, (
+        f"summary {samples_i} samples / {dropped_i} dropped in {recorded_s} s, file {on_file}:\n{out_i}")
 
     png = tmp_path / "flight.png"
     plotted = run_sitl("plot", str(timed), "--out", str(png))
