@@ -43,9 +43,10 @@ NAVIGATOR_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("NAV_MC_ALT_RAD", 0.8, "m", 0.05, 200.0,
              "Multicopter altitude acceptance radius: takeoff is complete within it "
              "(PX4 navigator_params.c default 0.8 m)"),
-    ParamDef("NAV_ACC_RAD", 10.0, "m", 0.05, 200.0,
-             "Horizontal acceptance radius: Return ends its cruise phase within it "
-             "(PX4 navigator_params.c default 10 m)"),
+    ParamDef("NAV_ACC_RAD", 2.0, "m", 0.05, 200.0,
+             "Horizontal acceptance radius: a mission waypoint without its own (param2) is reached "
+             "within it, and Return ends its cruise phase within it (PX4 multicopter default 2 m, "
+             "ROMFS init.d rc.mc_defaults; navigator_params.c has 10 m for all vehicles)"),
     ParamDef("MPC_LAND_ALT1", 10.0, "m", 0.0, 122.0,
              "Height above home below which the descent slows from MPC_Z_V_AUTO_DN toward "
              "MPC_LAND_SPEED (PX4 mc_pos_control_params.c default 10 m)"),
@@ -73,6 +74,15 @@ NAVIGATOR_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("RTL_MIN_DIST", 10.0, "m", 0.5, 100.0,
              "Horizontal radius around home within which Return does not climb: it returns at "
              "its current altitude (PX4 rtl_params.c default 10 m)"),
+)
+
+MISSION_PARAMS: tuple[ParamDef, ...] = (
+    ParamDef("MIS_DIST_1WP", 900.0, "m", 0.0, 10000.0,
+             "Maximal horizontal distance from home to the first waypoint: farther, the mission "
+             "is not started; 0 disables the check (PX4 v1.14 mission_params.c default 900 m)"),
+    ParamDef("MIS_TKO_LAND_REQ", 0, "enum", 0, 4,
+             "Mission takeoff/landing required: 0 no, 1 takeoff, 2 landing, 3 both, 4 both or "
+             "neither (PX4 mission_params.c default 0)", is_int=True),
 )
 
 LAND_DETECTOR_PARAMS: tuple[ParamDef, ...] = (
@@ -107,7 +117,7 @@ FAILURE_DETECTOR_PARAMS: tuple[ParamDef, ...] = (
              "check (PX4 failure_detector_params.c default 60 deg)", is_int=True),
 )
 
-PARAMS: tuple[ParamDef, ...] = (COMMANDER_PARAMS + NAVIGATOR_PARAMS + LAND_DETECTOR_PARAMS
+PARAMS: tuple[ParamDef, ...] = (COMMANDER_PARAMS + NAVIGATOR_PARAMS + MISSION_PARAMS + LAND_DETECTOR_PARAMS
                                 + FAILURE_DETECTOR_PARAMS)
 
 # Read by the navigator but defined with the position controller (autopilot/control/params.py).
@@ -139,6 +149,8 @@ class CommanderConfig:
     rtl_descend_alt: float
     rtl_land_delay: float
     rtl_min_dist: float
+    mis_dist_1wp: float
+    mis_tko_land_req: int
     lndmc_trig_time: float
     lndmc_z_vel_max: float
     lndmc_xy_vel_max: float

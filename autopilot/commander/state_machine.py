@@ -5,7 +5,8 @@
     cmd.setpoint                  # what core.control flies this iteration
     cmd.request_arm(force) / request_disarm(force) / request_mode(main, sub) /
     request_takeoff(alt_amsl_m) / request_takeoff_above_home(height_m) / request_land() /
-    request_rtl() / request_hold() / request_reposition(lat, lon, alt_amsl_m, speed, yaw) -> Result
+    request_rtl() / request_hold() / request_reposition(lat, lon, alt_amsl_m, speed, yaw) /
+    request_mission(first_seq) -> Result
     cmd.note_gcs_heartbeat(t_us); cmd.note_gps_fix(t_us, fix_type); cmd.status
 
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
@@ -29,9 +30,12 @@ from autopilot.commander.status import (
     Result, VehicleStatus,
 )
 from autopilot.commander.landing_detector import LandDetector, ThrustModel
+from autopilot.commander.mission_mode import MISSION_TYPE, MissionMode
 from autopilot.commander.px4_modes import (
-    MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF, mode_name,
+    MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_MISSION, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF,
+    mode_name,
 )
+from autopilot.navigator.mission import MISSION_TAKEOFF
 from autopilot.navigator.navigator import Navigator
 from contract.physical_constants import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
 
@@ -44,7 +48,9 @@ SUPPORTED_MODES = frozenset({
     (MAIN_AUTO, SUB_AUTO_LOITER),
     (MAIN_AUTO, SUB_AUTO_RTL),
     (MAIN_AUTO, SUB_AUTO_LAND),
+    (MAIN_AUTO, SUB_AUTO_MISSION),
 })
+MISSION_MODE = (MAIN_AUTO, SUB_AUTO_MISSION)
 # Modes that refuse arming ("Mode prevents arming", PX4 docs for Land and Return modes).
 MODES_PREVENTING_ARMING = frozenset({(MAIN_AUTO, SUB_AUTO_RTL), (MAIN_AUTO, SUB_AUTO_LAND)})
 # After an auto-disarm on landing in these modes the commander switches to Hold
@@ -59,7 +65,10 @@ _LANDED_SINCE_NONE = -1
 
 
 class Commander:
-    def __init__(self, core, params, navigator: Navigator, events: ev.EventBus) -> None:
+    def __init__(self, core, params, navigator: Navigator, events: ev.EventBus, plans=None,
+                 mission_progress=None) -> None:
+        """plans (PlanStore) and mission_progress (MissionProgress): the stored mission and its
+        progress; without them AUTO.MISSION is refused."""
         self._core = core
         self._params = params
         self._nav = navigator
@@ -88,6 +97,11 @@ class Commander:
         self._checks_t_us = -CHECKS_REFRESH_US
         self._status: VehicleStatus | None = None
         self._nav.start_hold((math.nan,) * 3, (0.0,) * 3, math.nan)
+        self._mission = MissionMode(plans, mission_progress)
+        if plans is not None:
+            plans.subscribe(self._on_plan_change)
+        if mission_progress is not None:
+            mission_progress.subscribe_jumps(self._on_mission_jump)
 
     # ------------------------------------------------------------------ inputs
     def note_gcs_heartbeat(self, t_us: int | None = None) -> None:
@@ -140,7 +154,7 @@ class Commander:
     def landed_state(self) -> int:
         if self._land.landed:
             return LANDED_STATE_ON_GROUND
-        if (self.main_mode, self.sub_mode) == (MAIN_AUTO, SUB_AUTO_TAKEOFF):
+        if (self.main_mode, self.sub_mode) == (MAIN_AUTO, SUB_AUTO_TAKEOFF) or self._nav.phase == MISSION_TAKEOFF:
             return LANDED_STATE_TAKEOFF
         if self._nav.is_landing:
             return LANDED_STATE_LANDING
@@ -183,6 +197,8 @@ class Commander:
         home_ned = self._home.pos_ned_m if self._home is not None else (math.nan,) * 3
         self._nav.update(t_us, self.armed, est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, home_ned,
                          self._land.landed, self._land.ground_contact, self._land.maybe_landed)
+        if self._nav.in_mission and self._nav.mission.requests:
+            self._run_mission_requests(est)
 
     # ------------------------------------------------------------------ requests
     def request_arm(self, force: bool = False) -> Result:
@@ -197,6 +213,10 @@ class Commander:
             failing = first_failure(self._checks)
             if failing is not None:
                 return self._refuse(refusal_text(failing), ev.CRITICAL)
+            if mode == MISSION_MODE:
+                refusal = self._mission.refusal(self._home, self._land.landed, self._config)
+                if refusal is not None:
+                    return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
         est = self._core.state
         if est.flags.position_ok and math.isfinite(est.lat_deg) and math.isfinite(est.alt_m):
             self._set_home_from(est, announce=False)   # PX4 sets home at arming
@@ -207,6 +227,8 @@ class Commander:
         self._landed_since_us = _LANDED_SINCE_NONE
         self._core.reset_control()
         self._emit(ev.INFO, "Armed" + (" (forced)" if force else ""), "arming")
+        if (self.main_mode, self.sub_mode) == MISSION_MODE:
+            self._start_mission_task(est)       # PX4: armed in Mission mode, the mission flies
         return Result(True, "armed")
 
     def request_disarm(self, force: bool = False) -> Result:
@@ -230,6 +252,8 @@ class Commander:
             return self.request_rtl()
         if (main, sub) == (MAIN_AUTO, SUB_AUTO_LAND):
             return self.request_land()
+        if (main, sub) == MISSION_MODE:
+            return self.request_mission()
         refusal = self._position_refusal(name)
         if refusal is not None:
             return refusal
@@ -315,6 +339,22 @@ class Commander:
         self._emit(ev.INFO, f"Reposition to {lat:.7f}, {lon:.7f} at {speed:.1f} m/s", "mode")
         return Result(True, "repositioning")
 
+    def request_mission(self, first_seq: int | None = None) -> Result:
+        """AUTO.MISSION (DO_SET_MODE, MAV_CMD_MISSION_START with first_seq): fly the stored mission
+        from its current item, once it passes PX4's feasibility checks; disarmed, it starts at arming."""
+        refusal = self._position_refusal("AUTO.MISSION", need_home=True)
+        if refusal is not None:
+            return refusal
+        reason = self._mission.refusal(self._home, self._land.landed, self._config)
+        if reason is None:
+            reason = self._mission.prepare_start(first_seq)
+        if reason is not None:
+            return self._refuse(reason, ev.CRITICAL)
+        if self.armed:
+            self._start_mission_task(self._core.state)
+        self._set_mode(MAIN_AUTO, SUB_AUTO_MISSION)
+        return Result(True, "mission")
+
     def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> Result:
         """MAV_CMD_DO_SET_HOME with a given location (needs the estimator's local origin)."""
         origin = self._core.state.origin
@@ -331,6 +371,53 @@ class Commander:
         return Result(True, "home set")
 
     # ------------------------------------------------------------------ internals
+    def _start_mission_task(self, est) -> None:
+        home_ned = self._home.pos_ned_m if self._home is not None else (math.nan,) * 3
+        self._nav.start_mission(self._mission.items(), self._mission.progress, est.origin, est.pos_ned_m,
+                                est.vel_ned_m_s, est.yaw_rad, home_ned, self._land.landed,
+                                self._mission.new_upload)
+        self._mission.note_started()
+
+    def _run_mission_requests(self, est) -> None:
+        """What the mission task asked of the commander this update (RTL, home, a stop)."""
+        requests = self._nav.mission.requests
+        self._nav.mission.requests = []
+        for request in requests:
+            kind = request[0]
+            if kind == "rtl":
+                self.request_rtl()
+            elif kind == "set_home_here":
+                self._set_home_from(est)
+            elif kind == "set_home":
+                self.set_home(*request[1:])
+            elif kind == "hold":
+                self._emit(ev.CRITICAL, request[1], "mode")
+                self.request_hold()
+
+    def _on_plan_change(self, mission_type: int) -> None:
+        """A new mission was stored (or cleared): flying one, the vehicle starts the new one at
+        its current item (0), or holds when there is none."""
+        if mission_type != MISSION_TYPE:
+            return
+        self._mission.note_new_upload()
+        if (self.main_mode, self.sub_mode) != MISSION_MODE or not self.armed or not self._nav.in_mission:
+            return
+        est = self._core.state
+        if self._mission.items():
+            self._start_mission_task(est)
+            self._emit(ev.INFO, "Mission changed: starting the new mission", "mode")
+        else:
+            self._emit(ev.WARNING, "Mission cleared: holding", "mode")
+            self.request_hold()
+
+    def _on_mission_jump(self, seq: int) -> None:
+        """MISSION_SET_CURRENT: flying the mission, go to item seq now; else it starts there."""
+        if (self.main_mode, self.sub_mode) != MISSION_MODE or not self.armed or not self._nav.in_mission:
+            return
+        est = self._core.state
+        home_ned = self._home.pos_ned_m if self._home is not None else (math.nan,) * 3
+        self._nav.jump_mission(seq, est.pos_ned_m, est.vel_ned_m_s, home_ned, self._land.landed)
+
     def _on_param_change(self, name: str, value: float) -> None:
         if name in _PARAM_NAMES or name in ("MPC_THR_HOVER", "MPC_THR_MIN"):
             self._config_dirty = True
@@ -440,6 +527,8 @@ class Commander:
 
     def _set_mode(self, main: int, sub: int, detail: str = "") -> None:
         changed = (main, sub) != (self.main_mode, self.sub_mode)
+        if changed and (self.main_mode, self.sub_mode) == MISSION_MODE:
+            self._mission.pause()
         self.main_mode, self.sub_mode = main, sub
         self._status = None
         self._emit(ev.INFO, f"Mode {mode_name(main, sub)}{detail}" if changed

@@ -7,6 +7,7 @@ Tasks, started by the commander on mode entry (one module each):
 - land        land.py: descend (PX4 MPC_LAND_ALT1/ALT2 profile), idle at ground contact.
 - rtl         rtl.py: climb, fly home, descend, wait, land at home.
 - reposition  reposition.py: fly to a point, then hold it.
+- mission     mission.py: the uploaded mission, item by item (AUTO.MISSION).
 
 Moving targets ("carrots", carrot.py) carry a velocity feed-forward, slow down to stop at their
 target and never run far ahead of the vehicle. All positions are local NED (m) from the
@@ -20,6 +21,8 @@ import math
 from autopilot.commander.params import CommanderConfig
 from autopilot.navigator.hold import HOLD, HoldTask
 from autopilot.navigator.land import LAND, LandTask
+from autopilot.navigator.mission import MISSION_LAND, MissionTask
+from autopilot.navigator.path_smoothing import PathLimits, PathSmoother
 from autopilot.navigator.reposition import REPOSITION, RepositionTask
 from autopilot.navigator.rtl import RTL_LAND, RTL_PHASES, RtlTask
 from autopilot.navigator.setpoint_writer import SetpointWriter
@@ -30,7 +33,7 @@ from autopilot.setpoint import Setpoint
 IDLE = "idle"
 MAX_DT_S = 0.1                 # a carrot never moves by more than this much time per update, s
 
-_LANDING_PHASES = (LAND, RTL_LAND)
+_LANDING_PHASES = (LAND, RTL_LAND, MISSION_LAND)
 
 
 class Navigator:
@@ -45,12 +48,15 @@ class Navigator:
         self._land = LandTask(self._track, self._out)
         self._rtl = RtlTask(self._track, self._out, self._land)
         self._reposition = RepositionTask(self._track, self._out)
+        self._mission = MissionTask(self._track, self._out, self._takeoff, self._land,
+                                    PathSmoother(PathLimits.from_config(self._cfg)))
         self._task = None              # None: idle
         self._t_us = -1
 
     # ------------------------------------------------------------------ configuration and state
     def apply_config(self, config: CommanderConfig) -> None:
         self._cfg = config
+        self._mission.apply_limits(PathLimits.from_config(config))
 
     @property
     def setpoint(self) -> Setpoint:
@@ -72,6 +78,15 @@ class Navigator:
     @property
     def is_rtl(self) -> bool:
         return self.phase in RTL_PHASES
+
+    @property
+    def in_mission(self) -> bool:
+        return self._task is self._mission
+
+    @property
+    def mission(self) -> MissionTask:
+        """The mission task (its `requests` are for the commander, its `finished` says the end)."""
+        return self._mission
 
     @property
     def target_ned_m(self) -> tuple[float, float, float]:
@@ -118,6 +133,17 @@ class Navigator:
         self._reposition.start(pos_ned_m, vel_ned_m_s, yaw_rad, target_ned_m, speed_m_s, held_d)
         self._task = self._reposition
 
+    def start_mission(self, items, progress, origin, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m,
+                      landed: bool, new_mission: bool) -> None:
+        """Fly the mission from progress.current_seq (mission.py)."""
+        self._mission.start(items, progress, origin, self._cfg, pos_ned_m, vel_ned_m_s, yaw_rad, home_ned_m,
+                            landed, new_mission)
+        self._task = self._mission
+
+    def jump_mission(self, seq: int, pos_ned_m, vel_ned_m_s, home_ned_m, landed: bool) -> None:
+        """A new current item while the mission flies."""
+        self._mission.jump_to(seq, self._cfg, pos_ned_m, vel_ned_m_s, home_ned_m, landed)
+
     # ------------------------------------------------------------------ update
     def update(self, t_us: int, armed: bool, pos_ned_m, vel_ned_m_s, yaw_rad: float,
                home_ned_m, landed: bool, ground_contact: bool, maybe_landed: bool) -> Setpoint:
@@ -135,6 +161,8 @@ class Navigator:
             return self._takeoff.fly(dt_s, cfg, pos_ned_m, yaw_rad, home_ned_m)
         if task is self._land:
             return self._land.fly(cfg, pos_ned_m, home_ned_m, ground_contact, maybe_landed)
+        if task is self._mission:
+            return self._mission.fly(t_us, dt_s, cfg, pos_ned_m, home_ned_m, landed, ground_contact, maybe_landed)
         if task is self._reposition:
             sp = self._reposition.fly(dt_s, cfg, pos_ned_m, yaw_rad)
             if self._reposition.arrived:
