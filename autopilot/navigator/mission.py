@@ -63,6 +63,10 @@ class MissionTask:
         self._wait_until_us = _WAIT_FOREVER_US
         self._t_us = 0
 
+    def apply_limits(self, limits) -> None:
+        """New path limits (MPC_* parameters changed)."""
+        self._smoother.limits = limits
+
     @property
     def phase(self) -> str:
         if self._stage == _CLIMB:

@@ -10,14 +10,12 @@ test_stack_demo) every airframe flies once through the whole stack; how well eac
 measured in process, calm and windy (tests/closed_loop/test_takeoff_hover_land_closed_loop.py).
 """
 
-import shutil
-import subprocess
-import sys
 import threading
 import time
 
 import pytest
 
+from mavproxy_console import MavproxyConsole
 from stack_support import fast_stack_config
 from fleet.stack import Stack
 from fleet.truth_recorder import TruthRecorder
@@ -120,46 +118,10 @@ def test_pymavlink_mavutil_arm_mode_takeoff_land(stack):
         conn.close()
 
 
-class MavproxyConsole:
-    """MAVProxy as a user runs it: its command prompt fed through stdin, its output collected."""
-
-    def __init__(self, mavproxy: str, master: str):
-        argv = [sys.executable, mavproxy, "--master", master, "--no-state",
-                "--default-modules", "mode,cmdlong,arm,param",
-                "--heartbeat-rate", "20"]  # MAVProxy's 1 Hz wall would be >10 s of sim time at --speed 0
-        self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     text=True, bufsize=1)
-        self.lines: list[str] = []
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self) -> None:
-        for line in self.proc.stdout:
-            self.lines.append(line.rstrip("\n"))
-
-    def saw(self, text: str) -> bool:
-        return any(text in line for line in self.lines)
-
-    def type(self, command: str) -> None:
-        self.proc.stdin.write(command + "\n")
-        self.proc.stdin.flush()
-
-    def close(self) -> str:
-        if self.proc.poll() is None:
-            self.proc.terminate()
-        try:
-            self.proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait(timeout=5)
-        return "\n".join(self.lines)
-
-
 @pytest.mark.parametrize("stack", ["tcopter"], indirect=True)
 def test_mavproxy_mode_arm_takeoff_land(stack):
-    mavproxy = shutil.which("mavproxy.py") or shutil.which("mavproxy.py", path=str(sys.prefix) + "/bin")
-    assert mavproxy is not None, "mavproxy.py not found: install the test extra (pip install '.[test]')"
     running, truth = stack
-    console = MavproxyConsole(mavproxy, f"udpin:127.0.0.1:{running.config.ports.gcs}")
+    console = MavproxyConsole(f"udpin:127.0.0.1:{running.config.ports.gcs}")
     try:
         wait_for("MAVProxy to see the vehicle", lambda: console.saw("online system 1"), status=lambda: console.lines[-5:])
         # MAVProxy's `mode NAME` hands pymavlink's PX4 mode tuple to set_mode(), which fails for
