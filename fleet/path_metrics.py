@@ -129,3 +129,29 @@ def _overshoot(ne: np.ndarray, corners: np.ndarray, k: int, arrivals: list[int],
     if not past.any():
         return 0.0
     return float(max(0.0, np.linalg.norm(rel[past], axis=1).max() - radius_m))
+
+
+@dataclass(frozen=True)
+class PathBounds:
+    """Mission flight-quality bounds (issue 9's figures for a 20 m square at 5 m/s)."""
+    cross_track_rms_m: float = 0.3
+    cross_track_max_m: float = 1.0
+    overshoot_m: float = 0.5
+    time_ratio: float = 1.25          # flown / expected time
+
+
+MISSION_BOUNDS = PathBounds()
+
+
+def path_bound_failures(metrics: PathMetrics, bounds: PathBounds = MISSION_BOUNDS) -> list[str]:
+    """One line per figure outside its bound (NaN fails)."""
+    failures = []
+    if not metrics.cross_track_rms_m <= bounds.cross_track_rms_m:
+        failures.append(f"cross-track RMS {metrics.cross_track_rms_m:.2f} m > {bounds.cross_track_rms_m:g} m")
+    if not metrics.cross_track_max_m <= bounds.cross_track_max_m:
+        failures.append(f"cross-track max {metrics.cross_track_max_m:.2f} m > {bounds.cross_track_max_m:g} m")
+    if not metrics.overshoot_max_m <= bounds.overshoot_m:
+        failures.append(f"overshoot {metrics.overshoot_max_m:.2f} m > {bounds.overshoot_m:g} m")
+    if not metrics.time_ratio <= bounds.time_ratio:
+        failures.append(f"time {metrics.flown_s:.1f} s is {metrics.time_ratio:.2f} x the expected {metrics.expected_s:.1f} s")
+    return failures

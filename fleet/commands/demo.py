@@ -1,5 +1,9 @@
 """`sitl demo`: start a one-vehicle stack, fly arm -> takeoff -> hover -> land, print the errors.
 
+With --mission it flies a small survey in AUTO.MISSION instead (fleet/demo_mission.py: upload,
+takeoff, three 30 m passes at 5 m/s, land) and prints the path figures (cross-track error,
+overshoot at the corners, time), checked against the mission bounds of fleet/path_metrics.py.
+
 The flight goes through the MAVLink GCS port with pymavlink (gcs_scripts.takeoff_hover_land),
 measured against the simulator's ground truth over the stack's own embedded Zenoh router (on a
 free loopback port, so no external Zenoh is needed and a running `sitl up` is not disturbed).
@@ -36,6 +40,8 @@ def register(subparsers) -> None:
     add_stack_arguments(parser, default_speed=DEFAULT_SPEED)
     parser.add_argument("--alt", type=float, default=10.0, help="takeoff altitude above home, m (default 10)")
     parser.add_argument("--hover", type=float, default=10.0, help="hover duration, vehicle seconds (default 10)")
+    parser.add_argument("--mission", action="store_true",
+                        help="fly a small survey mission (AUTO.MISSION) instead of takeoff / hover / land")
     parser.add_argument("--check", action=argparse.BooleanOptionalAction, default=True,
                         help="fail (exit 1) when a figure is outside the calm-air bounds (default: check)")
     parser.set_defaults(handler=run)
@@ -55,8 +61,26 @@ def progress(text: str) -> None:
     print(f"sitl demo: {text}", flush=True)
 
 
+def report_mission(result, args, wall_start_s: float) -> int:
+    from fleet.path_metrics import path_bound_failures
+
+    print(f"demo mission ({args.airframe}, --speed {args.speed:g}): a survey of three 30 m passes at 5 m/s, "
+          "10 m up, then land", flush=True)
+    for line in result.summary_lines():
+        print(f"  {line}", flush=True)
+    print(f"  total wall time: {time.monotonic() - wall_start_s:.1f} s", flush=True)
+    failures = path_bound_failures(result.metrics) if args.check else []
+    if failures:
+        print("sitl demo: FAILED: " + "; ".join(failures), file=sys.stderr, flush=True)
+        return 1
+    print("sitl demo: OK", flush=True)
+    return 0
+
+
 def run(args) -> int:
     from fleet.demo_flight import fly_measured
+    from fleet.demo_mission import fly_mission_measured
+    from fleet.path_metrics import PathMetricsError
 
     if not 1.0 <= args.alt <= 100.0:
         raise CliError(f"--alt {args.alt:g} m is outside 1..100 m")
@@ -76,13 +100,15 @@ def run(args) -> int:
     try:
         with Stack(config, progress=progress) as stack:
             progress(f"{stack.ready_line()}; startup took {time.monotonic() - wall_start_s:.1f} s")
+            if args.mission:
+                return report_mission(fly_mission_measured(stack), args, wall_start_s)
             result = fly_measured(stack, args.alt, args.hover)
     except StopRequested as stop:
         progress(f"{stop} received: stopped")
         return 1
     except ZenohError as exc:
         raise CliError(str(exc)) from None
-    except (StackError, ScriptError) as exc:
+    except (StackError, ScriptError, PathMetricsError) as exc:
         print(f"sitl demo: FAILED: {exc}", file=sys.stderr, flush=True)
         return 1
     finally:
