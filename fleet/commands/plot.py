@@ -21,7 +21,31 @@ def register(subparsers) -> None:
                         help="PNG to write (default %(default)s)")
     parser.add_argument("--instance", type=instance_number, default=0,
                         help="vehicle instance to draw (default 0; in a .tlog: system id 1+i)")
+    parser.add_argument("--plan", type=Path, default=None,
+                        help="a QGroundControl .plan or QGC WPL 110 file: its waypoints, geofence and rally "
+                             "points are drawn on the track panel")
+    parser.add_argument("--home", default=None, metavar="LAT,LON,ALT",
+                        help="the NED origin of the track for --plan: the simulator's --home "
+                             "(default the simulator's default home)")
     parser.set_defaults(handler=run)
+
+
+def _overlay(args):
+    """The --plan overlay, or None; CliError for a bad plan or home."""
+    if args.plan is None:
+        return None
+    from fleet.recording.plan_overlay import plan_overlay
+    from gcs_scripts.plan_files import PlanFileError, load_plan
+    from sitl.geo import DEFAULT_HOME, parse_home
+
+    try:
+        home = parse_home(args.home) if args.home is not None else DEFAULT_HOME
+    except ValueError as exc:
+        raise CliError(f"--home: {exc}") from None
+    try:
+        return plan_overlay(load_plan(args.plan), home.lat_deg, home.lon_deg)
+    except PlanFileError as exc:
+        raise CliError(f"--plan: {exc}") from None
 
 
 def _load(path: Path, instance: int):
@@ -40,8 +64,10 @@ def run(args) -> int:
     from fleet.recording.plot import PlotError, draw_flight
     from fleet.recording.reader import RecordingError
 
+    overlay = _overlay(args)
     try:
         flight, what = _load(args.recording, args.instance)
+        flight.plan = overlay
         for warning in flight.warnings:
             print(f"sitl plot: {args.recording}: {warning}", flush=True)
         out = draw_flight(flight, args.out)

@@ -50,6 +50,7 @@ class FlightData:
     no_truth_note: str | None = None      # why there is no estimate-truth comparison
     notes: list[str] = field(default_factory=list)   # summary panel lines
     warnings: list[str] = field(default_factory=list)   # what was skipped reading the file
+    plan: object | None = None    # a PlanOverlay (fleet/recording/plan_overlay.py) drawn on the track
 
 
 def track_of(label: str, state: StateSeries) -> Track:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from fleet.recording.flight_data import FlightData
+from fleet.recording.plan_overlay import draw_overlay
 
 LEGEND = {"loc": "best", "fontsize": "small"}
 
@@ -63,6 +64,8 @@ def track_panel(ax, flight: FlightData) -> None:
         last = sp[held][-1]
         ax.plot(last[1], last[0], "x", color="k", label="last setpoint")
     ax.plot(pos.values[0, 1], pos.values[0, 0], "o", color="tab:green", label="start")
+    if flight.plan is not None:
+        draw_overlay(ax, flight.plan)
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(**LEGEND)
 
