@@ -10,6 +10,7 @@ from dataclasses import dataclass, fields
 from typing import Protocol
 
 from autopilot.control.params import CONTROL_PARAMS
+from autopilot.geofence.params import PARAMS as GEOFENCE_PARAMS
 from autopilot.params.definitions import ParamDef
 
 # GCS link loss actions, NAV_DLL_ACT values (PX4 commander_params.c)
@@ -163,11 +164,13 @@ class CommanderConfig:
 
 
 class DefaultParams:
-    """A read-only table of the defaults of PARAMS and the borrowed parameters (tests, tools)."""
+    """A read-only table of the defaults of PARAMS, the borrowed parameters and the geofence's
+    (the commander's geofence failsafe reads them; tests, tools)."""
 
     def __init__(self, overrides: dict[str, float] | None = None) -> None:
         borrowed = {d.name: d.default for d in CONTROL_PARAMS if d.name in BORROWED_PARAM_NAMES}
-        self._values = {**{d.name: d.default for d in PARAMS}, **borrowed}
+        geofence = {d.name: d.default for d in GEOFENCE_PARAMS}
+        self._values = {**{d.name: d.default for d in PARAMS}, **borrowed, **geofence}
         for name, value in (overrides or {}).items():
             if name not in self._values:
                 raise KeyError(f"unknown commander parameter {name!r}")

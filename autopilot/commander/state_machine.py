@@ -1,6 +1,6 @@
 """Commander: arming, PX4 flight modes, landed state, auto-disarm and failsafes (decided in failsafes.py).
 
-    cmd = Commander(core, params, navigator, events)
+    cmd = Commander(core, params, navigator, events, plans=None)   # plans: the fence / rally plan source
     cmd.update(t_us)              # once per HIL_SENSOR, after core.on_sensor
     cmd.setpoint                  # what core.control flies this iteration
     cmd.request_arm(force) / request_disarm(force) / request_mode(main, sub) /
@@ -11,7 +11,8 @@
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
 time behaves exactly like one at 1x. Every mode change, refusal and failsafe goes to the
 EventBus (the MAVLink side turns events into STATUSTEXT). Behaviour follows PX4 where PX4 has
-one (see docs/commander.md).
+one (see docs/commander.md). The geofence failsafe decides in geofence_failsafe.py; Return goes
+to the closest rally point when it is nearer than home (autopilot/navigator/rally.py).
 """
 from __future__ import annotations
 
@@ -21,6 +22,8 @@ import math
 from autopilot import events as ev
 from autopilot.commander import failsafes
 from autopilot.commander.checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
+from autopilot.commander.geofence_failsafe import WARN, GeofenceFailsafe, GeofenceResponse
+from autopilot.commander.plan_follower import PlanFollower
 from autopilot.commander.params import (
     DLL_ACT_DISABLED, DLL_ACT_HOLD, BORROWED_PARAM_NAMES, PARAMS, CommanderConfig,
 )
@@ -32,7 +35,9 @@ from autopilot.commander.landing_detector import LandDetector, ThrustModel
 from autopilot.commander.px4_modes import (
     MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF, mode_name,
 )
+from autopilot.geofence.plan_items import MISSION_TYPE_RALLY
 from autopilot.navigator.navigator import Navigator
+from autopilot.navigator.rally import NO_RALLY_POINTS, RallyError, rally_points
 from contract.physical_constants import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
 
 _log = logging.getLogger("autopilot.commander")  # the name log lines have always carried
@@ -56,10 +61,13 @@ CHECKS_REFRESH_US = 100_000                    # status checks recomputed at mos
 # (LAND_DETECTOR_UPDATE_RATE 50 Hz); between steps the setpoint stays what the last step set.
 UPDATE_PERIOD_US = 20_000
 _LANDED_SINCE_NONE = -1
+GEOFENCE_FAILSAFE = "Geofence breach"          # VehicleStatus.failsafe while a geofence action runs
 
 
 class Commander:
-    def __init__(self, core, params, navigator: Navigator, events: ev.EventBus) -> None:
+    def __init__(self, core, params, navigator: Navigator, events: ev.EventBus, plans=None) -> None:
+        """plans: the plan source (get(mission_type) -> plan, subscribe(callback)) the fence and
+        the rally points come from; None: neither (GF_MAX_HOR_DIST / GF_MAX_VER_DIST still apply)."""
         self._core = core
         self._params = params
         self._nav = navigator
@@ -87,6 +95,8 @@ class Commander:
         self._checks = preflight_checks(None, -1, -1, False)
         self._checks_t_us = -CHECKS_REFRESH_US
         self._status: VehicleStatus | None = None
+        self._geofence = GeofenceFailsafe(params, plans, self._emit, UPDATE_PERIOD_US / 1e6)
+        self._rally_plan = PlanFollower(plans, MISSION_TYPE_RALLY)
         self._nav.start_hold((math.nan,) * 3, (0.0,) * 3, math.nan)
 
     # ------------------------------------------------------------------ inputs
@@ -178,6 +188,8 @@ class Commander:
         self._update_home(est)
         self._check_auto_disarm(t_us)
         self._check_gcs_link(t_us, est)
+        self._refresh_rally_points(est)
+        self._check_geofence(est)
         if self._nav.phase == "takeoff" and self._nav.takeoff_done:
             self._finish_takeoff(est)
         home_ned = self._home.pos_ned_m if self._home is not None else (math.nan,) * 3
@@ -279,9 +291,9 @@ class Commander:
         if refusal is not None:
             return refusal
         est = self._core.state
-        self._nav.start_rtl(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, self._home.pos_ned_m)
-        self._set_mode(MAIN_AUTO, SUB_AUTO_RTL)
-        return Result(True, "returning")
+        dest = self._nav.start_rtl(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, self._home.pos_ned_m)
+        self._set_mode(MAIN_AUTO, SUB_AUTO_RTL, "" if dest.rally_seq is None else f" to {dest.label}")
+        return Result(True, f"returning to {dest.label}")
 
     def request_reposition(self, lat_deg: float, lon_deg: float, alt_m: float = math.nan,
                            speed_m_s: float = math.nan, yaw_rad: float = math.nan) -> Result:
@@ -408,6 +420,10 @@ class Commander:
         if response == failsafes.HOLD and action != DLL_ACT_HOLD:
             self._emit(ev.WARNING, f"NAV_DLL_ACT {action} is not a PX4 action; holding", "failsafe")
         self._emit(ev.CRITICAL, f"Failsafe: {cause}, {failsafes.ANNOUNCEMENTS[response]}", "failsafe")
+        self._respond(response, cause)
+
+    def _respond(self, response: str, cause: str, hold_ned_m=None) -> None:
+        """Carry out a failsafe response (failsafes.py); a HOLD at hold_ned_m when given."""
         if response == failsafes.DISARM:
             self._disarm(f"failsafe: {cause}")
             return
@@ -415,10 +431,41 @@ class Commander:
             result = self.request_rtl()
         elif response == failsafes.LAND:
             result = self.request_land()
+        elif hold_ned_m is not None:
+            self._nav.hold_at(hold_ned_m, self._core.state.yaw_rad)
+            self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER, f" ({cause})")
+            result = Result(True, "holding")
         else:
             result = self.request_hold()
         if not result.ok:  # e.g. no position estimate: the last resort is to descend in place
             self._emit(ev.CRITICAL, f"Failsafe action refused ({result.reason})", "failsafe")
+
+    def _check_geofence(self, est) -> None:
+        response = self._geofence.update(est, self._home, self.armed, not self._land.landed,
+                                         (self.main_mode, self.sub_mode))
+        if self._failsafe == GEOFENCE_FAILSAFE and not self._geofence.breached:
+            self._failsafe = None
+            self._status = None
+        if response is not None:
+            self._carry_out_geofence(response)
+
+    def _carry_out_geofence(self, response: GeofenceResponse) -> None:
+        self._emit(ev.CRITICAL, response.text, "failsafe")
+        if response.action == WARN:
+            return
+        self._failsafe = GEOFENCE_FAILSAFE
+        self._status = None
+        self._respond(response.action, "geofence", response.hold_ned_m)
+
+    def _refresh_rally_points(self, est) -> None:
+        items = self._rally_plan.items_if_due(est.origin)
+        if items is None:
+            return
+        try:
+            self._nav.set_rally_points(rally_points(items, est.origin))
+        except RallyError as error:
+            self._nav.set_rally_points(NO_RALLY_POINTS)
+            self._emit(ev.CRITICAL, f"Rally points refused: {error}", "refusal")
 
     def _finish_takeoff(self, est) -> None:
         """Takeoff reached its altitude: hold there (PX4 COM_TAKEOFF_ACT 0, Hold)."""
@@ -457,7 +504,8 @@ class Commander:
         age_us = max(0, self._t_us - self._gps_fix_t_us) if self._gps_fix_t_us >= 0 else -1
         limits = AttitudeLimits(float(self._config.fd_fail_r), float(self._config.fd_fail_p))
         self._checks = preflight_checks(est.flags, self._gps_fix_type, age_us, self._home is not None,
-                                        est.roll_rad, est.pitch_rad, limits)
+                                        est.roll_rad, est.pitch_rad, limits) \
+            + (self._geofence.arming_check(est, self._home),)
         self._checks_t_us = self._t_us
 
     def _refuse(self, text: str, severity: int) -> Result:

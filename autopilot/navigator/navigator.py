@@ -5,7 +5,7 @@ Tasks, started by the commander on mode entry (one module each):
 - hold        hold.py: the stopping point reached when the task started (AUTO.LOITER, RC-less POSCTL).
 - takeoff     takeoff.py: climb to the takeoff altitude above home; `takeoff_done` near it.
 - land        land.py: descend (PX4 MPC_LAND_ALT1/ALT2 profile), idle at ground contact.
-- rtl         rtl.py: climb, fly home, descend, wait, land at home.
+- rtl         rtl.py: climb, fly home (or to the closest rally point, rally.py), descend, wait, land.
 - reposition  reposition.py: fly to a point, then hold it.
 
 Moving targets ("carrots", carrot.py) carry a velocity feed-forward, slow down to stop at their
@@ -20,6 +20,7 @@ import math
 from autopilot.commander.params import CommanderConfig
 from autopilot.navigator.hold import HOLD, HoldTask
 from autopilot.navigator.land import LAND, LandTask
+from autopilot.navigator.rally import NO_RALLY_POINTS, RallyPoints, ReturnDestination, return_destination
 from autopilot.navigator.reposition import REPOSITION, RepositionTask
 from autopilot.navigator.rtl import RTL_LAND, RTL_PHASES, RtlTask
 from autopilot.navigator.setpoint_writer import SetpointWriter
@@ -47,10 +48,15 @@ class Navigator:
         self._reposition = RepositionTask(self._track, self._out)
         self._task = None              # None: idle
         self._t_us = -1
+        self._rally = NO_RALLY_POINTS
 
     # ------------------------------------------------------------------ configuration and state
     def apply_config(self, config: CommanderConfig) -> None:
         self._cfg = config
+
+    def set_rally_points(self, rally: RallyPoints) -> None:
+        """The rally points a Return may go to (rally.py), in the local frame."""
+        self._rally = rally
 
     @property
     def setpoint(self) -> Setpoint:
@@ -107,9 +113,12 @@ class Navigator:
         self._land.start(pos_ned_m, vel_ned_m_s, yaw_rad)
         self._task = self._land
 
-    def start_rtl(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m) -> None:
-        self._rtl.start(self._cfg, pos_ned_m, vel_ned_m_s, yaw_rad, home_ned_m)
+    def start_rtl(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m) -> ReturnDestination:
+        """Return to home, or to the closest rally point when it is nearer than home (PX4 RTL_TYPE 0)."""
+        dest = return_destination(pos_ned_m, home_ned_m, self._rally)
+        self._rtl.start(self._cfg, pos_ned_m, vel_ned_m_s, yaw_rad, dest.ned_m)
         self._task = self._rtl
+        return dest
 
     def start_reposition(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, target_ned_m, speed_m_s: float) -> None:
         """Fly to target_ned_m (down NaN: keep the altitude, that of the point held when holding)
@@ -140,7 +149,7 @@ class Navigator:
             if self._reposition.arrived:
                 self._task = self._hold
             return sp
-        return self._rtl.fly(t_us, dt_s, cfg, pos_ned_m, home_ned_m, ground_contact, maybe_landed)
+        return self._rtl.fly(t_us, dt_s, cfg, pos_ned_m, ground_contact, maybe_landed)
 
     def _no_position(self, landed: bool) -> Setpoint:
         """No position estimate: idle on the ground, else stop moving (velocity zero)."""

@@ -169,10 +169,11 @@ def _or(value: float, default: float) -> float:
 
 
 class Rig:
-    """Commander + navigator + FakeCore + EventBus on a 250 Hz simulation clock."""
+    """Commander + navigator + FakeCore + EventBus on a 250 Hz simulation clock (plans: a plan
+    source for fences and rally points, tests/plan_fakes.py)."""
 
     def __init__(self, overrides: dict[str, float] | None = None, flags: EstimatorFlags | None = None,
-                 gps_fix_type: int = 3) -> None:
+                 gps_fix_type: int = 3, plans=None) -> None:
         from autopilot.commander.state_machine import Commander
         from autopilot.commander.params import DefaultParams
         from autopilot.events import EventBus
@@ -184,7 +185,7 @@ class Rig:
         self.recorder = Recorder()
         self.events.subscribe(self.recorder)
         self.nav = Navigator()
-        self.cmd = Commander(self.core, self.params, self.nav, self.events)
+        self.cmd = Commander(self.core, self.params, self.nav, self.events, plans)
         self.gps_fix_type = gps_fix_type
         self.t_us = 0
 
