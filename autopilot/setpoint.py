@@ -8,6 +8,10 @@ Axes are independent:
   velocity feed-forward (NaN feed-forward counts as 0).
 - ``pos_ned_m[i]`` NaN: velocity control on that axis with ``vel_ned_m_s[i]`` as the setpoint
   (NaN velocity counts as 0, i.e. stop on that axis).
+- ``acc_ned_m_s2[i]`` is an acceleration feed-forward added to what the velocity controller
+  asks for (PX4 PositionControl: acceleration setpoint = feed-forward + velocity PID); NaN = none.
+- ``yawspeed_rad_s`` is a yaw-rate feed-forward about the world z axis added to the attitude
+  controller's rate setpoint (PX4 AttitudeControl yawspeed_setpoint); NaN = none.
 Horizontal north/east are controlled together (both finite or both NaN); a setpoint with
 exactly one of them NaN is refused by ``validate``.
 """
@@ -27,7 +31,9 @@ def _nan3() -> np.ndarray:
 class Setpoint:
     pos_ned_m: np.ndarray = field(default_factory=_nan3)      # local NED, m; NaN = not controlled
     vel_ned_m_s: np.ndarray = field(default_factory=_nan3)    # local NED, m/s; feed-forward or setpoint
+    acc_ned_m_s2: np.ndarray = field(default_factory=_nan3)   # local NED, m/s^2; feed-forward, NaN = none
     yaw_rad: float = math.nan            # heading setpoint (rad from north, NED); NaN = hold current yaw
+    yawspeed_rad_s: float = math.nan     # yaw-rate feed-forward, rad/s about NED z (+ clockwise from above); NaN = none
     max_climb_m_s: float = math.nan      # upward speed limit, m/s (>0); NaN = MPC_Z_VEL_MAX_UP
     max_descent_m_s: float = math.nan    # downward speed limit, m/s (>0); NaN = MPC_Z_VEL_MAX_DN
     max_speed_xy_m_s: float = math.nan   # horizontal speed limit, m/s (>0); NaN = MPC_XY_VEL_MAX
@@ -38,7 +44,7 @@ class Setpoint:
 
     def validate(self) -> None:
         """Check shapes and values; raise ValueError naming the bad field."""
-        for name in ("pos_ned_m", "vel_ned_m_s"):
+        for name in ("pos_ned_m", "vel_ned_m_s", "acc_ned_m_s2"):
             value = np.asarray(getattr(self, name), dtype=float)
             if value.shape != (3,):
                 raise ValueError(f"Setpoint.{name} must have shape (3,), got {value.shape}")
@@ -49,8 +55,9 @@ class Setpoint:
             raise ValueError(
                 f"Setpoint.pos_ned_m north and east must be both set or both NaN, got {self.pos_ned_m}"
             )
-        if math.isinf(self.yaw_rad):
-            raise ValueError(f"Setpoint.yaw_rad must be finite or NaN, got {self.yaw_rad}")
+        for name in ("yaw_rad", "yawspeed_rad_s"):
+            if math.isinf(getattr(self, name)):
+                raise ValueError(f"Setpoint.{name} must be finite or NaN, got {getattr(self, name)}")
         for name in ("max_climb_m_s", "max_descent_m_s", "max_speed_xy_m_s"):
             value = float(getattr(self, name))
             if not (math.isnan(value) or (math.isfinite(value) and value > 0.0)):

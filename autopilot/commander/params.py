@@ -75,6 +75,17 @@ NAVIGATOR_PARAMS: tuple[ParamDef, ...] = (
              "its current altitude (PX4 rtl_params.c default 10 m)"),
 )
 
+# The orbit task (MAV_CMD_DO_ORBIT, autopilot/navigator/orbit.py).
+ORBIT_PARAMS: tuple[ParamDef, ...] = (
+    ParamDef("MC_ORBIT_RAD_MAX", 1000.0, "m", 1.0, 10000.0,
+             "Maximum radius of an orbit; a larger one is refused "
+             "(PX4 flight_task_orbit_params.yaml default 1000 m)"),
+    ParamDef("MC_ORBIT_YAW_MOD", 0, "enum", 0, 4,
+             "Yaw behaviour of an orbit that does not give one: 0 front to circle centre, 1 hold "
+             "initial heading, 2 uncontrolled, 3 front tangent to circle, 4 RC controlled (no RC "
+             "here: uncontrolled) (PX4 flight_task_orbit_params.yaml default 0)", is_int=True),
+)
+
 LAND_DETECTOR_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("LNDMC_TRIG_TIME", 1.0, "s", 0.1, 10.0,
              "Total time through the three land detection stages, one third each "
@@ -108,10 +119,10 @@ FAILURE_DETECTOR_PARAMS: tuple[ParamDef, ...] = (
 )
 
 PARAMS: tuple[ParamDef, ...] = (COMMANDER_PARAMS + NAVIGATOR_PARAMS + LAND_DETECTOR_PARAMS
-                                + FAILURE_DETECTOR_PARAMS)
+                                + FAILURE_DETECTOR_PARAMS + ORBIT_PARAMS)
 
 # Read by the navigator but defined with the position controller (autopilot/control/params.py).
-BORROWED_PARAM_NAMES: tuple[str, ...] = ("MPC_TKO_SPEED", "MPC_LAND_SPEED")
+BORROWED_PARAM_NAMES: tuple[str, ...] = ("MPC_TKO_SPEED", "MPC_LAND_SPEED", "MPC_XY_VEL_MAX")
 
 
 class ParamReader(Protocol):
@@ -147,6 +158,9 @@ class CommanderConfig:
     lndmc_ffall_ttri: float
     fd_fail_r: int
     fd_fail_p: int
+    mc_orbit_rad_max: float
+    mc_orbit_yaw_mod: int
+    mpc_xy_vel_max: float
 
     @classmethod
     def from_params(cls, params: ParamReader) -> "CommanderConfig":

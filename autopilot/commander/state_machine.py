@@ -5,8 +5,9 @@
     cmd.setpoint                  # what core.control flies this iteration
     cmd.request_arm(force) / request_disarm(force) / request_mode(main, sub) /
     request_takeoff(alt_amsl_m) / request_takeoff_above_home(height_m) / request_land() /
-    request_rtl() / request_hold() / request_reposition(lat, lon, alt_amsl_m, speed, yaw) -> Result
-    cmd.note_gcs_heartbeat(t_us); cmd.note_gps_fix(t_us, fix_type); cmd.status
+    request_rtl() / request_hold() / request_reposition(lat, lon, alt_amsl_m, speed, yaw) /
+    request_change_speed(speed) / request_orbit(radius, speed, yaw_behaviour, lat, lon, alt) -> Result
+    cmd.note_gcs_heartbeat(t_us); cmd.note_gps_fix(t_us, fix_type); cmd.status; cmd.orbit_status
 
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
 time behaves exactly like one at 1x. Every mode change, refusal and failsafe goes to the
@@ -29,9 +30,14 @@ from autopilot.commander.status import (
     Result, VehicleStatus,
 )
 from autopilot.commander.landing_detector import LandDetector, ThrustModel
+from autopilot.commander.orbit_request import describe as describe_orbit, resolve_orbit
 from autopilot.commander.px4_modes import (
-    MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF, mode_name,
+    MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF, SUB_POSCTL_ORBIT,
+    mode_name,
 )
+from autopilot.commander.status import OrbitStatus
+from autopilot.commander.takeoff_altitude import takeoff_target
+from autopilot.navigator.cruise_speed import cruise_speed_problem, is_default_request
 from autopilot.navigator.navigator import Navigator
 from contract.physical_constants import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
 
@@ -45,6 +51,7 @@ SUPPORTED_MODES = frozenset({
     (MAIN_AUTO, SUB_AUTO_RTL),
     (MAIN_AUTO, SUB_AUTO_LAND),
 })
+ORBIT_MODE = (MAIN_POSCTL, SUB_POSCTL_ORBIT)   # entered by MAV_CMD_DO_ORBIT only (PX4 NAVIGATION_STATE_ORBIT)
 # Modes that refuse arming ("Mode prevents arming", PX4 docs for Land and Return modes).
 MODES_PREVENTING_ARMING = frozenset({(MAIN_AUTO, SUB_AUTO_RTL), (MAIN_AUTO, SUB_AUTO_LAND)})
 # After an auto-disarm on landing in these modes the commander switches to Hold
@@ -242,25 +249,30 @@ class Commander:
         return self.request_mode(MAIN_AUTO, SUB_AUTO_LOITER)
 
     def request_takeoff(self, alt_m: float = math.nan) -> Result:
-        """AUTO.TAKEOFF to alt_m AMSL (MAV_CMD_NAV_TAKEOFF param7); NaN: MIS_TAKEOFF_ALT above home."""
+        """AUTO.TAKEOFF to alt_m AMSL (MAV_CMD_NAV_TAKEOFF param7), at least MIS_TAKEOFF_ALT above
+        home (NaN: that minimum), as PX4 (commander/takeoff_altitude.py)."""
         alt_m = float(alt_m)
         if math.isnan(alt_m):
-            return self.request_takeoff_above_home(self._config.mis_takeoff_alt)
+            return self.request_takeoff_above_home(math.nan)
         if self._home is None:
             return self._refuse("Mode AUTO.TAKEOFF denied: no home position", ev.WARNING)
         return self.request_takeoff_above_home(alt_m - self._home.alt_m)
 
     def request_takeoff_above_home(self, height_m: float) -> Result:
-        """AUTO.TAKEOFF to height_m above home; holds there when done (PX4 COM_TAKEOFF_ACT 0)."""
+        """AUTO.TAKEOFF to height_m above home (NaN or below MIS_TAKEOFF_ALT: MIS_TAKEOFF_ALT, with
+        PX4's "Using minimum takeoff altitude"); holds there when done (PX4 COM_TAKEOFF_ACT 0)."""
         height_m = float(height_m)
-        if not math.isfinite(height_m) or height_m <= 0.0:
-            return self._refuse(f"Takeoff denied: altitude {height_m:g} m is not above home", ev.WARNING)
+        if math.isinf(height_m):
+            return self._refuse(f"Takeoff denied: altitude {height_m:g} m is not finite", ev.WARNING)
         refusal = self._position_refusal("AUTO.TAKEOFF", need_home=True)
         if refusal is not None:
             return refusal
         est = self._core.state
         current_m = self._home.pos_ned_m[2] - est.pos_ned_m[2]
-        target_m = height_m if self._land.landed else max(height_m, current_m)
+        target = takeoff_target(height_m, self._config.mis_takeoff_alt, current_m)
+        for notice in target.notices:
+            self._emit(notice.severity, notice.text, "info")
+        target_m = target.height_m
         self._nav.start_takeoff(target_m)
         self._set_mode(MAIN_AUTO, SUB_AUTO_TAKEOFF, f" to {target_m:.1f} m above home")
         return Result(True, f"takeoff to {target_m:.1f} m above home")
@@ -285,35 +297,129 @@ class Commander:
 
     def request_reposition(self, lat_deg: float, lon_deg: float, alt_m: float = math.nan,
                            speed_m_s: float = math.nan, yaw_rad: float = math.nan) -> Result:
-        """Fly to lat/lon (deg) and alt_m AMSL (NaN: keep the altitude) at speed_m_s (NaN or <= 0:
-        MPC_XY_CRUISE), then hold there, in AUTO.LOITER (PX4 MAV_CMD_DO_REPOSITION)."""
+        """Fly to lat/lon (deg) and alt_m AMSL (NaN: keep the altitude), facing yaw_rad (NaN: the
+        point when far), at speed_m_s (> 0: the new cruise speed; else see Navigator.start_reposition),
+        then hold there, in AUTO.LOITER (PX4 MAV_CMD_DO_REPOSITION). lat/lon NaN: keep the point
+        held, change the altitude / yaw only; everything NaN: pause, i.e. hold where the vehicle
+        stops (PX4's "All three set to NaN - pause vehicle", QGC's Pause)."""
+        lat, lon, alt, yaw = float(lat_deg), float(lon_deg), float(alt_m), float(yaw_rad)
         refusal = self._position_refusal("AUTO.LOITER (reposition)")
         if refusal is not None:
             return refusal
+        keep_point = math.isnan(lat) and math.isnan(lon)
+        if keep_point and math.isnan(alt) and math.isnan(yaw):
+            return self._pause()
         if not self.armed or self._land.landed:
             return self._refuse("Reposition denied: not flying (take off first)", ev.WARNING)
         est = self._core.state
         origin = est.origin
-        lat, lon, alt = float(lat_deg), float(lon_deg), float(alt_m)
-        if origin is None or not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90.0 \
-                or abs(lon) > 180.0 or math.isinf(alt):
+        if origin is None or math.isinf(alt) or math.isinf(yaw) or not (keep_point or (
+                math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90.0 and abs(lon) <= 180.0)):
             return self._refuse(f"Reposition denied: location {lat_deg}, {lon_deg}, {alt_m} m is not valid",
                                 ev.WARNING)
         try:
-            target = origin.to_local(lat, lon, alt if math.isfinite(alt) else origin.alt_m)
+            if keep_point:
+                target = (math.nan, math.nan, origin.to_local(origin.lat_deg, origin.lon_deg, alt)[2])
+            else:
+                target = origin.to_local(lat, lon, alt if math.isfinite(alt) else origin.alt_m)
         except ValueError as exc:
             return self._refuse(f"Reposition denied: {exc}", ev.WARNING)
         if not math.isfinite(alt):
             target = (target[0], target[1], math.nan)
-        speed = float(speed_m_s)
-        if not math.isfinite(speed) or speed <= 0.0:
-            speed = self._config.mpc_xy_cruise
-        self._nav.start_reposition(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, target, speed)
+        self._nav.start_reposition(est.pos_ned_m, est.vel_ned_m_s, yaw, target, float(speed_m_s))
         if (self.main_mode, self.sub_mode) != (MAIN_AUTO, SUB_AUTO_LOITER):
             self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER)
         self._status = None
-        self._emit(ev.INFO, f"Reposition to {lat:.7f}, {lon:.7f} at {speed:.1f} m/s", "mode")
+        speed = self._nav.cruise_speed_m_s
+        if keep_point:
+            text = f"Reposition to {alt:.1f} m AMSL here" if math.isfinite(alt) else "Reposition: new heading here"
+        else:
+            text = f"Reposition to {lat:.7f}, {lon:.7f} at {speed:.1f} m/s"
+        self._emit(ev.INFO, text, "mode")
         return Result(True, "repositioning")
+
+    def _pause(self) -> Result:
+        """Hold where the vehicle stops, in AUTO.LOITER (on the ground: just the mode, as PX4)."""
+        if not self.armed or self._land.landed:
+            return self.request_hold()
+        est = self._core.state
+        self._nav.start_hold(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
+        if (self.main_mode, self.sub_mode) != (MAIN_AUTO, SUB_AUTO_LOITER):
+            self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER, " (paused)")
+        else:
+            self._status = None
+            self._emit(ev.INFO, "Paused: holding position", "mode")
+        return Result(True, "paused")
+
+    def request_change_speed(self, speed_m_s: float) -> Result:
+        """MAV_CMD_DO_CHANGE_SPEED: the auto tasks' horizontal speed (m/s, up to MPC_XY_VEL_MAX);
+        NaN, -1 or 0: MPC_XY_CRUISE again. It applies at once to a reposition or Return in progress."""
+        problem = cruise_speed_problem(speed_m_s, self._config.mpc_xy_vel_max)
+        if problem is not None:
+            return self._refuse(f"Change speed denied: {problem}", ev.WARNING)
+        self._nav.set_cruise_speed(speed_m_s)
+        speed = self._nav.cruise_speed_m_s
+        default = is_default_request(speed_m_s)
+        self._emit(ev.INFO, f"Speed {speed:.1f} m/s" + (" (MPC_XY_CRUISE)" if default else ""), "info")
+        return Result(True, f"speed {speed:.1f} m/s")
+
+    def request_orbit(self, radius_m: float, speed_m_s: float = math.nan, yaw_behaviour: float = math.nan,
+                      lat_deg: float = math.nan, lon_deg: float = math.nan, alt_m: float = math.nan) -> Result:
+        """MAV_CMD_DO_ORBIT: circle the centre lat/lon (deg; NaN: the orbit's, a new one's is the
+        vehicle's position) at alt_m AMSL (NaN: likewise) with radius_m (sign: + clockwise),
+        tangential speed_m_s and an ORBIT_YAW_BEHAVIOUR, in POSCTL.ORBIT (orbit_request.py has the
+        defaults and limits). A new DO_ORBIT while orbiting changes what it gives."""
+        refusal = self._position_refusal("POSCTL.ORBIT")
+        if refusal is not None:
+            return refusal
+        if not self.armed or self._land.landed:
+            return self._refuse("Orbit denied: not flying (take off first)", ev.WARNING)
+        lat, lon, alt = float(lat_deg), float(lon_deg), float(alt_m)
+        est = self._core.state
+        origin = est.origin
+        if origin is None or math.isinf(alt) or math.isnan(lat) != math.isnan(lon) or not (
+                math.isnan(lat) or (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90.0
+                                    and abs(lon) <= 180.0)):
+            return self._refuse(f"Orbit denied: centre {lat_deg}, {lon_deg}, {alt_m} m is not valid", ev.WARNING)
+        cfg = self._config
+        resolved = resolve_orbit(self._nav.orbit_shape if self._in_orbit else None, radius_m, speed_m_s,
+                                 yaw_behaviour, cfg.mc_orbit_rad_max, cfg.mc_orbit_yaw_mod)
+        if resolved.shape is None:
+            return self._refuse(resolved.refusal, ev.WARNING)
+        try:
+            centre = origin.to_local(lat if lat == lat else origin.lat_deg, lon if lon == lon else origin.lon_deg,
+                                     alt if alt == alt else origin.alt_m)
+        except ValueError as exc:
+            return self._refuse(f"Orbit denied: {exc}", ev.WARNING)
+        centre_ned = (centre[0] if lat == lat else math.nan, centre[1] if lat == lat else math.nan,
+                      centre[2] if alt == alt else math.nan)
+        for notice in resolved.notices:
+            self._emit(notice.severity, notice.text, "info")
+        was_orbiting = self._in_orbit
+        self._nav.orbit(est.pos_ned_m, est.yaw_rad, centre_ned, resolved.shape)
+        if was_orbiting:
+            self._status = None
+            self._emit(ev.INFO, f"Orbit: {describe_orbit(resolved.shape)}", "mode")
+        else:
+            self._set_mode(*ORBIT_MODE, f": {describe_orbit(resolved.shape)}")
+        return Result(True, "orbiting")
+
+    @property
+    def _in_orbit(self) -> bool:
+        return (self.main_mode, self.sub_mode) == ORBIT_MODE and self._nav.orbit_shape is not None
+
+    @property
+    def orbit_status(self) -> OrbitStatus | None:
+        """The orbit flown (for ORBIT_EXECUTION_STATUS), None unless in POSCTL.ORBIT."""
+        if not self._in_orbit:
+            return None
+        origin = self._core.state.origin
+        centre = self._nav.orbit_centre_ned_m
+        if origin is None or centre is None:
+            return None
+        lat, lon, alt = origin.to_geodetic(centre)
+        shape = self._nav.orbit_shape
+        return OrbitStatus(shape.signed_radius_m, float(lat), float(lon), float(alt), shape.yaw_behaviour)
 
     def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> Result:
         """MAV_CMD_DO_SET_HOME with a given location (needs the estimator's local origin)."""

@@ -36,11 +36,21 @@ class Home:
 
 
 @dataclass(frozen=True)
+class OrbitStatus:
+    """The orbit flown (MAVLink ORBIT_EXECUTION_STATUS, as PX4's orbit_status)."""
+    radius_m: float                 # + clockwise, - counter-clockwise (seen from above)
+    lat_deg: float                  # centre
+    lon_deg: float
+    alt_m: float                    # AMSL, the altitude flown
+    yaw_behaviour: int              # ORBIT_YAW_BEHAVIOUR
+
+
+@dataclass(frozen=True)
 class VehicleStatus:
     time_usec: int                  # simulation time of the commander update it describes
     armed: bool
     main_mode: int                  # PX4 custom main mode
-    sub_mode: int                   # PX4 custom sub mode (AUTO only, else 0)
+    sub_mode: int                   # PX4 custom sub mode (AUTO's, POSCTL.ORBIT's 1, else 0)
     mode_name: str                  # "POSCTL", "AUTO.LOITER", ...
     landed_state: int               # MAV_LANDED_STATE
     ground_contact: bool            # land detector stages

@@ -8,7 +8,8 @@ attitude onto the desired thrust axis by the shortest rotation; the remaining ro
 that axis (yaw) is scaled by MC_YAW_WEIGHT; the error quaternion qe = q^-1 qd gives the rate
 setpoint 2 sign(qe_w) qe_xyz times the per-axis P gains (MC_ROLL_P, MC_PITCH_P, MC_YAW_P),
 each axis limited to MC_*RATE_MAX. The yaw gain is divided by the yaw weight so the yaw
-response keeps MC_YAW_P (PX4 does the same).
+response keeps MC_YAW_P (PX4 does the same). A yaw-rate feed-forward about the world z axis is
+added in the body frame, then the limits again (PX4 AttitudeControl::update, yawspeed_setpoint).
 """
 from __future__ import annotations
 
@@ -148,3 +149,16 @@ def attitude_control(q, q_sp, a, rate_sp):
         r = 2.0 * sign * qe[1 + i] * gains[i]
         lim = a[A_RATE_MAX + i]
         rate_sp[i] = min(lim, max(-lim, r))
+
+
+@njit(cache=True)
+def add_yawspeed_feedforward(q, yawspeed_rad_s, a, rate_sp):
+    """rate_sp += the world z axis in body FRD times yawspeed_rad_s (NaN: nothing), limited to
+    MC_*RATE_MAX (PX4: rate_setpoint += q.inversed().dcm_z() * yawspeed_setpoint)."""
+    if math.isnan(yawspeed_rad_s):
+        return
+    R = np.empty((3, 3))
+    quat_to_dcm(q, R)
+    for i in range(3):
+        lim = a[A_RATE_MAX + i]
+        rate_sp[i] = min(lim, max(-lim, rate_sp[i] + R[2, i] * yawspeed_rad_s))

@@ -69,7 +69,9 @@ def cascade_step(nav, inputs, params, inertia, memory, out, demand):
     """One pass of the cascade on the estimate nav (estimator/layout.py NAV_*), with the inputs,
     parameters and memory laid out as above and the inertia (3x3, body FRD, kg m^2); writes
     out[] and demand = [torque (3) N m, thrust N]. The in-plane part (body x, y) of the rotor
-    force of the previous allocation is cancelled by an acceleration feed-forward."""
+    force of the previous allocation is cancelled by an acceleration feed-forward, to which the
+    setpoint's own acceleration feed-forward (SP_ACC, NaN: none) is added; the setpoint's yaw-rate
+    feed-forward (SP_YAWSPEED, NaN: none) is added to the rate setpoint."""
     q = nav[NAV_Q_NED_FRD:NAV_Q_NED_FRD + 4]
     omega = nav[NAV_OMEGA_FRD_RAD_S:NAV_OMEGA_FRD_RAD_S + 3]
     sp = inputs[IN_SETPOINT:IN_SETPOINT + pos.SP_SIZE]
@@ -98,6 +100,9 @@ def cascade_step(nav, inputs, params, inertia, memory, out, demand):
     acc_ff = np.empty(3)
     for i in range(3):
         acc_ff[i] = -(R[i, 0] * rotor_force_frd[0] + R[i, 1] * rotor_force_frd[1]) / mass_kg
+        acc_sp_ff = sp[pos.SP_ACC + i]
+        if not math.isnan(acc_sp_ff):
+            acc_ff[i] += acc_sp_ff
     pos.filter_acceleration(nav[NAV_ACCEL_NED_M_S2:NAV_ACCEL_NED_M_S2 + 3], pg, acc_f)
     at_min = pos.velocity_control(nav[NAV_VEL_NED_M_S:NAV_VEL_NED_M_S + 3], acc_f, vel_sp, acc_ff, pg, vel_int, dt,
                                   acc_sp, thr_sp)
@@ -111,6 +116,7 @@ def cascade_step(nav, inputs, params, inertia, memory, out, demand):
     out[O_YAW_SP] = yaw
     att.attitude_from_thrust(thr_sp, yaw, q_sp)
     att.attitude_control(q, q_sp, ag, rate_sp)
+    att.add_yawspeed_feedforward(q, sp[pos.SP_YAWSPEED], ag, rate_sp)
     omega_f = np.empty(3)
     deriv = np.empty(3)
     rc.filter_rates(omega, fc, fstate, dt, omega_f, deriv)
@@ -220,6 +226,8 @@ class ControlCascade:
         sp[pos.SP_MAX_UP] = setpoint.max_climb_m_s
         sp[pos.SP_MAX_DN] = setpoint.max_descent_m_s
         sp[pos.SP_MAX_XY] = setpoint.max_speed_xy_m_s
+        sp[pos.SP_ACC:pos.SP_ACC + 3] = setpoint.acc_ned_m_s2
+        sp[pos.SP_YAWSPEED] = setpoint.yawspeed_rad_s
         inputs = self._inputs
         inputs[IN_DT_S] = dt
         inputs[IN_ROTOR_FORCE_FRD_N:IN_ROTOR_FORCE_FRD_N + 3] = alloc.force_frd_n

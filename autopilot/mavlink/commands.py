@@ -14,12 +14,17 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.events import WARNING
 from autopilot.mavlink import messages as m
+from autopilot.mavlink.command_location import altitude_amsl_m, global_location
 from autopilot.mavlink.identity import CAPABILITIES, flight_sw_version, middleware_sw_version, vehicle_uid
 from autopilot.commander.px4_modes import FLAG_CUSTOM_MODE_ENABLED, mode_name, normalize_requested_mode
 
 ARM_FORCE_MAGIC = 21196        # MAV_CMD_COMPONENT_ARM_DISARM param2: force (MAVLink common.xml)
 TAKEOFF_ALT_MIN_AMSL_M = -500.0   # below the Dead Sea shore (-430 m): no real place to take off from
 TAKEOFF_ALT_MAX_AMSL_M = 10000.0  # above any airfield (highest ~4400 m) plus a multirotor's ceiling
+REPOSITION_FLAGS_CHANGE_MODE = 1  # MAV_DO_REPOSITION_FLAGS_CHANGE_MODE: PX4 repositions only with it (Commander.cpp)
+# SPEED_TYPE (MAVLink common.xml): a multicopter has one horizontal cruise speed; PX4's navigator
+# applies DO_CHANGE_SPEED's speed whatever its type ("not differentiating ground and airspeed yet").
+SPEED_TYPES_HORIZONTAL = (mavlink.SPEED_TYPE_AIRSPEED, mavlink.SPEED_TYPE_GROUNDSPEED)
 
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 DENIED = mavlink.MAV_RESULT_DENIED
@@ -28,7 +33,6 @@ FAILED = mavlink.MAV_RESULT_FAILED
 TEMPORARILY_REJECTED = mavlink.MAV_RESULT_TEMPORARILY_REJECTED
 
 FRAMES_AMSL = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
-FRAMES_ABOVE_HOME = (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 
 
 class CommandRequest(NamedTuple):
@@ -80,6 +84,8 @@ class CommandDispatcher:
             mavlink.MAV_CMD_NAV_LAND: self._land,
             mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: self._rtl,
             mavlink.MAV_CMD_DO_REPOSITION: self._reposition,
+            mavlink.MAV_CMD_DO_CHANGE_SPEED: self._change_speed,
+            mavlink.MAV_CMD_DO_ORBIT: self._orbit,
             mavlink.MAV_CMD_DO_SET_MODE: self._set_mode_command,
             mavlink.MAV_CMD_DO_SET_HOME: self._set_home,
             mavlink.MAV_CMD_REQUEST_MESSAGE: self._request_message,
@@ -127,20 +133,11 @@ class CommandDispatcher:
         return self._commander_result(lambda: cmd.request_disarm(force=force), "disarming")
 
     def _takeoff(self, req, link, now_us):
-        alt = req.params[6]
-        if alt != alt:
-            alt_amsl_m = math.nan        # PX4: no altitude given, use MIS_TAKEOFF_ALT above home
-        elif not math.isfinite(alt):
-            return self.refuse(f"takeoff: altitude {alt} is not finite")
-        elif not req.is_int or req.frame in FRAMES_AMSL:
-            alt_amsl_m = float(alt)      # COMMAND_LONG param7 is AMSL, as PX4 reads it
-        elif req.frame in FRAMES_ABOVE_HOME:
-            home = self._app.commander.status.home
-            if home is None:
-                return self.refuse("takeoff: altitude above home given, but there is no home position yet")
-            alt_amsl_m = home.alt_m + float(alt)
-        else:
-            return self.refuse(f"takeoff: COMMAND_INT frame {req.frame} not supported (use a global frame)")
+        """NAV_TAKEOFF: param7 altitude AMSL as PX4 reads it (relative frames: above home; NaN or
+        below home + MIS_TAKEOFF_ALT: that minimum, the commander says so)."""
+        alt_amsl_m = altitude_amsl_m(req, self._app.commander.status.home, "takeoff")
+        if isinstance(alt_amsl_m, str):
+            return self.refuse(alt_amsl_m)
         if alt_amsl_m == alt_amsl_m and not TAKEOFF_ALT_MIN_AMSL_M <= alt_amsl_m <= TAKEOFF_ALT_MAX_AMSL_M:
             return self.refuse(
                 f"takeoff: altitude {alt_amsl_m:.1f} m AMSL outside "
@@ -158,29 +155,53 @@ class CommandDispatcher:
         return self._commander_result(cmd.request_rtl, "return to launch")
 
     def _reposition(self, req, link, now_us):
-        """DO_REPOSITION: param1 ground speed m/s (-1 default), param4 yaw deg (NaN keep), param5/6
-        lat/lon (deg, or degE7 in COMMAND_INT x/y), param7 altitude (AMSL, or above home in a
-        relative frame; NaN keep). The vehicle flies there and holds (AUTO.LOITER), as PX4."""
-        speed, yaw_deg, alt = req.params[0], req.params[3], req.params[6]
-        if req.is_int:
-            lat, lon = req.params[4] * 1e-7, req.params[5] * 1e-7
-        else:
-            lat, lon = req.params[4], req.params[5]
-        if not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90.0 or abs(lon) > 180.0:
-            return self.refuse(f"reposition: location {lat}, {lon} is not valid")
-        if math.isinf(speed) or math.isinf(yaw_deg) or math.isinf(alt):
-            return self.refuse("reposition: speed, yaw and altitude must be finite or NaN")
-        if req.is_int and req.frame in FRAMES_ABOVE_HOME and alt == alt:
-            home = self._app.commander.status.home
-            if home is None:
-                return self.refuse("reposition: altitude above home given, but there is no home position yet")
-            alt = home.alt_m + float(alt)
-        elif req.is_int and req.frame not in FRAMES_AMSL + FRAMES_ABOVE_HOME:
-            return self.refuse(f"reposition: COMMAND_INT frame {req.frame} not supported (use a global frame)")
+        """DO_REPOSITION: param1 ground speed m/s (-1 default), param2 MAV_DO_REPOSITION_FLAGS (bit 0
+        CHANGE_MODE required: PX4 answers UNSUPPORTED without it), param4 yaw deg (NaN keep),
+        param5/6 lat/lon (deg, or degE7 in COMMAND_INT x/y; NaN / INT32_MAX: keep the point held),
+        param7 altitude (AMSL, or above home in a relative frame; NaN keep); all of lat, lon, alt
+        and yaw NaN: pause (QGC's Pause). The vehicle flies there and holds (AUTO.LOITER), as PX4."""
+        speed, flags, yaw_deg = req.params[0], req.params[1], req.params[3]
+        if not (math.isfinite(flags) and 0 <= flags < 2**32 and int(flags) == REPOSITION_FLAGS_CHANGE_MODE):
+            return self.refuse(f"reposition: param2 {flags} must be 1 (MAV_DO_REPOSITION_FLAGS_CHANGE_MODE)",
+                               UNSUPPORTED)
+        if math.isinf(speed) or math.isinf(yaw_deg):
+            return self.refuse("reposition: speed and yaw must be finite or NaN")
+        location = global_location(req, self._app.commander.status.home, "reposition")
+        if isinstance(location, str):
+            return self.refuse(location)
+        lat, lon, alt = location
         yaw_rad = math.radians(yaw_deg) if yaw_deg == yaw_deg else math.nan
         cmd = self._app.commander
         return self._commander_result(
-            lambda: cmd.request_reposition(lat, lon, float(alt), float(speed), yaw_rad), "reposition")
+            lambda: cmd.request_reposition(lat, lon, alt, float(speed), yaw_rad), "reposition")
+
+    def _change_speed(self, req, link, now_us):
+        """DO_CHANGE_SPEED: param1 SPEED_TYPE (0 air, 1 ground: the one horizontal cruise speed of a
+        multicopter; 2, 3 climb / descent: not supported), param2 speed m/s (-1, 0, NaN: back to
+        MPC_XY_CRUISE; at most MPC_XY_VEL_MAX), param3 throttle (no throttle setpoint in a
+        multicopter's auto modes: ignored). Reposition, Return and missions fly at it from now."""
+        kind = _whole(req.params[0], 0, mavlink.SPEED_TYPE_DESCENT_SPEED)
+        if kind is None:
+            return self.refuse(f"change speed: param1 {req.params[0]} is not a SPEED_TYPE (0..3)")
+        if kind not in SPEED_TYPES_HORIZONTAL:
+            return self.refuse(f"change speed: speed type {kind} (climb/descent) not supported", UNSUPPORTED)
+        cmd = self._app.commander
+        return self._commander_result(lambda: cmd.request_change_speed(float(req.params[1])), "change speed")
+
+    def _orbit(self, req, link, now_us):
+        """DO_ORBIT: param1 radius m (+ clockwise, - counter-clockwise; NaN: the orbit's), param2
+        tangential speed m/s (NaN: the orbit's, or 1 m/s), param3 ORBIT_YAW_BEHAVIOUR (NaN or 5:
+        unchanged), param4 orbits (ignored: forever, as PX4), param5/6 centre lat/lon (NaN /
+        INT32_MAX: the orbit's, or the vehicle's position), param7 centre altitude AMSL (relative
+        frames: above home; NaN: the orbit's or the current one). POSCTL.ORBIT, as PX4."""
+        location = global_location(req, self._app.commander.status.home, "orbit")
+        if isinstance(location, str):
+            return self.refuse(location)
+        radius, speed, yaw_behaviour = (float(x) for x in req.params[0:3])
+        lat, lon, alt = location
+        cmd = self._app.commander
+        return self._commander_result(
+            lambda: cmd.request_orbit(radius, speed, yaw_behaviour, lat, lon, alt), "orbit")
 
     def _set_home(self, req, link, now_us):
         """DO_SET_HOME: param1 1 = here (the current estimate), else lat/lon/alt AMSL in param5-7."""

@@ -94,6 +94,13 @@ def home_position(enc, t_us: int, lat_deg: float, lon_deg: float, alt_amsl_m: fl
     )
 
 
+def orbit_execution_status(enc, t_us: int, radius_m: float, lat_deg: float, lon_deg: float, alt_amsl_m: float):
+    """ORBIT_EXECUTION_STATUS as PX4 streams it (streams/ORBIT_EXECUTION_STATUS.hpp): radius signed
+    (+ clockwise), frame MAV_FRAME_GLOBAL (0), centre x/y degE7, z altitude AMSL m."""
+    return enc.orbit_execution_status_encode(t_us, radius_m, mavlink.MAV_FRAME_GLOBAL, deg_e7(lat_deg),
+                                             deg_e7(lon_deg), alt_amsl_m)
+
+
 def vfr_hud(enc, vel_ned_m_s: Sequence[float], yaw_rad: float, throttle_frac: float, alt_amsl_m: float):
     """VFR_HUD; no airspeed sensor is modelled, so airspeed is reported as ground speed."""
     vn, ve, vd = vel_ned_m_s

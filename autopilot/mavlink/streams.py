@@ -35,6 +35,7 @@ NORMAL_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: 2.0,
     mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 1.5,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 1.0,      # PX4's SERVO_OUTPUT_RAW_0
+    mavlink.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: 2.0,   # sent only while orbiting
 }
 
 # PX4's MAVLINK_MODE_ONBOARD, the mode of PX4 SITL's API (offboard) link, same source; its
@@ -56,6 +57,7 @@ ONBOARD_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: 10.0,
     mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 10.0,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 10.0,
+    mavlink.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: 5.0,   # sent only while orbiting
 }
 
 # "normal" is the default on both links: PX4's onboard rates cost about 5x more per simulated

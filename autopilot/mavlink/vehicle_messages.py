@@ -9,6 +9,7 @@ What is read (the contract, see docs/architecture.md "What the MAVLink interface
   app.gps: the last HIL_GPS fix or None, with time_us, fix_type, lat_deg, lon_deg, alt_m,
       vel_ned_m_s, eph_m, epv_m, satellites
   app.commander.status (VehicleStatus): armed, main_mode, sub_mode, landed_state, checks, home
+  app.commander.orbit_status (OrbitStatus or None): radius_m, lat_deg, lon_deg, alt_m
   app.battery (Battery): voltage_v, current_a, remaining, consumed_mah, energy_consumed_j,
       charge_state
   app.commander.setpoint (Setpoint): pos_ned_m, vel_ned_m_s
@@ -83,6 +84,7 @@ class VehicleMessages:
             S.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: self.position_target_local_ned,
             S.MAVLINK_MSG_ID_ATTITUDE_TARGET: self.attitude_target,
             S.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: self.servo_output_raw,
+            S.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: self.orbit_execution_status,
         }
         self._channel_kinds = {ch.index: ch.kind for ch in app.airframe.channels}
 
@@ -205,6 +207,13 @@ class VehicleMessages:
 
     def servo_output_raw(self, t_us: int):
         return sm.servo_output_raw(self._enc, t_us, self._app.actuator_controls, self._channel_kinds)
+
+    def orbit_execution_status(self, t_us: int):
+        """Only while orbiting (PX4 streams it when its orbit_status topic updates)."""
+        orbit = self._app.commander.orbit_status
+        if orbit is None:
+            return None
+        return m.orbit_execution_status(self._enc, t_us, orbit.radius_m, orbit.lat_deg, orbit.lon_deg, orbit.alt_m)
 
     # ----- helpers -----------------------------------------------------------------------
     def _throttle(self) -> float:

@@ -58,3 +58,19 @@ def advance_2d(cn, ce, tn, te, speed, dt_s, vn_pos, ve_pos, lead):
     if step >= dist:
         return tn, te, 0.0, 0.0
     return cn + un * step, ce + ue * step, un * speed, ue * speed
+
+
+def advance_3d(carrot, target, speed_xy_m_s: float, up_m_s: float, down_m_s: float, dt_s: float,
+               pos_ned_m) -> tuple[float, float, float]:
+    """Move carrot (NED m, a list, in place) toward target: horizontally at speed_xy_m_s, vertically
+    at up_m_s / down_m_s, each slowing to stop at the target, at most CARROT_LEAD_M ahead of the
+    vehicle. Returns the feed-forward velocity (NED m/s; 0 on an axis that got there)."""
+    t, k = target, carrot
+    speed = approach_speed_m_s(speed_xy_m_s, math.hypot(t[0] - k[0], t[1] - k[1]))
+    kn, ke, vn, ve = advance_2d(k[0], k[1], t[0], t[1], speed, dt_s, pos_ned_m[0], pos_ned_m[1], CARROT_LEAD_M)
+    climbing = t[2] < k[2]
+    vz = approach_speed_m_s(up_m_s if climbing else down_m_s, abs(t[2] - k[2]))
+    kd = advance_1d(k[2], t[2], vz * dt_s, pos_ned_m[2], CARROT_LEAD_M)
+    k[0], k[1], k[2] = kn, ke, kd
+    vd = 0.0 if kd == t[2] else (-vz if climbing else vz)
+    return vn, ve, vd

@@ -7,6 +7,10 @@ Tasks, started by the commander on mode entry (one module each):
 - land        land.py: descend (PX4 MPC_LAND_ALT1/ALT2 profile), idle at ground contact.
 - rtl         rtl.py: climb, fly home, descend, wait, land at home.
 - reposition  reposition.py: fly to a point, then hold it.
+- orbit       orbit.py: fly a circle around a centre (POSCTL.ORBIT, MAV_CMD_DO_ORBIT).
+
+The auto tasks' horizontal speed is `cruise_speed_m_s` (cruise_speed.py): MPC_XY_CRUISE unless
+DO_CHANGE_SPEED (`set_cruise_speed`) or a reposition's speed set another.
 
 Moving targets ("carrots", carrot.py) carry a velocity feed-forward, slow down to stop at their
 target and never run far ahead of the vehicle. All positions are local NED (m) from the
@@ -18,12 +22,15 @@ from __future__ import annotations
 import math
 
 from autopilot.commander.params import CommanderConfig
+from autopilot.navigator.carrot import stopping_point
+from autopilot.navigator.cruise_speed import is_default_request
 from autopilot.navigator.hold import HOLD, HoldTask
 from autopilot.navigator.land import LAND, LandTask
+from autopilot.navigator.orbit import OrbitShape, OrbitTask
 from autopilot.navigator.reposition import REPOSITION, RepositionTask
 from autopilot.navigator.rtl import RTL_LAND, RTL_PHASES, RtlTask
 from autopilot.navigator.setpoint_writer import SetpointWriter
-from autopilot.navigator.takeoff import TakeoffTask
+from autopilot.navigator.takeoff import TAKEOFF, TakeoffTask
 from autopilot.navigator.track import Track
 from autopilot.setpoint import Setpoint
 
@@ -31,6 +38,9 @@ IDLE = "idle"
 MAX_DT_S = 0.1                 # a carrot never moves by more than this much time per update, s
 
 _LANDING_PHASES = (LAND, RTL_LAND)
+# Tasks whose fixed target is the point a reposition without a location keeps (PX4 keeps the
+# current position setpoint's latitude and longitude).
+_HELD_POINT_PHASES = (HOLD, REPOSITION, TAKEOFF)
 
 
 class Navigator:
@@ -45,7 +55,9 @@ class Navigator:
         self._land = LandTask(self._track, self._out)
         self._rtl = RtlTask(self._track, self._out, self._land)
         self._reposition = RepositionTask(self._track, self._out)
+        self._orbit = OrbitTask(self._track, self._out)
         self._task = None              # None: idle
+        self._cruise_override_m_s = math.nan   # NaN: MPC_XY_CRUISE
         self._t_us = -1
 
     # ------------------------------------------------------------------ configuration and state
@@ -80,9 +92,37 @@ class Navigator:
         return (t[0], t[1], t[2])
 
     @property
+    def cruise_speed_m_s(self) -> float:
+        """Horizontal speed of the auto tasks (m/s): set by DO_CHANGE_SPEED or a reposition's
+        speed, else MPC_XY_CRUISE."""
+        s = self._cruise_override_m_s
+        return s if s == s else self._cfg.mpc_xy_cruise
+
+    @property
+    def orbit_shape(self) -> OrbitShape | None:
+        """The orbit flown, None when not orbiting."""
+        return self._orbit.shape if self._task is self._orbit else None
+
+    @property
+    def orbit_centre_ned_m(self) -> tuple[float, float, float] | None:
+        """The orbit's centre (local NED m), None when not orbiting."""
+        if self._task is not self._orbit:
+            return None
+        c = self._orbit.centre_ned_m
+        return (c[0], c[1], c[2])
+
+    @property
     def vz_setpoint_down_m_s(self) -> float:
         """Commanded vertical speed (down positive) of the last update; NaN when idle."""
         return self._out.vz_sp_down_m_s
+
+    # ------------------------------------------------------------------ speed
+    def set_cruise_speed(self, speed_m_s: float) -> None:
+        """The auto tasks fly at speed_m_s (m/s, > 0) from now on; NaN, -1 or 0: MPC_XY_CRUISE
+        again (PX4 Navigator set_cruising_speed / reset_cruising_speed). The caller checks the
+        range (cruise_speed.cruise_speed_problem)."""
+        speed = float(speed_m_s)
+        self._cruise_override_m_s = math.nan if is_default_request(speed) else speed
 
     # ------------------------------------------------------------------ task starts
     def start_idle(self) -> None:
@@ -99,7 +139,9 @@ class Navigator:
         self._task = self._hold
 
     def start_takeoff(self, alt_above_home_m: float) -> None:
-        """Climb to alt_above_home_m; the climb starts from where the vehicle is at first armed update."""
+        """Climb to alt_above_home_m; the climb starts from where the vehicle is at first armed update.
+        The cruise speed goes back to MPC_XY_CRUISE (PX4 Takeoff::on_activation)."""
+        self._cruise_override_m_s = math.nan
         self._takeoff.start(alt_above_home_m)
         self._task = self._takeoff
 
@@ -112,11 +154,35 @@ class Navigator:
         self._task = self._rtl
 
     def start_reposition(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, target_ned_m, speed_m_s: float) -> None:
-        """Fly to target_ned_m (down NaN: keep the altitude, that of the point held when holding)
-        at speed_m_s horizontally, then hold it. yaw_rad NaN: face the target when it is far."""
-        held_d = self._track.target[2] if self.phase in (HOLD, REPOSITION) else math.nan
-        self._reposition.start(pos_ned_m, vel_ned_m_s, yaw_rad, target_ned_m, speed_m_s, held_d)
+        """Fly to target_ned_m, then hold it. North/east NaN: keep the point held (hold, reposition,
+        takeoff; otherwise where the vehicle stops) and change only the altitude and yaw; down NaN:
+        keep the altitude (that of the point held when holding). yaw_rad NaN: face the target when it
+        is far (the held yaw when the point is kept). speed_m_s > 0 becomes the cruise speed; NaN or
+        <= 0 keeps it in Hold and restores MPC_XY_CRUISE otherwise (PX4 navigator_main.cpp)."""
+        held = self.phase in (HOLD, REPOSITION)
+        held_d = self._track.target[2] if held else math.nan
+        if not is_default_request(speed_m_s):
+            self._cruise_override_m_s = float(speed_m_s)
+        elif not held:
+            self._cruise_override_m_s = math.nan
+        target = [float(x) for x in target_ned_m]
+        if not (math.isfinite(target[0]) and math.isfinite(target[1])):
+            t = self._track.target
+            if self.phase in _HELD_POINT_PHASES and math.isfinite(t[0]) and math.isfinite(t[1]):
+                target[0], target[1] = t[0], t[1]
+                if not math.isfinite(yaw_rad):
+                    yaw_rad = self._track.yaw_rad
+            else:
+                target[0], target[1], _ = stopping_point(pos_ned_m, vel_ned_m_s)
+        self._reposition.start(pos_ned_m, vel_ned_m_s, yaw_rad, target, held_d)
         self._task = self._reposition
+
+    def orbit(self, pos_ned_m, yaw_rad: float, centre_ned_m, shape: OrbitShape) -> None:
+        """Orbit `shape` around centre_ned_m (NaN axes: keep the orbit's, a new orbit's is the
+        vehicle's position); a new orbit starts unless one is flown."""
+        new = self._task is not self._orbit
+        self._orbit.apply(pos_ned_m, yaw_rad, centre_ned_m, shape, new, self._cfg.nav_mc_alt_rad)
+        self._task = self._orbit
 
     # ------------------------------------------------------------------ update
     def update(self, t_us: int, armed: bool, pos_ned_m, vel_ned_m_s, yaw_rad: float,
@@ -136,11 +202,14 @@ class Navigator:
         if task is self._land:
             return self._land.fly(cfg, pos_ned_m, home_ned_m, ground_contact, maybe_landed)
         if task is self._reposition:
-            sp = self._reposition.fly(dt_s, cfg, pos_ned_m, yaw_rad)
+            sp = self._reposition.fly(dt_s, cfg, pos_ned_m, yaw_rad, self.cruise_speed_m_s)
             if self._reposition.arrived:
                 self._task = self._hold
             return sp
-        return self._rtl.fly(t_us, dt_s, cfg, pos_ned_m, home_ned_m, ground_contact, maybe_landed)
+        if task is self._orbit:
+            return self._orbit.fly(dt_s, cfg, pos_ned_m, yaw_rad)
+        return self._rtl.fly(t_us, dt_s, cfg, pos_ned_m, home_ned_m, ground_contact, maybe_landed,
+                             self.cruise_speed_m_s)
 
     def _no_position(self, landed: bool) -> Setpoint:
         """No position estimate: idle on the ground, else stop moving (velocity zero)."""

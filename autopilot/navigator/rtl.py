@@ -1,4 +1,5 @@
-"""Return (AUTO.RTL): climb to the return altitude, fly home at MPC_XY_CRUISE, descend to
+"""Return (AUTO.RTL): climb to the return altitude, fly home at the cruise speed (MPC_XY_CRUISE
+unless DO_CHANGE_SPEED set another; the navigator's cruise_speed_m_s), descend to
 RTL_DESCEND_ALT, wait RTL_LAND_DELAY, land at home (the land task).
 
 Phases: rtl_climb -> rtl_return -> rtl_descend -> rtl_loiter -> rtl_land; a phase whose goal is
@@ -34,6 +35,7 @@ class RtlTask:
         self.phase = RTL_CLIMB
         self._return_alt_m = math.nan   # above home
         self._loiter_until_us = -1
+        self._cruise_m_s = math.nan     # horizontal speed home, m/s (the navigator's, each update)
 
     def start(self, cfg: CommanderConfig, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m) -> None:
         track = self._track
@@ -51,7 +53,8 @@ class RtlTask:
             self._start_return(pos_ned_m, home_ned_m)
 
     def fly(self, t_us: int, dt_s: float, cfg: CommanderConfig, pos_ned_m, home_ned_m,
-            ground_contact: bool, maybe_landed: bool) -> Setpoint:
+            ground_contact: bool, maybe_landed: bool, cruise_speed_m_s: float) -> Setpoint:
+        self._cruise_m_s = float(cruise_speed_m_s)
         if self.phase == RTL_LAND:
             return self._land.fly(cfg, pos_ned_m, home_ned_m, ground_contact, maybe_landed)
         return self._fly_phase(t_us, dt_s, cfg, pos_ned_m, home_ned_m)
@@ -73,7 +76,7 @@ class RtlTask:
         if phase == RTL_RETURN:
             carrot = track.carrot
             remaining_m = math.hypot(home_ned_m[0] - carrot[0], home_ned_m[1] - carrot[1])
-            speed = approach_speed_m_s(cfg.mpc_xy_cruise, remaining_m)
+            speed = approach_speed_m_s(self._cruise_m_s, remaining_m)
             cn, ce, vn, ve = advance_2d(carrot[0], carrot[1], home_ned_m[0], home_ned_m[1],
                                         speed, dt_s, pos_ned_m[0], pos_ned_m[1], CARROT_LEAD_M)
             carrot[0], carrot[1] = cn, ce
@@ -82,7 +85,7 @@ class RtlTask:
             if carrot_home and dist_m < cfg.nav_acc_rad:
                 self._start_descend(t_us, cfg, home_ned_m)
                 return self._fly_phase(t_us, 0.0, cfg, pos_ned_m, home_ned_m)
-            return out.fill(cn, ce, track.target[2], vn, ve, 0.0, track.yaw_rad, max_xy=cfg.mpc_xy_cruise)
+            return out.fill(cn, ce, track.target[2], vn, ve, 0.0, track.yaw_rad, max_xy=self._cruise_m_s)
         if phase == RTL_DESCEND:
             target_d = track.target[2]
             speed = approach_speed_m_s(cfg.mpc_z_v_auto_dn, target_d - track.carrot[2])

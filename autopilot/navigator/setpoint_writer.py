@@ -19,20 +19,25 @@ class SetpointWriter:
         sp.idle = True
         sp.pos_ned_m[:] = math.nan
         sp.vel_ned_m_s[:] = math.nan
+        sp.acc_ned_m_s2[:] = math.nan
         sp.yaw_rad = math.nan
+        sp.yawspeed_rad_s = math.nan
         sp.max_climb_m_s = sp.max_descent_m_s = sp.max_speed_xy_m_s = math.nan
         self.vz_sp_down_m_s = math.nan
         return sp
 
     def fill(self, pn, pe, pd, vn, ve, vd, yaw_rad, max_climb=math.nan, max_descent=math.nan,
-             max_xy=math.nan) -> Setpoint:
-        """A position (NaN: free axis), a velocity (feed-forward), a yaw and the speed limits."""
+             max_xy=math.nan, acc_ned_m_s2=(math.nan, math.nan, math.nan), yawspeed_rad_s=math.nan) -> Setpoint:
+        """A position (NaN: free axis), a velocity (feed-forward), a yaw, the speed limits, an
+        acceleration feed-forward (NED m/s^2) and a yaw-rate feed-forward (rad/s); NaN: none."""
         sp = self.setpoint
         sp.idle = False
-        p, v = sp.pos_ned_m, sp.vel_ned_m_s
+        p, v, a = sp.pos_ned_m, sp.vel_ned_m_s, sp.acc_ned_m_s2
         p[0], p[1], p[2] = pn, pe, pd
         v[0], v[1], v[2] = vn, ve, vd
+        a[0], a[1], a[2] = acc_ned_m_s2
         sp.yaw_rad = yaw_rad
+        sp.yawspeed_rad_s = yawspeed_rad_s
         sp.max_climb_m_s, sp.max_descent_m_s, sp.max_speed_xy_m_s = max_climb, max_descent, max_xy
         # For the land detector: the commanded vertical speed (a velocity setpoint or the
         # feed-forward of a moving target; 0 when an altitude is held).

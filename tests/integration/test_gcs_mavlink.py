@@ -206,7 +206,10 @@ def test_refusals_reach_the_ground_station_with_reasons(stack):
     echo = set_param(gcs, "MIS_TAKEOFF_ALT", 1e6)
     assert echo.param_value == 2.5, echo                         # unchanged default
     recv(gcs, "STATUSTEXT", 10, lambda m: "MIS_TAKEOFF_ALT" in m.text)
-    ack = command(gcs, M.MAV_CMD_DO_REPOSITION)                  # no location given
+    ack = command(gcs, M.MAV_CMD_DO_REPOSITION)                  # param2 NaN: no CHANGE_MODE flag (PX4: UNSUPPORTED)
+    text = recv(gcs, "STATUSTEXT", 10, lambda m: "reposition" in m.text)
+    assert ack.result == M.MAV_RESULT_UNSUPPORTED and "param2" in text.text, (ack, text)
+    ack = command(gcs, M.MAV_CMD_DO_REPOSITION, -1, 1, 0, math.nan, 95.0, 8.5)   # no such latitude
     text = recv(gcs, "STATUSTEXT", 10, lambda m: "reposition" in m.text)
     assert ack.result == M.MAV_RESULT_DENIED and "not valid" in text.text, (ack, text)
     ack = command(gcs, M.MAV_CMD_DO_SET_SERVO, 1, 1500)

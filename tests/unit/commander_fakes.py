@@ -172,7 +172,9 @@ class Rig:
     """Commander + navigator + FakeCore + EventBus on a 250 Hz simulation clock."""
 
     def __init__(self, overrides: dict[str, float] | None = None, flags: EstimatorFlags | None = None,
-                 gps_fix_type: int = 3) -> None:
+                 gps_fix_type: int = 3, events=None) -> None:
+        """events: the EventBus to use (a MAVLink test bench's, so its STATUSTEXT carry the
+        commander's events); a new one by default."""
         from autopilot.commander.state_machine import Commander
         from autopilot.commander.params import DefaultParams
         from autopilot.events import EventBus
@@ -180,7 +182,7 @@ class Rig:
 
         self.params = DefaultParams(overrides)
         self.core = FakeCore(flags)
-        self.events = EventBus()
+        self.events = events if events is not None else EventBus()
         self.recorder = Recorder()
         self.events.subscribe(self.recorder)
         self.nav = Navigator()

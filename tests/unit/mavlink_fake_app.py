@@ -120,6 +120,7 @@ class FakeCommander:
         self.refuse: dict[str, str] = {}
         self.gcs_heartbeats: list[int] = []
         self.setpoint = Setpoint.on_ground_idle()
+        self.orbit_status = None         # an OrbitStatus while "orbiting" (ORBIT_EXECUTION_STATUS)
         self.status = VehicleStatus(
             time_usec=0, armed=False, main_mode=MAIN_AUTO, sub_mode=SUB_AUTO_LOITER, mode_name="AUTO.LOITER",
             landed_state=LANDED_STATE_ON_GROUND, ground_contact=True, maybe_landed=True, landed=True,
@@ -166,6 +167,13 @@ class FakeCommander:
 
     def request_reposition(self, lat_deg, lon_deg, alt_m=math.nan, speed_m_s=math.nan, yaw_rad=math.nan):
         return self._answer("reposition", lat_deg, lon_deg, alt_m, speed_m_s, yaw_rad)
+
+    def request_change_speed(self, speed_m_s):
+        return self._answer("change_speed", speed_m_s)
+
+    def request_orbit(self, radius_m, speed_m_s=math.nan, yaw_behaviour=math.nan, lat_deg=math.nan,
+                      lon_deg=math.nan, alt_m=math.nan):
+        return self._answer("orbit", radius_m, speed_m_s, yaw_behaviour, lat_deg, lon_deg, alt_m)
 
     def set_home(self, lat_deg, lon_deg, alt_m):
         r = self._answer("set_home", lat_deg, lon_deg, alt_m)

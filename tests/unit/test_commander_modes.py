@@ -1,6 +1,8 @@
 """Commander modes: PX4 encoding, supported transitions, named refusals, takeoff -> hold, land, RTL."""
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from autopilot.commander.status import (
@@ -75,7 +77,8 @@ def test_takeoff_climbs_then_holds_as_px4():
 
 def test_takeoff_default_altitude_is_mis_takeoff_alt_and_bad_altitude_refused():
     rig = Rig({"MIS_TAKEOFF_ALT": 4.0}).ready()
-    assert not rig.cmd.request_takeoff_above_home(-3.0).ok
+    refused = rig.cmd.request_takeoff_above_home(math.inf)
+    assert not refused.ok and "not finite" in refused.reason, refused
     assert rig.cmd.request_arm().ok and rig.cmd.request_takeoff().ok
     rig.run_until(lambda: rig.cmd.mode_name == "AUTO.LOITER", 20.0)
     rig.run_s(3.0)
@@ -144,8 +147,9 @@ def test_takeoff_altitude_amsl_as_mav_cmd_nav_takeoff_param7():
     home_alt_m = rig.cmd.home.alt_m
     result = rig.cmd.request_takeoff(home_alt_m + 6.0)
     assert result.ok and result.reason == "takeoff to 6.0 m above home", result
-    refused = rig.cmd.request_takeoff(home_alt_m - 1.0)
-    assert not refused.ok and "not above home" in refused.reason, refused
+    below = rig.cmd.request_takeoff(home_alt_m - 1.0)      # PX4: raised to home + MIS_TAKEOFF_ALT
+    assert below.ok and below.reason == "takeoff to 2.5 m above home", below
+    assert "Using minimum takeoff altitude: 2.50 m" in rig.recorder.texts("info"), rig.recorder.texts()
 
 
 def test_reposition_refused_on_the_ground_then_flies_there_and_holds():
