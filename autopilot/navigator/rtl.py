@@ -1,5 +1,6 @@
 """Return (AUTO.RTL): climb to the return altitude, fly to the destination (home or a rally
-point, rally.py) at MPC_XY_CRUISE, descend to RTL_DESCEND_ALT, wait RTL_LAND_DELAY, land there
+point, rally.py) at the cruise speed (MPC_XY_CRUISE unless DO_CHANGE_SPEED set another; the
+navigator's cruise_speed_m_s), descend to RTL_DESCEND_ALT, wait RTL_LAND_DELAY, land there
 (the land task).
 
 Phases: rtl_climb -> rtl_return -> rtl_descend -> rtl_loiter -> rtl_land; a phase whose goal is
@@ -38,6 +39,7 @@ class RtlTask:
         self._return_alt_m = math.nan   # above the destination
         self._loiter_until_us = -1
         self._dest = (math.nan, math.nan, math.nan)   # where it returns to, NED m
+        self._cruise_m_s = math.nan     # horizontal speed to it, m/s (the navigator's, each update)
 
     @property
     def destination_ned_m(self) -> tuple[float, float, float]:
@@ -60,7 +62,8 @@ class RtlTask:
             self._start_return(pos_ned_m, dest)
 
     def fly(self, t_us: int, dt_s: float, cfg: CommanderConfig, pos_ned_m, ground_contact: bool,
-            maybe_landed: bool) -> Setpoint:
+            maybe_landed: bool, cruise_speed_m_s: float) -> Setpoint:
+        self._cruise_m_s = float(cruise_speed_m_s)
         if self.phase == RTL_LAND:
             return self._land.fly(cfg, pos_ned_m, self._dest, ground_contact, maybe_landed)
         return self._fly_phase(t_us, dt_s, cfg, pos_ned_m, self._dest)
@@ -82,7 +85,7 @@ class RtlTask:
         if phase == RTL_RETURN:
             carrot = track.carrot
             remaining_m = math.hypot(dest_ned_m[0] - carrot[0], dest_ned_m[1] - carrot[1])
-            speed = approach_speed_m_s(cfg.mpc_xy_cruise, remaining_m)
+            speed = approach_speed_m_s(self._cruise_m_s, remaining_m)
             cn, ce, vn, ve = advance_2d(carrot[0], carrot[1], dest_ned_m[0], dest_ned_m[1],
                                         speed, dt_s, pos_ned_m[0], pos_ned_m[1], CARROT_LEAD_M)
             carrot[0], carrot[1] = cn, ce
@@ -91,7 +94,7 @@ class RtlTask:
             if carrot_there and dist_m < cfg.nav_acc_rad:
                 self._start_descend(t_us, cfg, dest_ned_m)
                 return self._fly_phase(t_us, 0.0, cfg, pos_ned_m, dest_ned_m)
-            return out.fill(cn, ce, track.target[2], vn, ve, 0.0, track.yaw_rad, max_xy=cfg.mpc_xy_cruise)
+            return out.fill(cn, ce, track.target[2], vn, ve, 0.0, track.yaw_rad, max_xy=self._cruise_m_s)
         if phase == RTL_DESCEND:
             target_d = track.target[2]
             speed = approach_speed_m_s(cfg.mpc_z_v_auto_dn, target_d - track.carrot[2])
