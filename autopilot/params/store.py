@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Callable, Iterable, Mapping, NamedTuple
 
 from autopilot.params.definitions import ParamDef, check_definition, float32, gather_param_defs
-from autopilot.params.storage import ParamFileError, load_param_file, remove_stale_temp_files, save_param_file
+from autopilot.params.storage import ParamFileError, load_param_file, save_param_file
+from autopilot.state_file import remove_stale_temp_files, set_aside
 
 _log = logging.getLogger("autopilot.mavlink.params")   # the name log lines have always carried
 
@@ -210,15 +211,13 @@ class ParamStore:
 
     def _set_aside_broken_file(self) -> None:
         assert self._path is not None
-        if not self._path.exists():
-            return
-        broken = self._path.with_name(self._path.name + ".broken")
         try:
-            os.replace(self._path, broken)
+            broken = set_aside(self._path)
         except OSError as exc:
             self._report(f"could not move broken parameter file aside: {exc}")
             return
-        self._report(f"broken parameter file kept as {broken}")
+        if broken is not None:
+            self._report(f"broken parameter file kept as {broken}")
 
     def _report(self, problem: str) -> None:
         _log.warning("%s", problem)

@@ -104,6 +104,7 @@ def test_killed_writer_never_leaves_a_broken_file(tmp_path):
 
 PAUSING_WRITER = r"""
 import os, sys, time
+from autopilot import state_file
 from autopilot.params import storage as param_storage
 path, pause_in = sys.argv[1], sys.argv[2]
 param_storage.save_param_file(path, {"X": 1.0})           # the old, complete file
@@ -113,7 +114,7 @@ def announce_and_hang(*args):
 if pause_in == "fsync":        # temp file written, not yet renamed over the target
     param_storage.os.fsync = announce_and_hang
 else:                          # renamed, directory not yet synced
-    param_storage._fsync_directory = announce_and_hang
+    state_file._fsync_directory = announce_and_hang
 print("ready", flush=True)
 param_storage.save_param_file(path, {"X": 2.0})
 """
