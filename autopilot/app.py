@@ -49,7 +49,7 @@ BATTERY_PERIOD_US = 20_000        # battery model steps at 50 Hz of sim time (th
 
 class AutopilotApp:
     """What the MAVLink interface reads: .core, .commander, .params, .events, .airframe,
-    .battery, .gps, .time_us()."""
+    .battery, .gps, .plans, .mission_progress, .time_us()."""
 
     def __init__(self, config: AppConfig, wall_clock: Callable[[], float] = time.monotonic,
                  should_stop: Callable[[], bool] = lambda: False) -> None:
@@ -66,6 +66,8 @@ class AutopilotApp:
         self.navigator = Navigator()
         self.commander = Commander(self.core, self.params, self.navigator, self.events)
         self.battery = wiring.make_battery(self.airframe, self.params)
+        self.plans = wiring.open_plans(config, self.events)            # mission, geofence, rally points
+        self.mission_progress = wiring.make_mission_progress(self.plans)
         wiring.route_param_changes(self.params, self.core, self.battery)
         self.gps = None
         self.telemetry = wiring.make_telemetry(config)

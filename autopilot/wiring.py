@@ -1,5 +1,5 @@
 """Building the autopilot's components from its AppConfig: the parameter table (airframe
-defaults, the per-instance file), the battery, the Zenoh telemetry and its MAVLink link, the
+defaults, the per-instance file), the plans and the mission's progress, the battery, the Zenoh telemetry and its MAVLink link, the
 .tlog opener, the HIL packer, and the routing of parameter changes and events. The app
 (app.py) calls these in order; each returns what it built."""
 from __future__ import annotations
@@ -20,6 +20,8 @@ from autopilot.mavlink.endpoints import EndpointConfig
 from autopilot.mavlink.messages import MAV_TYPES
 from autopilot.mavlink.tlog import TlogWriter, tlog_path
 from autopilot.mavlink.zenoh_endpoint import ZenohMavlinkEndpoint
+from autopilot.mission.plans import PlanStore
+from autopilot.mission.progress import MissionProgress
 from autopilot.params.definitions import all_param_defs
 from autopilot.params.store import ParamStore
 from autopilot.telemetry import AutopilotTelemetry
@@ -68,6 +70,22 @@ def open_params(config: AppConfig, airframe) -> ParamStore:
     for problem in store.load_problems:
         log.warning("%s", problem)
     return store
+
+
+def open_plans(config: AppConfig, events: EventBus) -> PlanStore:
+    """The mission, geofence and rally plans, kept in missions_instance<i>.json in
+    config.state_dir (in memory only without one); a file that cannot be read is an ERROR event."""
+    path = None
+    if config.state_dir is not None:
+        path = Path(config.state_dir) / f"missions_instance{config.instance}.json"
+    return PlanStore(path, events)
+
+
+def make_mission_progress(plans: PlanStore) -> MissionProgress:
+    """The mission's progress, reset by every new mission plan."""
+    progress = MissionProgress()
+    progress.follow(plans)
+    return progress
 
 
 def make_battery(airframe, params: ParamStore) -> Battery:

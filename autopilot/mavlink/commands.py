@@ -88,6 +88,7 @@ class CommandDispatcher:
             mavlink.MAV_CMD_DO_ORBIT: self._orbit,
             mavlink.MAV_CMD_DO_SET_MODE: self._set_mode_command,
             mavlink.MAV_CMD_DO_SET_HOME: self._set_home,
+            mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self._set_mission_current,
             mavlink.MAV_CMD_REQUEST_MESSAGE: self._request_message,
             mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_message_interval,
             mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_message_interval,
@@ -218,6 +219,17 @@ class CommandDispatcher:
             return self.refuse(f"set home: location {lat}, {lon}, {alt} m is not valid")
         cmd = self._app.commander
         return self._commander_result(lambda: cmd.set_home(lat, lon, alt), "set home")
+
+    def _set_mission_current(self, req, link, now_us):
+        """DO_SET_MISSION_CURRENT: param1 the item to fly next (-1: keep the current one); an item
+        the mission does not have is FAILED (MAVLink common.xml). param2 (reset) is not used."""
+        seq = _whole(req.params[0], -1, 0xFFFF)
+        if seq is None:
+            return self.refuse(f"set mission current: param1 {req.params[0]} is not an item number")
+        progress = self._app.mission_progress
+        if seq != -1 and not progress.request_current(seq):
+            return self.refuse(f"set mission current: the mission has no item {seq} ({progress.total} items)", FAILED)
+        return CommandOutcome(ACCEPTED)
 
     def _set_mode_command(self, req, link, now_us):
         sub = 0.0 if req.params[2] != req.params[2] else req.params[2]

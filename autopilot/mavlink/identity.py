@@ -6,13 +6,20 @@ from importlib import metadata
 
 from pymavlink.dialects.v20 import common as mavlink
 
-# Only what this implementation really supports: MAVLink 2 framing, COMMAND_INT, and
-# PX4's bytewise encoding of integer parameters in PARAM_VALUE/PARAM_SET. No missions,
-# no offboard setpoints, no FTP, no terrain, no fence or rally points.
+# Only what this implementation really supports: MAVLink 2 framing, COMMAND_INT, PX4's bytewise
+# encoding of integer parameters in PARAM_VALUE/PARAM_SET, and the mission protocol with
+# MISSION_ITEM_INT and legacy MISSION_ITEM for missions, geofence and rally points
+# (mission_protocol.py), as PX4 advertises them (PX4 src/modules/mavlink/mavlink_main.cpp
+# send_autopilot_capabilities: MISSION_FLOAT, MISSION_INT, MISSION_FENCE, MISSION_RALLY; MAVSDK
+# refuses to upload a mission without MISSION_INT). No offboard setpoints, no FTP, no terrain.
 CAPABILITIES = (
     mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
     | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
     | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
 )
 
 FIRMWARE_VERSION_TYPE_DEV = 0  # MAVLink FIRMWARE_VERSION_TYPE_DEV

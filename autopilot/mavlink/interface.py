@@ -4,8 +4,9 @@ The app calls poll(t_us) once per HIL_SENSOR iteration (and on wall time while t
 silent, with a separate schedule clock: poll(t_us, schedule_us), so streams keep going while the
 vehicle's time, which every message carries, stands still). A poll reads every endpoint
 (non-blocking; at most MAX_DATAGRAMS_PER_POLL each), handles what arrived, sends the streams
-that are due in sim time, continues any parameter list in progress, turns pending events into
-STATUSTEXT and saves changed parameters. With nothing to do it costs one recv per socket
+that are due in sim time, continues any parameter list in progress, runs the mission protocol's
+timers (mission_protocol.py: re-requests, MISSION_CURRENT on a change, MISSION_ITEM_REACHED),
+turns pending events into STATUSTEXT and saves changed parameters. With nothing to do it costs one recv per socket
 and a few integer comparisons.
 """
 from __future__ import annotations
@@ -21,13 +22,16 @@ from autopilot.mavlink.commands import CommandDispatcher, CommandOutcome, Comman
 from autopilot.mavlink.endpoints import EndpointConfig, UdpEndpoint
 from autopilot.mavlink.framing import RxCounters, decode_datagram
 from autopilot.mavlink.ftp import nak_payload
-from autopilot.mavlink.missions import HANDLED as MISSION_MESSAGES, MissionProtocol
+from autopilot.mavlink.mission_protocol import HANDLED as MISSION_MESSAGES, MissionProtocol
 from autopilot.mavlink.param_protocol import ParamProtocol
 from autopilot.commander.px4_modes import decode_custom_mode
 from autopilot.mavlink.streams import STREAM_PROFILES, StreamScheduler
 from autopilot.mavlink.vehicle_messages import VehicleMessages
 
 MAX_DATAGRAMS_PER_POLL = 64      # per endpoint: a flood cannot stall the control loop
+# mission messages may also address the mission planner component (PX4 mavlink_mission.cpp
+# CHECK_SYSID_COMPID_MISSION: our component, MAV_COMP_ID_MISSIONPLANNER or MAV_COMP_ID_ALL)
+MISSION_PLANNER_COMPONENT = mavlink.MAV_COMP_ID_MISSIONPLANNER
 SAVE_RETRY_US = 5_000_000        # sim time between attempts while the parameter file cannot be written
 COMPONENT_ID = mavlink.MAV_COMP_ID_AUTOPILOT1
 
@@ -112,7 +116,8 @@ class MavlinkInterface:
         self._vm = VehicleMessages(app, enc, self.rx, unix_time_us)
         self._commands = CommandDispatcher(app, self._vm, enc, system_id)
         self._param_protocol = ParamProtocol(app.params, app.events)
-        self._missions = MissionProtocol(app.events)
+        self._missions = MissionProtocol(app.plans, app.mission_progress, app.events,
+                                         lambda: self._vm.mission_current(self._now_us))
         self._pending_events: list[Event] = []
         self._statustext_id = 0
         self._now_us = 0
@@ -159,6 +164,7 @@ class MavlinkInterface:
                 self._send_streams(link, sched.due(s_us), t_us, built)
             if link.param_cursor is not None:
                 self._param_protocol.pump(link)
+        self._missions.pump(self.links, s_us)
         if self._pending_events:
             self._send_statustexts()
         params = self._app.params
@@ -191,8 +197,7 @@ class MavlinkInterface:
             "handler_errors": self.handler_errors,
             "param_sets_refused": self._param_protocol.refused_sets,
             "param_reads_unknown": self._param_protocol.unknown_requests,
-            "mission_uploads_refused": self._missions.refused_uploads,
-            "mission_messages_ignored": self._missions.ignored,
+            "missions": self._missions.stats(),
             "links": {l.name: {"sent": l.sent_messages, "rx_datagrams": l.endpoint.rx_datagrams,
                                "tx_errors": l.endpoint.tx_errors} for l in self.links},
         }
@@ -238,10 +243,12 @@ class MavlinkInterface:
             self._ignore("other_system")
             return False
         target_component = getattr(msg, "target_component", 0)
-        if target_component not in (0, self.component_id):
-            self._ignore("other_component")
-            return False
-        return True
+        if target_component in (0, self.component_id):
+            return True
+        if target_component == MISSION_PLANNER_COMPONENT and msg.get_type() in MISSION_MESSAGES:
+            return True
+        self._ignore("other_component")
+        return False
 
     # ----- handlers ----------------------------------------------------------------------
     def _on_heartbeat(self, msg, link: Link) -> None:

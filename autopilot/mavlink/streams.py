@@ -36,6 +36,8 @@ NORMAL_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 1.5,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 1.0,      # PX4's SERVO_OUTPUT_RAW_0
     mavlink.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: 2.0,   # sent only while orbiting
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,       # PX4 mavlink_mission.h _slow_rate_limiter 1 Hz (and at once
+                                                       # on a change: mission_protocol.py)
 }
 
 # PX4's MAVLINK_MODE_ONBOARD, the mode of PX4 SITL's API (offboard) link, same source; its
@@ -58,6 +60,7 @@ ONBOARD_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 10.0,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 10.0,
     mavlink.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: 5.0,   # sent only while orbiting
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,       # PX4's mission manager sends it at 1 Hz on every link
 }
 
 # "normal" is the default on both links: PX4's onboard rates cost about 5x more per simulated

@@ -17,6 +17,8 @@ What is read (the contract, see docs/architecture.md "What the MAVLink interface
       collective_thrust
   app.actuator_controls: the 16 HIL_ACTUATOR_CONTROLS values last sent
   app.airframe.channels: index and kind ("motor" | "servo") of each used control
+  app.mission_progress (MissionProgress): current_seq, total, state; app.plans (PlanStore):
+      get(mission_type).opaque_id of the mission, fence and rally plans
 """
 from __future__ import annotations
 
@@ -27,8 +29,9 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.mavlink import messages as m
+from autopilot.mavlink import mission_messages as mm
 from autopilot.mavlink import setpoint_messages as sm
-from autopilot.commander.px4_modes import base_mode_flags, encode_custom_mode
+from autopilot.commander.px4_modes import MAIN_AUTO, SUB_AUTO_MISSION, base_mode_flags, encode_custom_mode
 
 S = mavlink
 SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | S.MAV_SYS_STATUS_SENSOR_3D_MAG
@@ -85,6 +88,7 @@ class VehicleMessages:
             S.MAVLINK_MSG_ID_ATTITUDE_TARGET: self.attitude_target,
             S.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: self.servo_output_raw,
             S.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: self.orbit_execution_status,
+            S.MAVLINK_MSG_ID_MISSION_CURRENT: self.mission_current,
         }
         self._channel_kinds = {ch.index: ch.kind for ch in app.airframe.channels}
 
@@ -214,6 +218,19 @@ class VehicleMessages:
         if orbit is None:
             return None
         return m.orbit_execution_status(self._enc, t_us, orbit.radius_m, orbit.lat_deg, orbit.lon_deg, orbit.alt_m)
+
+    def mission_current(self, t_us: int):
+        """The mission's progress with the opaque ids of the three plans; mission_mode 1 in
+        AUTO.MISSION, else 2 (suspended)."""
+        app = self._app
+        progress, plans = app.mission_progress, app.plans
+        st = app.commander.status
+        in_mission = st.main_mode == MAIN_AUTO and st.sub_mode == SUB_AUTO_MISSION
+        return mm.mission_current(
+            self._enc, progress.current_seq, progress.total, progress.state,
+            mm.MISSION_MODE_MISSION if in_mission else mm.MISSION_MODE_SUSPENDED,
+            plans.get(S.MAV_MISSION_TYPE_MISSION).opaque_id, plans.get(S.MAV_MISSION_TYPE_FENCE).opaque_id,
+            plans.get(S.MAV_MISSION_TYPE_RALLY).opaque_id)
 
     # ----- helpers -----------------------------------------------------------------------
     def _throttle(self) -> float:

@@ -1,8 +1,8 @@
 """A test double of the autopilot app for MAVLink interface tests, and a pymavlink client.
 
 FakeApp exposes the contract attributes MavlinkInterface reads (core, commander, params,
-events, airframe, battery, gps, time_us) with real EventBus, ParamStore, Battery,
-VehicleStatus, Home, Check and Estimate objects; only the commander's decisions and the
+events, airframe, battery, gps, plans, mission_progress, time_us) with real EventBus, ParamStore,
+Battery, PlanStore, MissionProgress, VehicleStatus, Home, Check and Estimate objects; only the commander's decisions and the
 estimator's numbers are scripted. MavClient is a ground station on an ephemeral loopback
 port that speaks pymavlink and collects what the interface sends.
 """
@@ -25,6 +25,8 @@ from autopilot.mavlink.endpoints import EndpointConfig
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link_params import PARAMS as LINK_PARAMS
 from autopilot.params.store import ParamStore
+from autopilot.mission.plans import PlanStore
+from autopilot.wiring import make_mission_progress
 from autopilot.commander.px4_modes import MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_RTL, \
     SUB_AUTO_TAKEOFF, mode_name
 from autopilot.params.definitions import ParamDef
@@ -186,9 +188,11 @@ class FakeCommander:
 
 
 class FakeApp:
-    def __init__(self, param_path=None) -> None:
+    def __init__(self, param_path=None, plan_path=None) -> None:
         self.events = EventBus()
         self.params = ParamStore(BATTERY_PARAMS + LINK_PARAMS + EXTRA_PARAMS, param_path)
+        self.plans = PlanStore(plan_path, self.events)
+        self.mission_progress = make_mission_progress(self.plans)   # as the app wires it
         self.core = FakeCore()
         self.commander = FakeCommander(self.events)
         self.airframe = FakeAirframe()
@@ -239,8 +243,8 @@ class MavClient:
 class Bench:
     """A FakeApp with a MavlinkInterface whose GCS remote is `client`; time advances per step."""
 
-    def __init__(self, param_path=None, system_id: int = 1) -> None:
-        self.app = FakeApp(param_path)
+    def __init__(self, param_path=None, system_id: int = 1, plan_path=None) -> None:
+        self.app = FakeApp(param_path, plan_path)
         self.client = MavClient()
         self.other = MavClient()     # a second ground station, only learned from its traffic
         gcs = EndpointConfig("gcs", "127.0.0.1", 0, "127.0.0.1", self.client.port)   # bind: any free port
@@ -258,6 +262,12 @@ class Bench:
             self.iface.poll(self.app.t_us)
             got.extend(self.client.drain())
         return got
+
+    def step_client(self, client=None) -> list:
+        """One poll of one HIL period; what `client` (default: the GCS) received after it."""
+        self.app.t_us += DT_US
+        self.iface.poll(self.app.t_us)
+        return (client or self.client).drain()
 
     def exchange(self, send, n: int = 2, client=None) -> list:
         """Send with `send(client.mav)`, poll n times, return what the client received."""
