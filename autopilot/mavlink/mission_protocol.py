@@ -118,10 +118,6 @@ class MissionProtocol:
             "MISSION_SET_CURRENT": self._on_set_current,
         }
 
-    @property
-    def busy(self) -> bool:
-        return self._transfer is not None
-
     def stats(self) -> dict[str, object]:
         return {**self.counters, "ignored": dict(self.ignored)}
 
@@ -167,7 +163,7 @@ class MissionProtocol:
         if refusal is not None:
             self._refuse(msg, link, mission_type, refusal)
         elif count == 0:
-            self._store(msg, link, mission_type, ())
+            self._store(link, (msg.get_srcSystem(), msg.get_srcComponent()), mission_type, ())
         else:
             now = link.schedule_us
             self._transfer = Transfer(UPLOAD, mission_type, count, link, _partner(msg, link), now, now)
@@ -209,12 +205,11 @@ class MissionProtocol:
         if refusal is not None:
             self._fail_upload(transfer, refusal)
             return
-        self._store(transfer, transfer.link, transfer.mission_type, transfer.items)
+        self._store(transfer.link, transfer.partner[1:], transfer.mission_type, transfer.items)
 
-    def _store(self, source, link, mission_type: int, items) -> None:
-        """Make `items` the plan (unless it is the one stored) and acknowledge; `source` is the
-        MISSION_COUNT or the upload's Transfer, whose sender gets the ACK."""
-        target = _target_of(source)
+    def _store(self, link, target: tuple[int, int], mission_type: int, items) -> None:
+        """Make `items` the plan (unless it is the one stored) and acknowledge to `target`
+        (system, component)."""
         opaque_id = plan_checksum(items)
         problem = None
         if opaque_id != self._plans.get(mission_type).opaque_id:
@@ -392,10 +387,3 @@ class MissionProtocol:
 
     def _ignore(self, why: str) -> None:
         self.ignored[why] = self.ignored.get(why, 0) + 1
-
-
-def _target_of(source) -> tuple[int, int]:
-    """(system, component) to acknowledge: a Transfer's partner or a message's sender."""
-    if isinstance(source, Transfer):
-        return source.partner[1], source.partner[2]
-    return source.get_srcSystem(), source.get_srcComponent()
