@@ -2,7 +2,7 @@
 never raises, every stored plan stays valid, and a plan changes only in a step that answered
 MISSION_ACK ACCEPTED (a completed upload, MISSION_COUNT 0 or MISSION_CLEAR_ALL)."""
 
-from hypothesis import HealthCheck, event, given, settings, strategies as st
+from hypothesis import HealthCheck, event, given, settings, strategies as st   # a test dependency (pyproject [test])
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.events import EventBus
