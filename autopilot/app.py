@@ -64,15 +64,15 @@ class AutopilotApp:
         log.info("flight core kernels ready in %.2f s", warm_s)
         self.core = FlightCore(self.airframe, self.params.as_dict(), ground_truth=config.use_ground_truth)
         self.navigator = Navigator()
-        self.commander = Commander(self.core, self.params, self.navigator, self.events)
-        self.battery = wiring.make_battery(self.airframe, self.params)
-        wiring.route_param_changes(self.params, self.core, self.battery)
-        self.gps = None
         self.telemetry = wiring.make_telemetry(config)
         if self.telemetry is not None:
             wiring.publish_events(self.events, self.telemetry, self.time_us)
         self.plans = wiring.open_plans(config, self.events)     # mission, geofence, rally points (a bad file:
         self.mission_progress = wiring.make_mission_progress(self.plans)   # an ERROR event, on Zenoh too)
+        self.commander = Commander(self.core, self.params, self.navigator, self.events, plans=self.plans)
+        self.battery = wiring.make_battery(self.airframe, self.params)
+        wiring.route_param_changes(self.params, self.core, self.battery)
+        self.gps = None
         start_unix_s = time.time()
         self.iface = MavlinkInterface(self, config.endpoints, system_id=self.system_id,
                                       extra_endpoints=wiring.zenoh_mavlink_links(config, self.telemetry),

@@ -1,6 +1,6 @@
-"""Plans survive an autopilot restart: a mission, a geofence and rally points uploaded with pymavlink
-to a real `autopilot run` (with `sitl run`) come back equal, with the same opaque ids, from the
-next process on the same --state-dir."""
+"""Plans in a real `autopilot run` (with `sitl run`), uploaded with pymavlink: a mission, a geofence
+and rally points come back equal, with the same opaque ids, from the next process on the same
+--state-dir; an uploaded geofence reaches the commander (its arming check), a cleared one leaves it."""
 from __future__ import annotations
 
 import struct
@@ -8,7 +8,7 @@ import time
 
 from pymavlink import mavutil
 
-from test_gcs_mavlink import SYSTEM_ID, recv, stack  # noqa: F401  (the fixture: sitl + autopilot, free ports)
+from test_gcs_mavlink import SYSTEM_ID, command, recv, stack, wait_prearm  # noqa: F401  (stack: the fixture)
 
 M = mavutil.mavlink
 HOME_LAT_E7, HOME_LON_E7 = 473977420, 85455940
@@ -79,3 +79,19 @@ def test_plans_are_there_after_an_autopilot_restart(stack):
         assert (plan_id, rows) == (ids[mission_type], want), (mission_type, plan_id, ids[mission_type], rows, want)
     current = recv(gcs, "MISSION_CURRENT", 5.0)
     assert (current.total, current.mission_state) == (3, M.MISSION_STATE_NOT_STARTED), current
+
+
+def test_an_uploaded_fence_reaches_the_commander_and_a_cleared_one_leaves_it(stack):
+    gcs = stack.gcs
+    gcs.wait_heartbeat(timeout=20)
+    wait_prearm(gcs)                                     # armable: no fence yet
+    far_away = [(M.MAV_FRAME_GLOBAL_INT, M.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, (100, 0, 0, 0), 180000, 0, 0.0)]
+    assert upload(gcs, M.MAV_MISSION_TYPE_FENCE, far_away) != 0     # a 100 m circle 2 km north of home
+    bit = M.MAV_SYS_STATUS_PREARM_CHECK
+    recv(gcs, "SYS_STATUS", 10.0, lambda m: not m.onboard_control_sensors_health & bit)
+    ack = command(gcs, M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    text = recv(gcs, "STATUSTEXT", 5.0, lambda m: "fence" in m.text.lower())
+    assert ack.result == M.MAV_RESULT_DENIED, (ack, text)
+    gcs.mav.mission_clear_all_send(SYSTEM_ID, 1, M.MAV_MISSION_TYPE_FENCE)
+    assert recv(gcs, "MISSION_ACK", TIMEOUT_S).type == M.MAV_MISSION_ACCEPTED
+    wait_prearm(gcs)                                     # armable again
