@@ -55,7 +55,7 @@ def _run_upload(vehicle: Vehicle, items: list[PlanItem], mission_type: int, got:
                 last_ms[0] = vehicle.time_boot_ms
                 if not 0 <= msg.seq < len(items):
                     raise ScriptError(f"vehicle asked for {name} item {msg.seq} of {len(items)}")
-                _send_item(vehicle, items[msg.seq], msg.seq, mission_type, legacy=kind == "MISSION_REQUEST")
+                _send_item(vehicle, items[msg.seq], msg.seq, mission_type)
             elif kind == "MISSION_ACK":
                 return int(msg.type)
         if not requested[0] and vehicle.time_boot_ms is not None and last_ms[0] is not None \
@@ -85,13 +85,10 @@ def _wait_result(vehicle: Vehicle, answer, name: str) -> int:
     return box[0]
 
 
-def _send_item(vehicle: Vehicle, item: PlanItem, seq: int, mission_type: int, legacy: bool) -> None:
-    """MISSION_ITEM_INT, or the float MISSION_ITEM a legacy MISSION_REQUEST asks for."""
-    if legacy:
-        vehicle.conn.mav.mission_item_send(
-            vehicle.sysid, vehicle.compid, seq, item.frame, item.command, 0, item.autocontinue,
-            item.param1, item.param2, item.param3, item.param4, item.x * 1e-7, item.y * 1e-7, item.z, mission_type)
-        return
+def _send_item(vehicle: Vehicle, item: PlanItem, seq: int, mission_type: int) -> None:
+    """Always MISSION_ITEM_INT, as QGroundControl answers a vehicle that has MISSION_INT: PX4
+    asks with the legacy MISSION_REQUEST until it sees an _INT item, and the float MISSION_ITEM
+    would cost positions about 0.2 m (float32 degrees)."""
     vehicle.conn.mav.mission_item_int_send(
         vehicle.sysid, vehicle.compid, seq, item.frame, item.command, 0, item.autocontinue,
         item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z, mission_type)
