@@ -49,7 +49,7 @@ BATTERY_PERIOD_US = 20_000        # battery model steps at 50 Hz of sim time (th
 
 class AutopilotApp:
     """What the MAVLink interface reads: .core, .commander, .params, .events, .airframe,
-    .battery, .gps, .time_us()."""
+    .battery, .gps, .plans, .mission_progress, .time_us()."""
 
     def __init__(self, config: AppConfig, wall_clock: Callable[[], float] = time.monotonic,
                  should_stop: Callable[[], bool] = lambda: False) -> None:
@@ -64,13 +64,16 @@ class AutopilotApp:
         log.info("flight core kernels ready in %.2f s", warm_s)
         self.core = FlightCore(self.airframe, self.params.as_dict(), ground_truth=config.use_ground_truth)
         self.navigator = Navigator()
-        self.commander = Commander(self.core, self.params, self.navigator, self.events)
-        self.battery = wiring.make_battery(self.airframe, self.params)
-        wiring.route_param_changes(self.params, self.core, self.battery)
-        self.gps = None
         self.telemetry = wiring.make_telemetry(config)
         if self.telemetry is not None:
             wiring.publish_events(self.events, self.telemetry, self.time_us)
+        self.plans = wiring.open_plans(config, self.events)     # mission, geofence, rally points (a bad file:
+        self.mission_progress = wiring.make_mission_progress(self.plans)   # an ERROR event, on Zenoh too)
+        self.commander = Commander(self.core, self.params, self.navigator, self.events, plans=self.plans,
+                                   mission_progress=self.mission_progress)
+        self.battery = wiring.make_battery(self.airframe, self.params)
+        wiring.route_param_changes(self.params, self.core, self.battery)
+        self.gps = None
         start_unix_s = time.time()
         self.iface = MavlinkInterface(self, config.endpoints, system_id=self.system_id,
                                       extra_endpoints=wiring.zenoh_mavlink_links(config, self.telemetry),

@@ -9,6 +9,7 @@ What is read (the contract, see docs/architecture.md "What the MAVLink interface
   app.gps: the last HIL_GPS fix or None, with time_us, fix_type, lat_deg, lon_deg, alt_m,
       vel_ned_m_s, eph_m, epv_m, satellites
   app.commander.status (VehicleStatus): armed, main_mode, sub_mode, landed_state, checks, home
+  app.commander.orbit_status (OrbitStatus or None): radius_m, lat_deg, lon_deg, alt_m
   app.battery (Battery): voltage_v, current_a, remaining, consumed_mah, energy_consumed_j,
       charge_state
   app.commander.setpoint (Setpoint): pos_ned_m, vel_ned_m_s
@@ -16,6 +17,8 @@ What is read (the contract, see docs/architecture.md "What the MAVLink interface
       collective_thrust
   app.actuator_controls: the 16 HIL_ACTUATOR_CONTROLS values last sent
   app.airframe.channels: index and kind ("motor" | "servo") of each used control
+  app.mission_progress (MissionProgress): current_seq, total, state; app.plans (PlanStore):
+      get(mission_type).opaque_id of the mission, fence and rally plans
 """
 from __future__ import annotations
 
@@ -26,8 +29,9 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.mavlink import messages as m
+from autopilot.mavlink import mission_messages as mm
 from autopilot.mavlink import setpoint_messages as sm
-from autopilot.commander.px4_modes import base_mode_flags, encode_custom_mode
+from autopilot.commander.px4_modes import MAIN_AUTO, SUB_AUTO_MISSION, base_mode_flags, encode_custom_mode
 
 S = mavlink
 SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | S.MAV_SYS_STATUS_SENSOR_3D_MAG
@@ -83,6 +87,8 @@ class VehicleMessages:
             S.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: self.position_target_local_ned,
             S.MAVLINK_MSG_ID_ATTITUDE_TARGET: self.attitude_target,
             S.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: self.servo_output_raw,
+            S.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: self.orbit_execution_status,
+            S.MAVLINK_MSG_ID_MISSION_CURRENT: self.mission_current,
         }
         self._channel_kinds = {ch.index: ch.kind for ch in app.airframe.channels}
 
@@ -205,6 +211,26 @@ class VehicleMessages:
 
     def servo_output_raw(self, t_us: int):
         return sm.servo_output_raw(self._enc, t_us, self._app.actuator_controls, self._channel_kinds)
+
+    def orbit_execution_status(self, t_us: int):
+        """Only while orbiting (PX4 streams it when its orbit_status topic updates)."""
+        orbit = self._app.commander.orbit_status
+        if orbit is None:
+            return None
+        return m.orbit_execution_status(self._enc, t_us, orbit.radius_m, orbit.lat_deg, orbit.lon_deg, orbit.alt_m)
+
+    def mission_current(self, t_us: int):
+        """The mission's progress with the opaque ids of the three plans; mission_mode 1 in
+        AUTO.MISSION, else 2 (suspended)."""
+        app = self._app
+        progress, plans = app.mission_progress, app.plans
+        st = app.commander.status
+        in_mission = st.main_mode == MAIN_AUTO and st.sub_mode == SUB_AUTO_MISSION
+        return mm.mission_current(
+            self._enc, progress.current_seq, progress.total, progress.state,
+            mm.MISSION_MODE_MISSION if in_mission else mm.MISSION_MODE_SUSPENDED,
+            plans.get(S.MAV_MISSION_TYPE_MISSION).opaque_id, plans.get(S.MAV_MISSION_TYPE_FENCE).opaque_id,
+            plans.get(S.MAV_MISSION_TYPE_RALLY).opaque_id)
 
     # ----- helpers -----------------------------------------------------------------------
     def _throttle(self) -> float:

@@ -173,7 +173,9 @@ class Rig:
     source for fences and rally points, tests/plan_fakes.py)."""
 
     def __init__(self, overrides: dict[str, float] | None = None, flags: EstimatorFlags | None = None,
-                 gps_fix_type: int = 3, plans=None) -> None:
+                 gps_fix_type: int = 3, plans=None, events=None) -> None:
+        """plans: the plan source the commander reads; events: the EventBus to use (a MAVLink
+        test bench's, so its STATUSTEXT carry the commander's events); a new one by default."""
         from autopilot.commander.state_machine import Commander
         from autopilot.commander.params import DefaultParams
         from autopilot.events import EventBus
@@ -181,7 +183,7 @@ class Rig:
 
         self.params = DefaultParams(overrides)
         self.core = FakeCore(flags)
-        self.events = EventBus()
+        self.events = events if events is not None else EventBus()
         self.recorder = Recorder()
         self.events.subscribe(self.recorder)
         self.nav = Navigator()
