@@ -25,7 +25,8 @@ class MissionMode:
         return self._plans is not None and self.progress is not None
 
     def items(self) -> tuple:
-        return tuple(self._plans.get(MISSION_TYPE).items) if self._plans is not None else ()
+        plan = self._plans.get(MISSION_TYPE) if self._plans is not None else None
+        return tuple(plan.items) if plan is not None else ()
 
     def refusal(self, home, landed: bool, cfg, inside_fence=None) -> str | None:
         """PX4's reason not to fly the stored mission now, or None."""

@@ -89,6 +89,7 @@ class CommandDispatcher:
             mavlink.MAV_CMD_DO_SET_MODE: self._set_mode_command,
             mavlink.MAV_CMD_DO_SET_HOME: self._set_home,
             mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self._set_mission_current,
+            mavlink.MAV_CMD_MISSION_START: self._mission_start,
             mavlink.MAV_CMD_REQUEST_MESSAGE: self._request_message,
             mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_message_interval,
             mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_message_interval,
@@ -230,6 +231,19 @@ class CommandDispatcher:
         if seq != -1 and not progress.request_current(seq):
             return self.refuse(f"set mission current: the mission has no item {seq} ({progress.total} items)", FAILED)
         return CommandOutcome(ACCEPTED)
+
+    def _mission_start(self, req, link, now_us):
+        """MISSION_START as PX4 takes it: param1 the item to start at (-1: the current one),
+        param2 the last (not used: PX4 flies to the end); AUTO.MISSION, and arming when
+        disarmed (PX4 Commander VEHICLE_CMD_MISSION_START: "switch to AUTO_MISSION and ARM")."""
+        seq = _whole(req.params[0], -1, 0xFFFF)
+        if seq is None:
+            return self.refuse(f"mission start: param1 {req.params[0]} is not an item number (or -1)")
+        cmd = self._app.commander
+        outcome = self._commander_result(lambda: cmd.request_mission(None if seq < 0 else seq), "mission start")
+        if outcome.result == ACCEPTED and not cmd.armed:
+            return self._commander_result(cmd.request_arm, "arming")
+        return outcome
 
     def _set_mode_command(self, req, link, now_us):
         sub = 0.0 if req.params[2] != req.params[2] else req.params[2]

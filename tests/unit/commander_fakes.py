@@ -173,9 +173,10 @@ class Rig:
     source for fences and rally points, tests/plan_fakes.py)."""
 
     def __init__(self, overrides: dict[str, float] | None = None, flags: EstimatorFlags | None = None,
-                 gps_fix_type: int = 3, plans=None, events=None) -> None:
+                 gps_fix_type: int = 3, plans=None, events=None, mission_progress=None) -> None:
         """plans: the plan source the commander reads; events: the EventBus to use (a MAVLink
-        test bench's, so its STATUSTEXT carry the commander's events); a new one by default."""
+        test bench's, so its STATUSTEXT carry the commander's events); a new one by default;
+        mission_progress: the MissionProgress for AUTO.MISSION."""
         from autopilot.commander.state_machine import Commander
         from autopilot.commander.params import DefaultParams
         from autopilot.events import EventBus
@@ -187,7 +188,7 @@ class Rig:
         self.recorder = Recorder()
         self.events.subscribe(self.recorder)
         self.nav = Navigator()
-        self.cmd = Commander(self.core, self.params, self.nav, self.events, plans)
+        self.cmd = Commander(self.core, self.params, self.nav, self.events, plans, mission_progress)
         self.gps_fix_type = gps_fix_type
         self.t_us = 0
 
