@@ -8,6 +8,8 @@ Axes are independent:
   velocity feed-forward (NaN feed-forward counts as 0).
 - ``pos_ned_m[i]`` NaN: velocity control on that axis with ``vel_ned_m_s[i]`` as the setpoint
   (NaN velocity counts as 0, i.e. stop on that axis).
+- ``acc_ned_m_s2[i]`` finite: an acceleration feed-forward added to the acceleration the velocity
+  PID asks for on that axis (PX4 PositionControl: _acc_sp = feed-forward + PID); NaN: none.
 Horizontal north/east are controlled together (both finite or both NaN); a setpoint with
 exactly one of them NaN is refused by ``validate``.
 """
@@ -27,6 +29,7 @@ def _nan3() -> np.ndarray:
 class Setpoint:
     pos_ned_m: np.ndarray = field(default_factory=_nan3)      # local NED, m; NaN = not controlled
     vel_ned_m_s: np.ndarray = field(default_factory=_nan3)    # local NED, m/s; feed-forward or setpoint
+    acc_ned_m_s2: np.ndarray = field(default_factory=_nan3)   # local NED, m/s^2; feed-forward, NaN = none
     yaw_rad: float = math.nan            # heading setpoint (rad from north, NED); NaN = hold current yaw
     max_climb_m_s: float = math.nan      # upward speed limit, m/s (>0); NaN = MPC_Z_VEL_MAX_UP
     max_descent_m_s: float = math.nan    # downward speed limit, m/s (>0); NaN = MPC_Z_VEL_MAX_DN
@@ -38,7 +41,7 @@ class Setpoint:
 
     def validate(self) -> None:
         """Check shapes and values; raise ValueError naming the bad field."""
-        for name in ("pos_ned_m", "vel_ned_m_s"):
+        for name in ("pos_ned_m", "vel_ned_m_s", "acc_ned_m_s2"):
             value = np.asarray(getattr(self, name), dtype=float)
             if value.shape != (3,):
                 raise ValueError(f"Setpoint.{name} must have shape (3,), got {value.shape}")

@@ -59,8 +59,30 @@ NAVIGATOR_PARAMS: tuple[ParamDef, ...] = (
              "Descent velocity in autonomous modes above MPC_LAND_ALT1 "
              "(PX4 mc_pos_control_params.c default 1.5 m/s)"),
     ParamDef("MPC_XY_CRUISE", 5.0, "m/s", 3.0, 20.0,
-             "Horizontal velocity in autonomous modes (Return) "
+             "Horizontal velocity in autonomous modes (Return, reposition without a speed) "
              "(PX4 mc_pos_control_params.c default 5 m/s)"),
+    ParamDef("MPC_ACC_HOR", 3.0, "m/s^2", 2.0, 15.0,
+             "Horizontal acceleration of the smoothed paths, and the braking a hold's stopping "
+             "point assumes (PX4 multicopter_autonomous_params.yaml default 3 m/s^2)"),
+    ParamDef("MPC_ACC_UP_MAX", 4.0, "m/s^2", 2.0, 15.0,
+             "Upward acceleration of the smoothed paths "
+             "(PX4 multicopter_altitude_mode_params.yaml default 4 m/s^2)"),
+    ParamDef("MPC_ACC_DOWN_MAX", 3.0, "m/s^2", 2.0, 15.0,
+             "Downward acceleration of the smoothed paths "
+             "(PX4 multicopter_altitude_mode_params.yaml default 3 m/s^2)"),
+    ParamDef("MPC_JERK_AUTO", 4.0, "m/s^3", 1.0, 80.0,
+             "Jerk limit of the smoothed paths in autonomous modes "
+             "(PX4 multicopter_autonomous_params.yaml default 4 m/s^3)"),
+    ParamDef("MPC_XY_TRAJ_P", 0.5, "", 0.1, 1.0,
+             "Fraction of MPC_ACC_HOR used as centripetal acceleration to turn at a waypoint, "
+             "which sets the speed there (PX4 multicopter_autonomous_params.yaml default 0.5)"),
+    ParamDef("MPC_XY_ERR_MAX", 2.0, "m", 0.0, 10.0,
+             "Horizontal lag behind the smoothed path at which the path waits for the vehicle; "
+             "its time runs slower below it; 0 disables (PX4 multicopter_autonomous_params.yaml "
+             "default 2 m)"),
+    ParamDef("MPC_Z_ERR_MAX", 1.0, "m", 0.0, 10.0,
+             "Vertical lag behind the smoothed path at which the path waits for the vehicle; "
+             "0 disables (PX4 multicopter_autonomous_params.yaml default 1 m)"),
     ParamDef("RTL_RETURN_ALT", 60.0, "m", 0.0, 150.0,
              "Return altitude above home; the vehicle climbs to it unless already higher "
              "(PX4 rtl_params.c default 60 m)"),
@@ -111,7 +133,7 @@ PARAMS: tuple[ParamDef, ...] = (COMMANDER_PARAMS + NAVIGATOR_PARAMS + LAND_DETEC
                                 + FAILURE_DETECTOR_PARAMS)
 
 # Read by the navigator but defined with the position controller (autopilot/control/params.py).
-BORROWED_PARAM_NAMES: tuple[str, ...] = ("MPC_TKO_SPEED", "MPC_LAND_SPEED")
+BORROWED_PARAM_NAMES: tuple[str, ...] = ("MPC_TKO_SPEED", "MPC_LAND_SPEED", "MPC_XY_VEL_MAX")
 
 
 class ParamReader(Protocol):
@@ -135,6 +157,14 @@ class CommanderConfig:
     mpc_z_v_auto_up: float
     mpc_z_v_auto_dn: float
     mpc_xy_cruise: float
+    mpc_xy_vel_max: float
+    mpc_acc_hor: float
+    mpc_acc_up_max: float
+    mpc_acc_down_max: float
+    mpc_jerk_auto: float
+    mpc_xy_traj_p: float
+    mpc_xy_err_max: float
+    mpc_z_err_max: float
     rtl_return_alt: float
     rtl_descend_alt: float
     rtl_land_delay: float

@@ -68,8 +68,9 @@ N_DEMAND = 4                                   # demand: torque (3) N m, body FR
 def cascade_step(nav, inputs, params, inertia, memory, out, demand):
     """One pass of the cascade on the estimate nav (estimator/layout.py NAV_*), with the inputs,
     parameters and memory laid out as above and the inertia (3x3, body FRD, kg m^2); writes
-    out[] and demand = [torque (3) N m, thrust N]. The in-plane part (body x, y) of the rotor
-    force of the previous allocation is cancelled by an acceleration feed-forward."""
+    out[] and demand = [torque (3) N m, thrust N]. The acceleration feed-forward is the
+    setpoint's (SP_ACC, NaN: none) plus what cancels the in-plane part (body x, y) of the rotor
+    force of the previous allocation."""
     q = nav[NAV_Q_NED_FRD:NAV_Q_NED_FRD + 4]
     omega = nav[NAV_OMEGA_FRD_RAD_S:NAV_OMEGA_FRD_RAD_S + 3]
     sp = inputs[IN_SETPOINT:IN_SETPOINT + pos.SP_SIZE]
@@ -98,6 +99,8 @@ def cascade_step(nav, inputs, params, inertia, memory, out, demand):
     acc_ff = np.empty(3)
     for i in range(3):
         acc_ff[i] = -(R[i, 0] * rotor_force_frd[0] + R[i, 1] * rotor_force_frd[1]) / mass_kg
+        if not math.isnan(sp[pos.SP_ACC + i]):
+            acc_ff[i] += sp[pos.SP_ACC + i]      # the setpoint's acceleration feed-forward
     pos.filter_acceleration(nav[NAV_ACCEL_NED_M_S2:NAV_ACCEL_NED_M_S2 + 3], pg, acc_f)
     at_min = pos.velocity_control(nav[NAV_VEL_NED_M_S:NAV_VEL_NED_M_S + 3], acc_f, vel_sp, acc_ff, pg, vel_int, dt,
                                   acc_sp, thr_sp)
@@ -216,6 +219,7 @@ class ControlCascade:
         sp = self._sp
         sp[pos.SP_POS:pos.SP_POS + 3] = setpoint.pos_ned_m
         sp[pos.SP_VEL:pos.SP_VEL + 3] = setpoint.vel_ned_m_s
+        sp[pos.SP_ACC:pos.SP_ACC + 3] = setpoint.acc_ned_m_s2
         sp[pos.SP_YAW] = setpoint.yaw_rad
         sp[pos.SP_MAX_UP] = setpoint.max_climb_m_s
         sp[pos.SP_MAX_DN] = setpoint.max_descent_m_s

@@ -11,8 +11,10 @@
 - thrust: body z from the acceleration with gravity decoupled, tilt limited to MPC_TILTMAX_AIR;
   collective from MPC_THR_HOVER (normalised thrust per g), clamped to [MPC_THR_MIN, MPC_THR_MAX]
   vertically, the horizontal part limited to what remains of MPC_THR_MAX;
-- feed-forward: the acceleration that cancels the rotors' own in-plane force (the tilted
-  tail rotor of a tricopter), so the trim roll is there without waiting for the integrator;
+- feed-forward: the setpoint's own acceleration (a smoothed path's, NaN: none) plus the
+  acceleration that cancels the rotors' own in-plane force (the tilted tail rotor of a
+  tricopter), so the trim roll is there without waiting for the integrator; both are added to
+  what the PID asks for (PX4 PositionControl::_velocityControl: _acc_sp = feed-forward + PID);
 - anti-windup: the vertical integrator stops when the collective saturates in the direction of
   the error; the horizontal one is fed the error minus (2 / P) times the acceleration the
   thrust limit took away (PX4's tracking anti-windup).
@@ -39,7 +41,8 @@ G_SIZE = 16
 
 # setpoint vector
 SP_POS, SP_VEL, SP_YAW, SP_MAX_UP, SP_MAX_DN, SP_MAX_XY = 0, 3, 6, 7, 8, 9
-SP_SIZE = 10
+SP_ACC = 10             # 3: acceleration feed-forward, NED m/s^2 (NaN: none)
+SP_SIZE = 13
 
 
 @njit(cache=True)

@@ -1,8 +1,11 @@
-"""Moving targets ("carrots"): how the tasks lead the vehicle toward a target (pure math, NED m).
+"""Moving targets ("carrots"): how the vertical tasks (takeoff, Return's climb and descent)
+lead the vehicle toward a target (pure math, NED m), and where a moving vehicle comes to rest.
 
-A carrot carries a velocity feed-forward, slows down to stop at its target braking at
-BRAKE_DECEL_M_S2, and never runs more than CARROT_LEAD_M ahead of the vehicle, so a slow
-vehicle is led, not dragged. A hold captures the stopping point of the current motion.
+A carrot carries a velocity feed-forward, slows down to stop at its target braking at a given
+deceleration (the caller's MPC_ACC_* parameter), and never runs more than CARROT_LEAD_M ahead of
+the vehicle, so a slow vehicle is led, not dragged. A hold captures the stopping point of the
+current motion (PX4 Navigator::calculate_breaking_stop holds where a braking vehicle comes to
+rest). Horizontal flights to a point use the smooth paths of path_smoothing.py instead.
 """
 from __future__ import annotations
 
@@ -11,23 +14,21 @@ import math
 # Our choices (not PX4 values):
 CARROT_LEAD_M = 2.0            # how far a moving target may run ahead of the vehicle, m
 YAW_TOWARD_HOME_MIN_DIST_M = 5.0  # Return (and a reposition) turns the nose toward its target only beyond this distance, m
-# Braking deceleration for the stopping point a hold captures (PX4 MPC_ACC_HOR default 3 m/s^2;
-# PX4 Navigator::calculate_breaking_stop holds where a braking vehicle comes to rest).
-BRAKE_DECEL_M_S2 = 3.0
 
 
-def stopping_point(pos_ned_m, vel_ned_m_s) -> tuple[float, float, float]:
-    """Where a vehicle at pos with velocity vel comes to rest braking at BRAKE_DECEL_M_S2."""
+def stopping_point(pos_ned_m, vel_ned_m_s, decel_m_s2: float) -> tuple[float, float, float]:
+    """Where a vehicle at pos with velocity vel comes to rest braking at decel_m_s2 on each axis
+    (the tasks pass MPC_ACC_HOR)."""
     out = []
     for p, v in zip(pos_ned_m, vel_ned_m_s):
         v = v if math.isfinite(v) else 0.0
-        out.append(p + v * abs(v) / (2.0 * BRAKE_DECEL_M_S2))
+        out.append(p + v * abs(v) / (2.0 * decel_m_s2))
     return out[0], out[1], out[2]
 
 
-def approach_speed_m_s(speed_m_s: float, remaining_m: float) -> float:
-    """Cruise speed capped so a target moving at it can stop at BRAKE_DECEL_M_S2 in remaining_m."""
-    return min(speed_m_s, math.sqrt(2.0 * BRAKE_DECEL_M_S2 * max(0.0, remaining_m)))
+def approach_speed_m_s(speed_m_s: float, remaining_m: float, decel_m_s2: float) -> float:
+    """Cruise speed capped so a target moving at it can stop at decel_m_s2 in remaining_m."""
+    return min(speed_m_s, math.sqrt(2.0 * decel_m_s2 * max(0.0, remaining_m)))
 
 
 def advance_1d(carrot: float, target: float, step: float, vehicle: float, lead: float) -> float:
@@ -39,22 +40,3 @@ def advance_1d(carrot: float, target: float, step: float, vehicle: float, lead: 
         nxt = max(target, carrot - step, vehicle - lead)
         return min(carrot, nxt) if nxt <= carrot else carrot
     return carrot
-
-
-def advance_2d(cn, ce, tn, te, speed, dt_s, vn_pos, ve_pos, lead):
-    """Move a 2-D carrot toward (tn, te) at speed, at most lead ahead of the vehicle.
-
-    Returns the new carrot and the feed-forward velocity (zero once the carrot is at the target).
-    """
-    dn, de = tn - cn, te - ce
-    dist = math.hypot(dn, de)
-    if dist <= 1e-9:
-        return tn, te, 0.0, 0.0
-    un, ue = dn / dist, de / dist
-    step = speed * dt_s
-    # Lead limit: the carrot stays within `lead` of the vehicle's projection on the path.
-    ahead = (cn - vn_pos) * un + (ce - ve_pos) * ue
-    step = max(0.0, min(step, lead - ahead))
-    if step >= dist:
-        return tn, te, 0.0, 0.0
-    return cn + un * step, ce + ue * step, un * speed, ue * speed

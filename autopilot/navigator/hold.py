@@ -19,9 +19,10 @@ class HoldTask:
         self._track = track
         self._out = out
 
-    def start(self, pos_ned_m, vel_ned_m_s, yaw_rad: float) -> None:
-        """Hold where the vehicle comes to rest from its current motion."""
-        self._track.target = list(stopping_point(pos_ned_m, vel_ned_m_s))
+    def start(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, decel_m_s2: float) -> None:
+        """Hold where the vehicle comes to rest from its current motion braking at decel_m_s2
+        (MPC_ACC_HOR)."""
+        self._track.target = list(stopping_point(pos_ned_m, vel_ned_m_s, decel_m_s2))
         self._track.yaw_rad = yaw_rad
 
     def start_at(self, target_ned_m, yaw_rad: float) -> None:
@@ -29,13 +30,13 @@ class HoldTask:
         self._track.target = [float(x) for x in target_ned_m]
         self._track.yaw_rad = yaw_rad
 
-    def fly(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, landed: bool) -> Setpoint:
+    def fly(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, landed: bool, decel_m_s2: float) -> Setpoint:
         if landed:
             return self._out.idle()
         track = self._track
         t = track.target
         if not (math.isfinite(t[0]) and math.isfinite(t[2])):
             # Hold started without a position (e.g. at boot): hold where the vehicle stops now.
-            track.target = t = list(stopping_point(pos_ned_m, vel_ned_m_s))
+            track.target = t = list(stopping_point(pos_ned_m, vel_ned_m_s, decel_m_s2))
             track.yaw_rad = yaw_rad if math.isnan(track.yaw_rad) else track.yaw_rad
         return self._out.fill(t[0], t[1], t[2], 0.0, 0.0, 0.0, track.yaw_rad)

@@ -35,9 +35,9 @@ class LandTask:
         self._track = track
         self._out = out
 
-    def start(self, pos_ned_m, vel_ned_m_s, yaw_rad: float) -> None:
-        """Land below the stopping point of the current motion."""
-        sp = stopping_point(pos_ned_m, vel_ned_m_s)
+    def start(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, decel_m_s2: float) -> None:
+        """Land below the stopping point of the current motion (braking at decel_m_s2, MPC_ACC_HOR)."""
+        sp = stopping_point(pos_ned_m, vel_ned_m_s, decel_m_s2)
         self._track.target = [sp[0], sp[1], math.nan]
         self._track.yaw_rad = yaw_rad
 

@@ -8,8 +8,11 @@ Tasks, started by the commander on mode entry (one module each):
 - rtl         rtl.py: climb, fly home, descend, wait, land at home.
 - reposition  reposition.py: fly to a point, then hold it.
 
-Moving targets ("carrots", carrot.py) carry a velocity feed-forward, slow down to stop at their
-target and never run far ahead of the vehicle. All positions are local NED (m) from the
+Flights to a point (a reposition, Return's leg home) follow smooth, jerk- and
+acceleration-limited paths (path_smoothing.py) with velocity and acceleration feed-forward; the
+vertical tasks (takeoff, Return's climb and descent) lead the vehicle with moving targets
+("carrots", carrot.py) that carry a velocity feed-forward, slow down to stop at their target and
+never run far ahead of the vehicle. All positions are local NED (m) from the
 estimator's origin; heights "above home" are -(pos_d - home_d). Without a position estimate the
 vehicle idles on the ground and stops moving in the air.
 """
@@ -43,8 +46,8 @@ class Navigator:
         self._hold = HoldTask(self._track, self._out)
         self._takeoff = TakeoffTask(self._track, self._out)
         self._land = LandTask(self._track, self._out)
-        self._rtl = RtlTask(self._track, self._out, self._land)
-        self._reposition = RepositionTask(self._track, self._out)
+        self._rtl = RtlTask(self._track, self._out, self._land, self._cfg)
+        self._reposition = RepositionTask(self._track, self._out, self._cfg)
         self._task = None              # None: idle
         self._t_us = -1
 
@@ -90,7 +93,7 @@ class Navigator:
 
     def start_hold(self, pos_ned_m, vel_ned_m_s, yaw_rad: float) -> None:
         """Hold where the vehicle comes to rest from its current motion."""
-        self._hold.start(pos_ned_m, vel_ned_m_s, yaw_rad)
+        self._hold.start(pos_ned_m, vel_ned_m_s, yaw_rad, self._cfg.mpc_acc_hor)
         self._task = self._hold
 
     def hold_at(self, target_ned_m, yaw_rad: float) -> None:
@@ -104,7 +107,7 @@ class Navigator:
         self._task = self._takeoff
 
     def start_land(self, pos_ned_m, vel_ned_m_s, yaw_rad: float) -> None:
-        self._land.start(pos_ned_m, vel_ned_m_s, yaw_rad)
+        self._land.start(pos_ned_m, vel_ned_m_s, yaw_rad, self._cfg.mpc_acc_hor)
         self._task = self._land
 
     def start_rtl(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m) -> None:
@@ -115,7 +118,8 @@ class Navigator:
         """Fly to target_ned_m (down NaN: keep the altitude, that of the point held when holding)
         at speed_m_s horizontally, then hold it. yaw_rad NaN: face the target when it is far."""
         held_d = self._track.target[2] if self.phase in (HOLD, REPOSITION) else math.nan
-        self._reposition.start(pos_ned_m, vel_ned_m_s, yaw_rad, target_ned_m, speed_m_s, held_d)
+        self._reposition.start(self._cfg, pos_ned_m, vel_ned_m_s, yaw_rad, target_ned_m, speed_m_s, held_d,
+                               continuing=self.phase == REPOSITION)
         self._task = self._reposition
 
     # ------------------------------------------------------------------ update
@@ -130,7 +134,7 @@ class Navigator:
         if not (math.isfinite(pos_ned_m[0]) and math.isfinite(pos_ned_m[2])):
             return self._no_position(landed)
         if task is self._hold:
-            return self._hold.fly(pos_ned_m, vel_ned_m_s, yaw_rad, landed)
+            return self._hold.fly(pos_ned_m, vel_ned_m_s, yaw_rad, landed, cfg.mpc_acc_hor)
         if task is self._takeoff:
             return self._takeoff.fly(dt_s, cfg, pos_ned_m, yaw_rad, home_ned_m)
         if task is self._land:

@@ -1,14 +1,14 @@
-"""Reposition (PX4 MAV_CMD_DO_REPOSITION in Hold mode): fly to a point at a given horizontal
-speed, climbing or descending to its altitude at MPC_Z_V_AUTO_UP / MPC_Z_V_AUTO_DN, then hold it
-(`arrived`: the navigator switches to the hold task)."""
+"""Reposition (PX4 MAV_CMD_DO_REPOSITION in Hold mode): fly to a point on a smooth, jerk-limited
+path (path_smoothing.py) at a given horizontal speed, climbing or descending to its altitude at
+MPC_Z_V_AUTO_UP / MPC_Z_V_AUTO_DN, stopping there, then hold it (`arrived`: the navigator
+switches to the hold task once the path has come to rest at the point)."""
 from __future__ import annotations
 
 import math
 
 from autopilot.commander.params import CommanderConfig
-from autopilot.navigator.carrot import (
-    CARROT_LEAD_M, YAW_TOWARD_HOME_MIN_DIST_M, advance_1d, advance_2d, approach_speed_m_s, stopping_point,
-)
+from autopilot.navigator.carrot import YAW_TOWARD_HOME_MIN_DIST_M
+from autopilot.navigator.path_smoothing import PathLimits, PathSmoother
 from autopilot.navigator.setpoint_writer import SetpointWriter
 from autopilot.navigator.track import Track
 from autopilot.setpoint import Setpoint
@@ -19,26 +19,33 @@ REPOSITION = "reposition"
 class RepositionTask:
     phase = REPOSITION
 
-    def __init__(self, track: Track, out: SetpointWriter) -> None:
+    def __init__(self, track: Track, out: SetpointWriter, cfg: CommanderConfig) -> None:
         self._track = track
         self._out = out
+        self._cfg = cfg
+        self._path = PathSmoother(PathLimits.from_config(cfg))
+        self._start_ned_m = [math.nan] * 3
         self._speed_m_s = math.nan
         self.arrived = False
 
-    def start(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, target_ned_m, speed_m_s: float,
-              held_d_m: float) -> None:
+    def start(self, cfg: CommanderConfig, pos_ned_m, vel_ned_m_s, yaw_rad: float, target_ned_m,
+              speed_m_s: float, held_d_m: float, continuing: bool) -> None:
         """Fly to target_ned_m (down NaN: keep held_d_m, the altitude held, or if NaN the current
-        one) at speed_m_s horizontally. yaw_rad NaN: face the target when it is farther than
-        YAW_TOWARD_HOME_MIN_DIST_M, else keep the heading."""
+        one) at speed_m_s horizontally. continuing: a reposition is being flown, its path goes on
+        from where it is; otherwise the path starts at the vehicle's position and velocity.
+        yaw_rad NaN: face the target when it is farther than YAW_TOWARD_HOME_MIN_DIST_M, else keep
+        the heading."""
         track = self._track
-        sp = stopping_point(pos_ned_m, vel_ned_m_s)
         if math.isfinite(target_ned_m[2]):
             target_d = float(target_ned_m[2])
         elif math.isfinite(held_d_m):
             target_d = held_d_m
         else:
             target_d = float(pos_ned_m[2])
-        track.carrot = [sp[0], sp[1], float(pos_ned_m[2])]
+        self._use_config(cfg)
+        if not continuing:
+            self._path.reset(pos_ned_m, vel_ned_m_s)
+        self._start_ned_m = list(self._path.setpoint.pos_ned_m)
         track.target = [float(target_ned_m[0]), float(target_ned_m[1]), target_d]
         self._speed_m_s = float(speed_m_s)
         self.arrived = False
@@ -49,21 +56,18 @@ class RepositionTask:
             track.yaw_rad = math.atan2(de, dn) if math.hypot(dn, de) > YAW_TOWARD_HOME_MIN_DIST_M else yaw_rad
 
     def fly(self, dt_s: float, cfg: CommanderConfig, pos_ned_m, yaw_rad: float) -> Setpoint:
-        track, out = self._track, self._out
-        t, c = track.target, track.carrot
-        remaining_m = math.hypot(t[0] - c[0], t[1] - c[1])
-        speed = approach_speed_m_s(self._speed_m_s, remaining_m)
-        cn, ce, vn, ve = advance_2d(c[0], c[1], t[0], t[1], speed, dt_s, pos_ned_m[0], pos_ned_m[1], CARROT_LEAD_M)
-        climbing = t[2] < c[2]
-        vz_max = cfg.mpc_z_v_auto_up if climbing else cfg.mpc_z_v_auto_dn
-        vz = approach_speed_m_s(vz_max, abs(t[2] - c[2]))
-        cd = advance_1d(c[2], t[2], vz * dt_s, pos_ned_m[2], CARROT_LEAD_M)
-        c[0], c[1], c[2] = cn, ce, cd
-        if cn == t[0] and ce == t[1] and cd == t[2]:
+        track, out, path = self._track, self._out, self._path
+        self._use_config(cfg)
+        t = track.target
+        sp = path.update(dt_s, pos_ned_m, self._start_ned_m, t, None, self._speed_m_s, cfg.nav_acc_rad)
+        if path.at_rest_at(t):
             self.arrived = True       # hold the target from here
-            track.target = [float(x) for x in t]
             track.yaw_rad = track.yaw_rad if math.isfinite(track.yaw_rad) else yaw_rad
             return out.fill(t[0], t[1], t[2], 0.0, 0.0, 0.0, track.yaw_rad)
-        vd = 0.0 if cd == t[2] else (-vz if climbing else vz)
-        return out.fill(cn, ce, cd, vn, ve, vd, track.yaw_rad, max_climb=cfg.mpc_z_v_auto_up,
-                        max_descent=cfg.mpc_z_v_auto_dn, max_xy=self._speed_m_s)
+        return out.fill_path(sp, track.yaw_rad, path.limits)
+
+    def _use_config(self, cfg: CommanderConfig) -> None:
+        """Follow parameter changes (a new CommanderConfig) in the path's limits."""
+        if cfg is not self._cfg:
+            self._cfg = cfg
+            self._path.limits = PathLimits.from_config(cfg)

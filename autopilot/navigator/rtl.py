@@ -1,5 +1,6 @@
-"""Return (AUTO.RTL): climb to the return altitude, fly home at MPC_XY_CRUISE, descend to
-RTL_DESCEND_ALT, wait RTL_LAND_DELAY, land at home (the land task).
+"""Return (AUTO.RTL): climb to the return altitude, fly home at MPC_XY_CRUISE on a smooth,
+jerk-limited path (path_smoothing.py), descend to RTL_DESCEND_ALT, wait RTL_LAND_DELAY, land at
+home (the land task).
 
 Phases: rtl_climb -> rtl_return -> rtl_descend -> rtl_loiter -> rtl_land; a phase whose goal is
 already met is passed in the same update. Within RTL_MIN_DIST of home the vehicle returns at its
@@ -11,9 +12,10 @@ import math
 
 from autopilot.commander.params import CommanderConfig
 from autopilot.navigator.carrot import (
-    CARROT_LEAD_M, YAW_TOWARD_HOME_MIN_DIST_M, advance_1d, advance_2d, approach_speed_m_s, stopping_point,
+    CARROT_LEAD_M, YAW_TOWARD_HOME_MIN_DIST_M, advance_1d, approach_speed_m_s, stopping_point,
 )
 from autopilot.navigator.land import LandTask
+from autopilot.navigator.path_smoothing import PathLimits, PathSmoother
 from autopilot.navigator.setpoint_writer import SetpointWriter
 from autopilot.navigator.track import Track
 from autopilot.setpoint import Setpoint
@@ -27,17 +29,21 @@ RTL_PHASES = (RTL_CLIMB, RTL_RETURN, RTL_DESCEND, RTL_LOITER, RTL_LAND)
 
 
 class RtlTask:
-    def __init__(self, track: Track, out: SetpointWriter, land: LandTask) -> None:
+    def __init__(self, track: Track, out: SetpointWriter, land: LandTask, cfg: CommanderConfig) -> None:
         self._track = track
         self._out = out
         self._land = land
+        self._cfg = cfg
+        self._path = PathSmoother(PathLimits.from_config(cfg))
+        self._return_from_ned_m = [math.nan] * 3
         self.phase = RTL_CLIMB
         self._return_alt_m = math.nan   # above home
         self._loiter_until_us = -1
 
     def start(self, cfg: CommanderConfig, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m) -> None:
         track = self._track
-        sp = stopping_point(pos_ned_m, vel_ned_m_s)
+        self._use_config(cfg)
+        sp = stopping_point(pos_ned_m, vel_ned_m_s, cfg.mpc_acc_hor)
         alt_m = home_ned_m[2] - pos_ned_m[2]
         dist_m = math.hypot(home_ned_m[0] - pos_ned_m[0], home_ned_m[1] - pos_ned_m[1])
         # Within RTL_MIN_DIST of home the vehicle returns at its current altitude.
@@ -47,8 +53,8 @@ class RtlTask:
         track.target = [sp[0], sp[1], home_ned_m[2] - self._return_alt_m]
         if alt_m < self._return_alt_m - cfg.nav_mc_alt_rad:
             self.phase = RTL_CLIMB
-        else:
-            self._start_return(pos_ned_m, home_ned_m)
+        else:   # the path home starts from the vehicle's own motion
+            self._start_return(pos_ned_m, home_ned_m, pos_ned_m, vel_ned_m_s)
 
     def fly(self, t_us: int, dt_s: float, cfg: CommanderConfig, pos_ned_m, home_ned_m,
             ground_contact: bool, maybe_landed: bool) -> Setpoint:
@@ -59,33 +65,31 @@ class RtlTask:
     def _fly_phase(self, t_us: int, dt_s: float, cfg: CommanderConfig, pos_ned_m, home_ned_m) -> Setpoint:
         track, out = self._track, self._out
         phase = self.phase
+        self._use_config(cfg)
         if phase == RTL_CLIMB:
             target_d = track.target[2]
-            speed = approach_speed_m_s(cfg.mpc_z_v_auto_up, track.carrot[2] - target_d)
+            speed = approach_speed_m_s(cfg.mpc_z_v_auto_up, track.carrot[2] - target_d, cfg.mpc_acc_down_max)
             carrot_d = advance_1d(track.carrot[2], target_d, speed * dt_s, pos_ned_m[2], CARROT_LEAD_M)
             track.carrot[2] = carrot_d
-            if abs(pos_ned_m[2] - target_d) < cfg.nav_mc_alt_rad:
-                self._start_return(pos_ned_m, home_ned_m)
-                return self._fly_phase(t_us, 0.0, cfg, pos_ned_m, home_ned_m)
             ff_d = -speed if carrot_d > target_d else 0.0
+            if abs(pos_ned_m[2] - target_d) < cfg.nav_mc_alt_rad:   # the path home starts from the climb's setpoint
+                self._start_return(pos_ned_m, home_ned_m, (track.target[0], track.target[1], carrot_d),
+                                   (0.0, 0.0, ff_d))
+                return self._fly_phase(t_us, 0.0, cfg, pos_ned_m, home_ned_m)
             return out.fill(track.target[0], track.target[1], carrot_d, 0.0, 0.0, ff_d, track.yaw_rad,
                             max_climb=cfg.mpc_z_v_auto_up)
         if phase == RTL_RETURN:
-            carrot = track.carrot
-            remaining_m = math.hypot(home_ned_m[0] - carrot[0], home_ned_m[1] - carrot[1])
-            speed = approach_speed_m_s(cfg.mpc_xy_cruise, remaining_m)
-            cn, ce, vn, ve = advance_2d(carrot[0], carrot[1], home_ned_m[0], home_ned_m[1],
-                                        speed, dt_s, pos_ned_m[0], pos_ned_m[1], CARROT_LEAD_M)
-            carrot[0], carrot[1] = cn, ce
+            above_home = (home_ned_m[0], home_ned_m[1], track.target[2])
+            path_sp = self._path.update(dt_s, pos_ned_m, self._return_from_ned_m, above_home, None,
+                                        cfg.mpc_xy_cruise, cfg.nav_acc_rad)
             dist_m = math.hypot(home_ned_m[0] - pos_ned_m[0], home_ned_m[1] - pos_ned_m[1])
-            carrot_home = cn == home_ned_m[0] and ce == home_ned_m[1]
-            if carrot_home and dist_m < cfg.nav_acc_rad:
+            if self._path.at_rest_at(above_home) and dist_m < cfg.nav_acc_rad:
                 self._start_descend(t_us, cfg, home_ned_m)
                 return self._fly_phase(t_us, 0.0, cfg, pos_ned_m, home_ned_m)
-            return out.fill(cn, ce, track.target[2], vn, ve, 0.0, track.yaw_rad, max_xy=cfg.mpc_xy_cruise)
+            return out.fill_path(path_sp, track.yaw_rad, self._path.limits)
         if phase == RTL_DESCEND:
             target_d = track.target[2]
-            speed = approach_speed_m_s(cfg.mpc_z_v_auto_dn, target_d - track.carrot[2])
+            speed = approach_speed_m_s(cfg.mpc_z_v_auto_dn, target_d - track.carrot[2], cfg.mpc_acc_up_max)
             carrot_d = advance_1d(track.carrot[2], target_d, speed * dt_s, pos_ned_m[2], CARROT_LEAD_M)
             track.carrot[2] = carrot_d
             if abs(pos_ned_m[2] - target_d) < cfg.nav_mc_alt_rad:
@@ -101,10 +105,12 @@ class RtlTask:
             return self._land.fly(cfg, pos_ned_m, home_ned_m, False, False)
         return out.fill(home_ned_m[0], home_ned_m[1], track.target[2], 0.0, 0.0, 0.0, track.yaw_rad)
 
-    def _start_return(self, pos_ned_m, home_ned_m) -> None:
+    def _start_return(self, pos_ned_m, home_ned_m, path_pos_ned_m, path_vel_ned_m_s) -> None:
+        """Fly home on a path starting at path_pos with path_vel (NED m, m/s)."""
         track = self._track
         self.phase = RTL_RETURN
-        track.carrot[0], track.carrot[1] = track.target[0], track.target[1]
+        self._path.reset(path_pos_ned_m, path_vel_ned_m_s)
+        self._return_from_ned_m = [float(x) for x in path_pos_ned_m]
         dn, de = home_ned_m[0] - pos_ned_m[0], home_ned_m[1] - pos_ned_m[1]
         if math.hypot(dn, de) > YAW_TOWARD_HOME_MIN_DIST_M:
             track.yaw_rad = math.atan2(de, dn)
@@ -118,6 +124,12 @@ class RtlTask:
             track.target[2] = descend_d
         else:
             self._start_loiter(t_us, cfg)
+
+    def _use_config(self, cfg: CommanderConfig) -> None:
+        """Follow parameter changes (a new CommanderConfig) in the path's limits."""
+        if cfg is not self._cfg:
+            self._cfg = cfg
+            self._path.limits = PathLimits.from_config(cfg)
 
     def _start_loiter(self, t_us: int, cfg: CommanderConfig) -> None:
         self.phase = RTL_LOITER

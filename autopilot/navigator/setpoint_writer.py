@@ -5,6 +5,8 @@ import math
 
 from autopilot.setpoint import Setpoint
 
+NO_ACCELERATION = (math.nan, math.nan, math.nan)   # no acceleration feed-forward
+
 
 class SetpointWriter:
     """Fills .setpoint; remembers the commanded vertical speed for the land detector."""
@@ -19,22 +21,32 @@ class SetpointWriter:
         sp.idle = True
         sp.pos_ned_m[:] = math.nan
         sp.vel_ned_m_s[:] = math.nan
+        sp.acc_ned_m_s2[:] = math.nan
         sp.yaw_rad = math.nan
         sp.max_climb_m_s = sp.max_descent_m_s = sp.max_speed_xy_m_s = math.nan
         self.vz_sp_down_m_s = math.nan
         return sp
 
     def fill(self, pn, pe, pd, vn, ve, vd, yaw_rad, max_climb=math.nan, max_descent=math.nan,
-             max_xy=math.nan) -> Setpoint:
-        """A position (NaN: free axis), a velocity (feed-forward), a yaw and the speed limits."""
+             max_xy=math.nan, acc_ned_m_s2=NO_ACCELERATION) -> Setpoint:
+        """A position (NaN: free axis), a velocity (feed-forward), a yaw, the speed limits and an
+        acceleration feed-forward (NED m/s^2, NaN: none)."""
         sp = self.setpoint
         sp.idle = False
-        p, v = sp.pos_ned_m, sp.vel_ned_m_s
+        p, v, a = sp.pos_ned_m, sp.vel_ned_m_s, sp.acc_ned_m_s2
         p[0], p[1], p[2] = pn, pe, pd
         v[0], v[1], v[2] = vn, ve, vd
+        a[0], a[1], a[2] = acc_ned_m_s2[0], acc_ned_m_s2[1], acc_ned_m_s2[2]
         sp.yaw_rad = yaw_rad
         sp.max_climb_m_s, sp.max_descent_m_s, sp.max_speed_xy_m_s = max_climb, max_descent, max_xy
         # For the land detector: the commanded vertical speed (a velocity setpoint or the
         # feed-forward of a moving target; 0 when an altitude is held).
         self.vz_sp_down_m_s = vd
         return sp
+
+    def fill_path(self, path_sp, yaw_rad: float, limits) -> Setpoint:
+        """A smoothed path's position, velocity and acceleration (path_smoothing.PathSetpoint)
+        with the vertical speed limits of its PathLimits."""
+        p, v = path_sp.pos_ned_m, path_sp.vel_ned_m_s
+        return self.fill(p[0], p[1], p[2], v[0], v[1], v[2], yaw_rad, max_climb=limits.control_climb_m_s,
+                         max_descent=limits.control_descent_m_s, acc_ned_m_s2=path_sp.acc_ned_m_s2)

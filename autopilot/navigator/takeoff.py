@@ -37,7 +37,7 @@ class TakeoffTask:
             track.carrot = [pos_ned_m[0], pos_ned_m[1], pos_ned_m[2]]
             track.yaw_rad = yaw_rad
         target_d = track.target[2]
-        speed = approach_speed_m_s(cfg.mpc_tko_speed, track.carrot[2] - target_d)
+        speed = approach_speed_m_s(cfg.mpc_tko_speed, track.carrot[2] - target_d, cfg.mpc_acc_down_max)
         carrot_d = advance_1d(track.carrot[2], target_d, speed * dt_s, pos_ned_m[2], CARROT_LEAD_M)
         track.carrot[2] = carrot_d
         ff_d = -speed if carrot_d > target_d else 0.0

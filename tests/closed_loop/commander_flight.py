@@ -34,13 +34,15 @@ class Flight:
     def alt_m(self) -> float:
         return -float(self.loop.truth().pos_ned_m[2])
 
-    def step(self) -> None:
+    def step(self, setpoint=None) -> None:
+        """One sensor step; the core flies the commander's setpoint, or `setpoint` when given
+        (a test's own guidance: the commander still runs, its setpoint unused)."""
         loop, cmd = self.loop, self.cmd
         cmd.update(loop.t_us)
         if loop.t_us % 100_000 == 0:
             cmd.note_gps_fix(loop.t_us, 3)
         loop.armed = cmd.armed
-        loop.step(cmd.setpoint)
+        loop.step(cmd.setpoint if setpoint is None else setpoint)
 
     def until(self, predicate, max_s: float, what: str) -> float:
         t0 = self.t_s

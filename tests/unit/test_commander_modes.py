@@ -110,8 +110,10 @@ def test_rtl_climbs_returns_descends_and_lands_at_home():
     rig.run_until(lambda: rig.nav.phase == "rtl_return", 15.0)
     assert abs(rig.altitude_m - 15.0) < 0.8, rig.altitude_m
     t_return = rig.run_until(lambda: rig.nav.phase != "rtl_return", 30.0)
-    # 50 m minus NAV_ACC_RAD 10 m at MPC_XY_CRUISE 5 m/s is 8 s
-    assert 6.0 < t_return < 12.0, f"return took {t_return:.1f} s"
+    # 50 m at MPC_XY_CRUISE 5 m/s from rest to rest on the smoothed path: 10 s plus 2 x 1.2 s for
+    # the jerk-limited start and stop (MPC_ACC_HOR 3, MPC_JERK_AUTO 4), plus PX4's early braking
+    # and the tail into the point (measured 15 s with the vehicle on the path)
+    assert 12.4 < t_return < 18.0, f"return took {t_return:.1f} s"
     rig.run_until(lambda: rig.nav.phase == "rtl_loiter", 20.0)
     assert abs(rig.altitude_m - 8.0) < 0.8, rig.altitude_m
     t_loiter = rig.run_until(lambda: rig.nav.phase == "rtl_land", 5.0)

@@ -106,6 +106,26 @@ def test_setpoint_validation():
         Setpoint(max_climb_m_s=-1.0)
     with pytest.raises(ValueError, match="yaw"):
         Setpoint(yaw_rad=math.inf)
+    with pytest.raises(ValueError, match="acc_ned_m_s2"):
+        Setpoint(acc_ned_m_s2=np.array([0.0, math.inf, 0.0]))
+    with pytest.raises(ValueError, match="acc_ned_m_s2.*shape"):
+        Setpoint(acc_ned_m_s2=np.zeros(4))
+    assert np.all(np.isnan(Setpoint().acc_ned_m_s2)), "no acceleration feed-forward by default"
+
+
+def test_acceleration_feed_forward_adds_to_what_the_velocity_pid_asks_for():
+    """PX4 PositionControl::_velocityControl: _acc_sp = the setpoint's acceleration + PID."""
+    hold = Setpoint.hold([0.0, 0.0, -2.0])
+    pushed = Setpoint.hold([0.0, 0.0, -2.0])
+    pushed.acc_ned_m_s2 = np.array([1.5, -0.5, 0.0])
+    figures = []
+    for sp in (hold, pushed):
+        core = FlightCore(load_autopilot_airframe("quad_x"), {})
+        t = feed(core, 0, 300)                            # the estimate settles, disarmed
+        feed(core, t, 1, sp, armed=True)
+        figures.append(core.outputs.accel_sp_ned_m_s2.copy())
+    difference = figures[1] - figures[0]
+    assert difference == pytest.approx([1.5, -0.5, 0.0], abs=1e-9), figures
 
 
 def test_every_packaged_airframe_loads_and_builds_a_core():

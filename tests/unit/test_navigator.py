@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from autopilot.commander.params import CommanderConfig, DefaultParams
 from autopilot.navigator.carrot import CARROT_LEAD_M, stopping_point
@@ -57,7 +58,8 @@ def test_takeoff_carrot_never_runs_more_than_the_lead_ahead():
 
 
 def test_hold_captures_the_stopping_point():
-    assert stopping_point((0.0, 0.0, -10.0), (3.0, -3.0, 0.0)) == (1.5, -1.5, -10.0)
+    # braking at MPC_ACC_HOR (3 m/s^2): v^2 / (2 a)
+    assert stopping_point((0.0, 0.0, -10.0), (3.0, -3.0, 0.0), 3.0) == (1.5, -1.5, -10.0)
     nav = Navigator()
     nav.start_hold((0.0, 0.0, -10.0), (3.0, 0.0, 0.0), 0.3)
     sp = _update(nav, 0, (0.5, 0.0, -10.0), (2.0, 0.0, 0.0))
@@ -89,36 +91,55 @@ def test_land_holds_xy_then_idles_at_ground_contact():
     assert not sp.idle and sp.vel_ned_m_s[2] == cfg.mpc_land_speed, sp
 
 
-def test_reposition_flies_to_the_point_at_its_speed_then_holds():
+def _fly_on_the_setpoint(nav, pos, seconds, dt_us=20_000):
+    """The vehicle sits on the navigator's position setpoint; rows of (phase, setpoint copy)."""
+    rows, t_us = [], 0
+    for _ in range(int(seconds * 1e6 / dt_us)):
+        t_us += dt_us
+        sp = _update(nav, t_us, tuple(pos))
+        rows.append((nav.phase, sp.pos_ned_m.copy(), sp.vel_ned_m_s.copy(), sp.acc_ned_m_s2.copy(), sp.max_climb_m_s))
+        pos[:] = [float(x) for x in sp.pos_ned_m]
+    return rows
+
+
+def test_reposition_flies_a_smooth_path_to_the_point_then_holds():
     cfg = CommanderConfig.defaults()
     nav = Navigator(cfg)
     start, target = (0.0, 0.0, -5.0), (15.0, 0.0, math.nan)      # altitude NaN: keep it
     nav.start_reposition(start, (0.0, 0.0, 0.0), 0.0, target, 5.0)
     assert nav.phase == "reposition" and nav.target_ned_m == (15.0, 0.0, -5.0), nav.target_ned_m
-    pos = list(start)
-    speeds, t_us = [], 0
-    for _ in range(1000):                                         # the vehicle sits on the carrot
-        t_us += 20_000
-        sp = _update(nav, t_us, tuple(pos))
-        if nav.phase != "reposition":
-            break
-        assert sp.max_speed_xy_m_s == 5.0 and sp.pos_ned_m[2] == -5.0, sp
-        speeds.append(float(np.hypot(sp.vel_ned_m_s[0], sp.vel_ned_m_s[1])))
-        pos[0] = float(sp.pos_ned_m[0])
-    assert nav.phase == "hold" and nav.target_ned_m == (15.0, 0.0, -5.0), (nav.phase, nav.target_ned_m)
-    assert max(speeds) == 5.0 and speeds[-1] < 1.0, (max(speeds), speeds[-1])
-    # 15 m at 5 m/s with 3 m/s^2 braking: 3 s cruise-equivalent plus the stop, well under 5 s
-    assert len(speeds) * 0.02 < 5.0, f"{len(speeds) * 0.02:.2f} s"
+    rows = _fly_on_the_setpoint(nav, list(start), 12.0)
+    flying = [r for r in rows if r[0] == "reposition"]
+    speeds = [float(np.hypot(r[2][0], r[2][1])) for r in flying]
+    acc = np.array([r[3] for r in flying])
+    assert rows[-1][0] == "hold" and nav.target_ned_m == (15.0, 0.0, -5.0), (rows[-1][0], nav.target_ned_m)
+    assert 4.9 <= max(speeds) <= 5.0 + 0.02 and np.max(np.abs(acc)) <= cfg.mpc_acc_hor + 1e-9, (max(speeds), acc)
+    assert all(r[1][2] == -5.0 for r in flying) and max(r[1][0] for r in rows) <= 15.0 + 1e-6, "no overshoot"
+    # 15 m from rest to rest: accelerate (2.4 s), a short cruise, PX4's early braking and its tail into
+    # the point (handed to the hold within 0.3 m): under 8 s
+    assert len(flying) * 0.02 < 8.0, f"{len(flying) * 0.02:.2f} s"
+    assert np.allclose(rows[-1][1], (15.0, 0.0, -5.0)) and np.all(np.isnan(rows[-1][3])), "the hold holds the point"
 
 
 def test_reposition_climbs_at_the_auto_climb_rate():
     cfg = CommanderConfig.defaults()
     nav = Navigator(cfg)
-    nav.start_reposition((0.0, 0.0, -5.0), (0.0, 0.0, 0.0), 0.0, (0.0, 0.0, -15.0), 5.0)
-    sp = _update(nav, 20_000, (0.0, 0.0, -5.0))
-    sp = _update(nav, 40_000, (0.0, 0.0, -5.0))
-    assert sp.vel_ned_m_s[2] < 0.0 and sp.max_climb_m_s == cfg.mpc_z_v_auto_up, sp
-    assert -5.0 - CARROT_LEAD_M <= sp.pos_ned_m[2] < -5.0, sp
+    nav.start_reposition((0.0, 0.0, -5.0), (0.0, 0.0, 0.0), 0.0, (0.0, 0.0, -25.0), 5.0)
+    rows = _fly_on_the_setpoint(nav, [0.0, 0.0, -5.0], 6.0)
+    vd = [r[2][2] for r in rows if r[0] == "reposition"]
+    assert min(vd) == pytest.approx(-cfg.mpc_z_v_auto_up, abs=0.02), min(vd)
+    assert max(-r[3][2] for r in rows if r[0] == "reposition") <= cfg.mpc_acc_up_max + 1e-9
+    assert rows[0][4] == pytest.approx(1.2 * cfg.mpc_z_v_auto_up), "PX4 leaves 20 % above MPC_Z_V_AUTO_UP"
+
+
+def test_a_new_reposition_goes_on_from_the_path_being_flown():
+    nav = Navigator()
+    nav.start_reposition((0.0, 0.0, -5.0), (0.0, 0.0, 0.0), 0.0, (30.0, 0.0, math.nan), 5.0)
+    rows = _fly_on_the_setpoint(nav, [0.0, 0.0, -5.0], 3.0)
+    moving = rows[-1][2].copy()
+    nav.start_reposition(tuple(rows[-1][1]), (0.0, 0.0, 0.0), 0.0, (30.0, 10.0, math.nan), 5.0)
+    sp = _update(nav, 3_020_000, tuple(rows[-1][1]))
+    assert np.linalg.norm(sp.vel_ned_m_s - moving) < 0.1, "the new path starts at the old path's velocity"
 
 
 def test_rtl_return_altitude_far_and_near_home():
@@ -137,10 +158,10 @@ def test_rtl_return_flies_at_cruise_speed_toward_home_with_yaw_to_home():
     nav = Navigator(cfg)
     pos = [0.0, 100.0, -60.0]
     nav.start_rtl(tuple(pos), (0.0, 0.0, 0.0), 0.0, HOME)
-    sp = None
-    for k in range(250):                           # 1 s, vehicle on the carrot
-        sp = _update(nav, k * DT_US, tuple(pos))
-        pos[0], pos[1] = sp.pos_ned_m[0], sp.pos_ned_m[1]
-    assert abs((100.0 - pos[1]) - cfg.mpc_xy_cruise) < 0.05, f"moved {100 - pos[1]:.3f} m in 1 s"
-    assert abs(sp.vel_ned_m_s[1] + cfg.mpc_xy_cruise) < 1e-9 and sp.max_speed_xy_m_s == cfg.mpc_xy_cruise, sp
+    rows = _fly_on_the_setpoint(nav, pos, 6.0)      # vehicle on the path
+    sp = _update(nav, 6_020_000, tuple(pos))
+    # from rest at MPC_ACC_HOR (jerk MPC_JERK_AUTO): cruise after 5/3 + 3/4 = 2.4 s, 6 m
+    assert nav.phase == "rtl_return" and sp.vel_ned_m_s[1] == pytest.approx(-cfg.mpc_xy_cruise, abs=0.02), sp
+    assert abs(sp.vel_ned_m_s[0]) < 1e-9 and max(abs(r[3][1]) for r in rows) <= cfg.mpc_acc_hor + 1e-9
+    assert 100.0 - pos[1] == pytest.approx(6.0 * 5.0 - 2.5 * (5.0 / 3.0 + 0.75), abs=0.2), pos
     assert abs(sp.yaw_rad - (-math.pi / 2)) < 1e-9, f"yaw {sp.yaw_rad} should point west, to home"
