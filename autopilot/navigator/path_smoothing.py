@@ -4,8 +4,9 @@ acceleration setpoints (local NED: m, m/s, m/s^2), the approach of PX4's Positio
 
 Each update:
 1. a velocity setpoint toward the target: its direction from the trajectory's position to a
-   look-ahead point on the leg previous -> target (L1 distance max(acceptance radius, 5 m)), so a
-   trajectory off the leg (after a corner) is led back onto it; its speed the cruise speed (the
+   look-ahead point on the leg previous -> target (one second of flight ahead, at least the
+   acceptance radius: PX4's L1 point), so a trajectory off the leg (cutting a corner) is led back
+   onto it; its speed the cruise speed (the
    given one or MPC_XY_CRUISE, at most MPC_XY_VEL_MAX) limited to what can still brake to the
    speed at the target, which is zero at a stop and otherwise the speed of a turn on a circle
    tangent to both legs at the acceptance radius with MPC_XY_TRAJ_P x MPC_ACC_HOR of
@@ -154,7 +155,8 @@ class PathSmoother:
         """Advance by dt_s on the leg previous -> target, then on to next (None: stop at the
         target) at speed_m_s horizontally (NaN or <= 0: MPC_XY_CRUISE). ValueError, state
         unchanged, on a bad argument."""
-        dt_s, speed_m_s, radius_m = float(dt_s), float(speed_m_s), float(acceptance_radius_m)
+        dt_s, speed_m_s = _number("dt_s", dt_s), _number("speed_m_s", speed_m_s)
+        radius_m = _number("acceptance_radius_m", acceptance_radius_m)
         if not (math.isfinite(dt_s) and dt_s >= 0.0):
             raise ValueError(f"PathSmoother.update: dt_s must be finite and >= 0, got {dt_s}")
         if not (math.isfinite(radius_m) and radius_m >= 0.0):
@@ -289,6 +291,13 @@ def _clamp(v, own_axes, norm: float, limit: float) -> None:
     scaled = own_axes if (limit < CLAMP_ACCURACY_M_S and norm < CLAMP_ACCURACY_M_S) else (0, 1, 2)
     for i in scaled:
         v[i] *= k
+
+
+def _number(name: str, value) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"PathSmoother.update: {name} must be a number, got {value!r}") from None
 
 
 def _vector3(name: str, value) -> list[float]:

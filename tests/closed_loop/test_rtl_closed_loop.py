@@ -28,9 +28,10 @@ NAV_ERROR_M = 1.5             # |truth - estimate| beyond the arming offset, any
 SPEED_MARGIN = 1.15           # the reposition's 5 m/s, overshoot allowed
 RETURN_ALT_TOLERANCE_M = 1.0  # Return's climb ends within NAV_MC_ALT_RAD (0.8 m) of RTL_RETURN_ALT
 DETECT_AFTER_TOUCHDOWN_S = 2.5   # brief: "within ~1-2 s of touchdown" (measured 1.05 s, 2.03 s with an IMU sampling instantaneously)
-# The carrot leads the vehicle by up to 2 m (navigator CARROT_LEAD_M) and the velocity loop has no
-# acceleration feed-forward: the vehicle runs past the point by about the lead, then returns.
-OVERSHOOT_M = 2.5
+# The reposition and Return's leg home fly smooth, jerk-limited paths with acceleration feed-forward
+# (navigator/path_smoothing.py) that brake into the point: measured 0.03 m past it (issue 9 asks
+# <= 0.5 m; with the former carrot and no acceleration feed-forward it was 1.8 m).
+OVERSHOOT_M = 0.2
 SETTLE_S = 5.0                # held at the reposition target this long before it is measured
 
 
@@ -44,6 +45,7 @@ class MoveFigures:
     landing_error_est_m: float     # the same in the estimate's frame (what the controllers saw)
     nav_error_landed_m: float      # horizontal |truth - estimate - offset| on the ground at the end
     overshoot_m: float             # how far past the reposition target the vehicle went (estimate)
+    return_overshoot_m: float      # how far past home, along the leg home, Return went before landing (estimate; NaN: no Return)
     touchdown_s: float             # first truth ground contact after the landing began
     detected_s: float              # "Landing detected"
     disarmed_s: float              # "Disarmed (auto: landed)"
@@ -53,7 +55,8 @@ class MoveFigures:
         return (f"reposition max speed {self.max_speed_m_s:.2f} m/s, arrival error {self.arrival_error_m:.2f} m; "
                 f"max height {self.max_height_m:.1f} m; max navigation error {self.max_nav_error_m:.2f} m; landing "
                 f"{self.landing_error_m:.2f} m from the reference ({self.landing_error_est_m:.2f} m in the estimate, "
-                f"navigation error there {self.nav_error_landed_m:.2f} m); overshoot {self.overshoot_m:.2f} m; touchdown at {self.touchdown_s:.2f} s, landing "
+                f"navigation error there {self.nav_error_landed_m:.2f} m); overshoot {self.overshoot_m:.2f} m, past home "
+                f"{self.return_overshoot_m:.2f} m; touchdown at {self.touchdown_s:.2f} s, landing "
                 f"detected {self.detected_s - self.touchdown_s:.2f} s later, disarmed "
                 f"{self.disarmed_s - self.detected_s:.2f} s after that; phases {' > '.join(self.phases)}")
 
@@ -92,6 +95,7 @@ def _fly(then: str) -> MoveFigures:
     t_land_cmd = f.t_s
     phases.append(f.cmd.status.nav_phase)
     touchdown_s = math.nan
+    leg_home = []                  # log indices of Return's leg home and of its descent
     while f.cmd.armed:
         if f.t_s - t_land_cmd > 150.0:
             raise AssertionError(f"not disarmed within 150 s after the {then}; phase {f.cmd.status.nav_phase}, "
@@ -100,10 +104,18 @@ def _fly(then: str) -> MoveFigures:
         phase = f.cmd.status.nav_phase
         if phase != phases[-1]:
             phases.append(phase)
+        if phase in ("rtl_return", "rtl_descend"):
+            leg_home.append(len(f.loop.log.t_s) - 1)
         if math.isnan(touchdown_s) and f.loop.truth().on_ground and f.cmd.status.nav_phase in ("land", "rtl_land"):
             touchdown_s = f.t_s
     _, pos, _, est_pos, _, _ = f.loop.log.arrays()
     nav = pos[i_armed:] - est_pos[i_armed:] - offset
+    return_overshoot = math.nan
+    if leg_home:
+        home_est = (home_truth - offset)[:2]
+        u = home_est - est_pos[leg_home[0], :2]
+        u /= np.linalg.norm(u)
+        return_overshoot = float(max(0.0, np.max((est_pos[leg_home, :2] - home_est) @ u)))
     detected = f.event_time("Landing detected", t_land_cmd)
     disarmed = f.event_time("Disarmed (auto: landed)", t_land_cmd)
     assert detected is not None and disarmed is not None, f.log[-8:]
@@ -114,6 +126,7 @@ def _fly(then: str) -> MoveFigures:
         landing_error_m=float(np.hypot(*(pos[-1] - reference)[:2])),
         landing_error_est_m=float(np.hypot(*(est_pos[-1] - reference_est)[:2])),
         nav_error_landed_m=float(np.hypot(nav[-1, 0], nav[-1, 1])), overshoot_m=overshoot,
+        return_overshoot_m=return_overshoot,
         touchdown_s=touchdown_s, detected_s=detected, disarmed_s=disarmed, phases=tuple(phases))
 
 
@@ -140,6 +153,7 @@ def test_rtl_climbs_to_the_return_altitude_and_lands_at_home():
     # RTL_LAND_DELAY 0: the loiter at RTL_DESCEND_ALT ends within the step it starts
     assert f.phases[:5] == ("hold", "rtl_climb", "rtl_return", "rtl_descend", "rtl_land"), f.report()
     assert abs(f.max_height_m - return_alt) <= RETURN_ALT_TOLERANCE_M, f"RTL_RETURN_ALT {return_alt} m: {f.report()}"
+    assert f.return_overshoot_m <= OVERSHOOT_M, f.report()
     _assert_landed_on_reference(f)
 
 

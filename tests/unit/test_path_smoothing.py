@@ -155,8 +155,8 @@ def test_a_reset_from_motion_brakes_then_turns_to_the_target():
 
 @pytest.mark.parametrize("argument, value", [
     ("target", (math.nan, 0.0, -10.0)), ("target", (1.0, 2.0)), ("target", "north"), ("vehicle", (0.0, math.inf, 0.0)),
-    ("previous", None), ("next", (0.0, 0.0, math.nan)), ("dt", -0.02), ("dt", math.nan), ("speed", math.inf),
-    ("radius", -1.0),
+    ("previous", None), ("next", (0.0, 0.0, math.nan)), ("dt", -0.02), ("dt", math.nan), ("dt", None),
+    ("speed", math.inf), ("speed", "fast"), ("radius", -1.0),
 ])
 def test_bad_input_is_refused_and_leaves_the_path_as_it_was(argument, value):
     smoother = started()
