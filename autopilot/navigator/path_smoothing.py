@@ -124,8 +124,15 @@ class PathSmoother:
                       JerkLimitedAxis(limits.jerk_m_s3, limits.acc_xy_m_s2, limits.vel_xy_max_m_s),
                       JerkLimitedAxis(limits.jerk_m_s3, limits.acc_up_m_s2, limits.vel_up_m_s))
         self.limits = limits
+        self._config = None
         self._speed_before_turn_m_s = 0.0
         self.setpoint = PathSetpoint()
+
+    def apply_config(self, cfg) -> None:
+        """Limits from a CommanderConfig, rebuilt when it is a new one (a parameter changed)."""
+        if cfg is not self._config:
+            self.limits = PathLimits.from_config(cfg)
+            self._config = cfg
 
     @property
     def limits(self) -> PathLimits:

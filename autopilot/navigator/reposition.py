@@ -22,7 +22,6 @@ class RepositionTask:
     def __init__(self, track: Track, out: SetpointWriter, cfg: CommanderConfig) -> None:
         self._track = track
         self._out = out
-        self._cfg = cfg
         self._path = PathSmoother(PathLimits.from_config(cfg))
         self._start_ned_m = [math.nan] * 3
         self._speed_m_s = math.nan
@@ -42,7 +41,7 @@ class RepositionTask:
             target_d = held_d_m
         else:
             target_d = float(pos_ned_m[2])
-        self._use_config(cfg)
+        self._path.apply_config(cfg)
         if not continuing:
             self._path.reset(pos_ned_m, vel_ned_m_s)
         self._start_ned_m = list(self._path.setpoint.pos_ned_m)
@@ -57,7 +56,7 @@ class RepositionTask:
 
     def fly(self, dt_s: float, cfg: CommanderConfig, pos_ned_m, yaw_rad: float) -> Setpoint:
         track, out, path = self._track, self._out, self._path
-        self._use_config(cfg)
+        path.apply_config(cfg)
         t = track.target
         sp = path.update(dt_s, pos_ned_m, self._start_ned_m, t, None, self._speed_m_s, cfg.nav_acc_rad)
         if path.at_rest_at(t):
@@ -65,9 +64,3 @@ class RepositionTask:
             track.yaw_rad = track.yaw_rad if math.isfinite(track.yaw_rad) else yaw_rad
             return out.fill(t[0], t[1], t[2], 0.0, 0.0, 0.0, track.yaw_rad)
         return out.fill_path(sp, track.yaw_rad, path.limits)
-
-    def _use_config(self, cfg: CommanderConfig) -> None:
-        """Follow parameter changes (a new CommanderConfig) in the path's limits."""
-        if cfg is not self._cfg:
-            self._cfg = cfg
-            self._path.limits = PathLimits.from_config(cfg)

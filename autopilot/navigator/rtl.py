@@ -33,7 +33,6 @@ class RtlTask:
         self._track = track
         self._out = out
         self._land = land
-        self._cfg = cfg
         self._path = PathSmoother(PathLimits.from_config(cfg))
         self._return_from_ned_m = [math.nan] * 3
         self.phase = RTL_CLIMB
@@ -42,7 +41,7 @@ class RtlTask:
 
     def start(self, cfg: CommanderConfig, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m) -> None:
         track = self._track
-        self._use_config(cfg)
+        self._path.apply_config(cfg)
         sp = stopping_point(pos_ned_m, vel_ned_m_s, cfg.mpc_acc_hor)
         alt_m = home_ned_m[2] - pos_ned_m[2]
         dist_m = math.hypot(home_ned_m[0] - pos_ned_m[0], home_ned_m[1] - pos_ned_m[1])
@@ -65,7 +64,7 @@ class RtlTask:
     def _fly_phase(self, t_us: int, dt_s: float, cfg: CommanderConfig, pos_ned_m, home_ned_m) -> Setpoint:
         track, out = self._track, self._out
         phase = self.phase
-        self._use_config(cfg)
+        self._path.apply_config(cfg)
         if phase == RTL_CLIMB:
             target_d = track.target[2]
             speed = approach_speed_m_s(cfg.mpc_z_v_auto_up, track.carrot[2] - target_d, cfg.mpc_acc_down_max)
@@ -124,12 +123,6 @@ class RtlTask:
             track.target[2] = descend_d
         else:
             self._start_loiter(t_us, cfg)
-
-    def _use_config(self, cfg: CommanderConfig) -> None:
-        """Follow parameter changes (a new CommanderConfig) in the path's limits."""
-        if cfg is not self._cfg:
-            self._cfg = cfg
-            self._path.limits = PathLimits.from_config(cfg)
 
     def _start_loiter(self, t_us: int, cfg: CommanderConfig) -> None:
         self.phase = RTL_LOITER

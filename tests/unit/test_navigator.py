@@ -132,6 +132,15 @@ def test_reposition_climbs_at_the_auto_climb_rate():
     assert rows[0][4] == pytest.approx(1.2 * cfg.mpc_z_v_auto_up), "PX4 leaves 20 % above MPC_Z_V_AUTO_UP"
 
 
+def test_idle_clears_the_acceleration_feed_forward():
+    nav = Navigator()
+    nav.start_reposition((0.0, 0.0, -5.0), (0.0, 0.0, 0.0), 0.0, (30.0, 0.0, math.nan), 5.0)
+    rows = _fly_on_the_setpoint(nav, [0.0, 0.0, -5.0], 1.0)
+    assert rows[-1][3][0] > 1.0, rows[-1]                   # accelerating north
+    sp = _update(nav, 1_020_000, (5.0, 0.0, -5.0), armed=False)
+    assert sp.idle and np.all(np.isnan(sp.acc_ned_m_s2)), sp
+
+
 def test_a_new_reposition_goes_on_from_the_path_being_flown():
     nav = Navigator()
     nav.start_reposition((0.0, 0.0, -5.0), (0.0, 0.0, 0.0), 0.0, (30.0, 0.0, math.nan), 5.0)
@@ -165,3 +174,13 @@ def test_rtl_return_flies_at_cruise_speed_toward_home_with_yaw_to_home():
     assert abs(sp.vel_ned_m_s[0]) < 1e-9 and max(abs(r[3][1]) for r in rows) <= cfg.mpc_acc_hor + 1e-9
     assert 100.0 - pos[1] == pytest.approx(6.0 * 5.0 - 2.5 * (5.0 / 3.0 + 0.75), abs=0.2), pos
     assert abs(sp.yaw_rad - (-math.pi / 2)) < 1e-9, f"yaw {sp.yaw_rad} should point west, to home"
+
+
+def test_a_parameter_change_reaches_the_smooth_paths():
+    nav = Navigator()
+    nav.apply_config(CommanderConfig.from_params(DefaultParams({"MPC_ACC_HOR": 2.0, "MPC_JERK_AUTO": 2.0})))
+    nav.start_reposition((0.0, 0.0, -5.0), (0.0, 0.0, 0.0), 0.0, (30.0, 0.0, math.nan), 5.0)
+    rows = _fly_on_the_setpoint(nav, [0.0, 0.0, -5.0], 4.0)
+    acc = np.array([r[3][0] for r in rows])
+    assert 1.9 < np.max(acc) <= 2.0 + 1e-9, np.max(acc)
+    assert np.max(np.abs(np.diff(acc))) / 0.02 <= 2.0 + 1e-6
