@@ -39,22 +39,12 @@ GEOFENCE_PARAMS: tuple[ParamDef, ...] = (
              "default 0 since v1.14, pull request 21875; 1 in v1.12 and v1.13)", is_int=True),
 )
 
+# The prediction also reads MPC_ACC_HOR, MPC_JERK_AUTO, MPC_ACC_UP_MAX and MPC_ACC_DOWN_MAX, the
+# smooth paths' limits, defined with the navigator's parameters (autopilot/commander/params.py).
 BRAKING_PARAMS: tuple[ParamDef, ...] = (
-    ParamDef("MPC_ACC_HOR", 3.0, "m/s^2", 2.0, 15.0,
-             "Horizontal acceleration in autonomous modes; the geofence prediction brakes at it "
-             "(PX4 multicopter_autonomous_params.yaml default 3 m/s^2)"),
     ParamDef("MPC_ACC_HOR_MAX", 5.0, "m/s^2", 2.0, 15.0,
              "Maximum horizontal acceleration; the geofence prediction assumes the vehicle still "
              "accelerates at it when braking starts (PX4 multicopter_position_mode_params.yaml default 5 m/s^2)"),
-    ParamDef("MPC_JERK_AUTO", 4.0, "m/s^3", 1.0, 80.0,
-             "Jerk limit in autonomous modes, used by the geofence prediction "
-             "(PX4 multicopter_autonomous_params.yaml default 4 m/s^3)"),
-    ParamDef("MPC_ACC_UP_MAX", 4.0, "m/s^2", 2.0, 15.0,
-             "Maximum upward acceleration, used by the geofence prediction "
-             "(PX4 multicopter_altitude_mode_params.yaml default 4 m/s^2)"),
-    ParamDef("MPC_ACC_DOWN_MAX", 3.0, "m/s^2", 2.0, 15.0,
-             "Maximum downward acceleration, used by the geofence prediction "
-             "(PX4 multicopter_altitude_mode_params.yaml default 3 m/s^2)"),
 )
 
 PARAMS: tuple[ParamDef, ...] = GEOFENCE_PARAMS + BRAKING_PARAMS

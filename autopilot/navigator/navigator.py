@@ -12,8 +12,11 @@ Tasks, started by the commander on mode entry (one module each):
 The auto tasks' horizontal speed is `cruise_speed_m_s` (cruise_speed.py): MPC_XY_CRUISE unless
 DO_CHANGE_SPEED (`set_cruise_speed`) or a reposition's speed set another.
 
-Moving targets ("carrots", carrot.py) carry a velocity feed-forward, slow down to stop at their
-target and never run far ahead of the vehicle. All positions are local NED (m) from the
+Flights to a point (a reposition, Return's leg home) follow smooth, jerk- and
+acceleration-limited paths (path_smoothing.py) with velocity and acceleration feed-forward; the
+vertical tasks (takeoff, Return's climb and descent) lead the vehicle with moving targets
+("carrots", carrot.py) that carry a velocity feed-forward, slow down to stop at their target and
+never run far ahead of the vehicle. All positions are local NED (m) from the
 estimator's origin; heights "above home" are -(pos_d - home_d). Without a position estimate the
 vehicle idles on the ground and stops moving in the air.
 """
@@ -54,8 +57,8 @@ class Navigator:
         self._hold = HoldTask(self._track, self._out)
         self._takeoff = TakeoffTask(self._track, self._out)
         self._land = LandTask(self._track, self._out)
-        self._rtl = RtlTask(self._track, self._out, self._land)
-        self._reposition = RepositionTask(self._track, self._out)
+        self._rtl = RtlTask(self._track, self._out, self._land, self._cfg)
+        self._reposition = RepositionTask(self._track, self._out, self._cfg)
         self._orbit = OrbitTask(self._track, self._out)
         self._task = None              # None: idle
         self._cruise_override_m_s = math.nan   # NaN: MPC_XY_CRUISE
@@ -136,7 +139,7 @@ class Navigator:
 
     def start_hold(self, pos_ned_m, vel_ned_m_s, yaw_rad: float) -> None:
         """Hold where the vehicle comes to rest from its current motion."""
-        self._hold.start(pos_ned_m, vel_ned_m_s, yaw_rad)
+        self._hold.start(pos_ned_m, vel_ned_m_s, yaw_rad, self._cfg.mpc_acc_hor)
         self._task = self._hold
 
     def hold_at(self, target_ned_m, yaw_rad: float) -> None:
@@ -152,7 +155,7 @@ class Navigator:
         self._task = self._takeoff
 
     def start_land(self, pos_ned_m, vel_ned_m_s, yaw_rad: float) -> None:
-        self._land.start(pos_ned_m, vel_ned_m_s, yaw_rad)
+        self._land.start(pos_ned_m, vel_ned_m_s, yaw_rad, self._cfg.mpc_acc_hor)
         self._task = self._land
 
     def start_rtl(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m) -> ReturnDestination:
@@ -182,8 +185,9 @@ class Navigator:
                 if not math.isfinite(yaw_rad):
                     yaw_rad = self._track.yaw_rad
             else:
-                target[0], target[1], _ = stopping_point(pos_ned_m, vel_ned_m_s)
-        self._reposition.start(pos_ned_m, vel_ned_m_s, yaw_rad, target, held_d)
+                target[0], target[1], _ = stopping_point(pos_ned_m, vel_ned_m_s, self._cfg.mpc_acc_hor)
+        self._reposition.start(self._cfg, pos_ned_m, vel_ned_m_s, yaw_rad, target, held_d,
+                               continuing=self.phase == REPOSITION)
         self._task = self._reposition
 
     def orbit(self, pos_ned_m, yaw_rad: float, centre_ned_m, shape: OrbitShape) -> None:
@@ -205,7 +209,7 @@ class Navigator:
         if not (math.isfinite(pos_ned_m[0]) and math.isfinite(pos_ned_m[2])):
             return self._no_position(landed)
         if task is self._hold:
-            return self._hold.fly(pos_ned_m, vel_ned_m_s, yaw_rad, landed)
+            return self._hold.fly(pos_ned_m, vel_ned_m_s, yaw_rad, landed, cfg.mpc_acc_hor)
         if task is self._takeoff:
             return self._takeoff.fly(dt_s, cfg, pos_ned_m, yaw_rad, home_ned_m)
         if task is self._land:

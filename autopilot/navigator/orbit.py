@@ -155,7 +155,7 @@ class OrbitTask:
         track, c = self._track, self.centre_ned_m
         k = track.carrot
         vn, ve, vd = advance_3d(k, track.target, cfg.mpc_xy_cruise, cfg.mpc_z_v_auto_up, cfg.mpc_z_v_auto_dn, dt_s,
-                                pos_ned_m)
+                                pos_ned_m, cfg.mpc_acc_hor, cfg.mpc_acc_down_max)
         to_centre_n, to_centre_e = c[0] - pos_ned_m[0], c[1] - pos_ned_m[1]
         face = math.atan2(to_centre_e, to_centre_n) if math.hypot(to_centre_n, to_centre_e) >= AT_CENTRE_M \
             else yaw_rad
