@@ -519,6 +519,8 @@ class Commander:
             elif kind == "hold":
                 self._emit(ev.CRITICAL, request[1], "mode")
                 self.request_hold()
+            elif kind == "speed":
+                self._nav.set_cruise_speed(request[1])
 
     def _on_plan_change(self, mission_type: int) -> None:
         """A new mission was stored (or cleared): flying one, the vehicle starts the new one at

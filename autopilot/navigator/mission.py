@@ -19,7 +19,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.commander.params import CommanderConfig
 from autopilot.navigator import mission_targets as mt
-from autopilot.navigator.carrot import YAW_TOWARD_HOME_MIN_DIST_M, stopping_point
+from autopilot.navigator.carrot import YAW_TOWARD_HOME_MIN_DIST_M
 from autopilot.navigator.land import LandTask
 from autopilot.navigator.setpoint_writer import SetpointWriter
 from autopilot.navigator.takeoff import TakeoffTask
@@ -48,9 +48,9 @@ class MissionTask:
         self._land = land
         self._smoother = smoother
         # for the commander, after each update: ("rtl",), ("set_home", lat, lon, alt_amsl),
-        # ("set_home_here",), ("hold", reason)
+        # ("set_home_here",), ("hold", reason), ("speed", m/s: DO_CHANGE_SPEED, NaN: MPC_XY_CRUISE)
         self.requests: list[tuple] = []
-        self.cruise_speed_m_s = math.nan    # DO_CHANGE_SPEED; NaN: MPC_XY_CRUISE
+        self._cruise_m_s = math.nan         # the navigator's cruise speed, each update
         self._items: tuple = ()
         self._progress = None
         self._origin = None
@@ -62,10 +62,6 @@ class MissionTask:
         self._next_target = None
         self._wait_until_us = _WAIT_FOREVER_US
         self._t_us = 0
-
-    def apply_limits(self, limits) -> None:
-        """New path limits (MPC_* parameters changed)."""
-        self._smoother.limits = limits
 
     @property
     def phase(self) -> str:
@@ -86,10 +82,9 @@ class MissionTask:
         self._items = tuple(items)
         self._progress = progress
         self._origin = origin
+        self.requests = []
         if new_mission:
             self._jump_counts = {}
-            self.cruise_speed_m_s = math.nan
-        self.requests = []
         self._track.yaw_rad = yaw_rad
         self._smoother.reset(pos_ned_m, vel_ned_m_s)
         progress.set_state(STATE_ACTIVE)
@@ -106,8 +101,12 @@ class MissionTask:
 
     # ------------------------------------------------------------------ update
     def fly(self, t_us: int, dt_s: float, cfg: CommanderConfig, pos_ned_m, home_ned_m, landed: bool,
-            ground_contact: bool, maybe_landed: bool) -> Setpoint:
+            ground_contact: bool, maybe_landed: bool, cruise_speed_m_s: float) -> Setpoint:
+        """cruise_speed_m_s: the navigator's horizontal speed now (MPC_XY_CRUISE unless
+        DO_CHANGE_SPEED, from the mission or a ground station, set another)."""
         self._t_us = t_us
+        self._cruise_m_s = float(cruise_speed_m_s)
+        self._smoother.apply_config(cfg)
         stage = self._stage
         if stage == _CLIMB:
             sp = self._takeoff.fly(dt_s, cfg, pos_ned_m, self._track.yaw_rad, home_ned_m)
@@ -119,7 +118,8 @@ class MissionTask:
         if stage == _WAIT:
             if self._wait_until_us != _WAIT_FOREVER_US and t_us >= self._wait_until_us:
                 self._enter(self._seq + 1, cfg, pos_ned_m, home_ned_m, landed)
-                return self.fly(t_us, 0.0, cfg, pos_ned_m, home_ned_m, landed, ground_contact, maybe_landed)
+                return self.fly(t_us, 0.0, cfg, pos_ned_m, home_ned_m, landed, ground_contact, maybe_landed,
+                                cruise_speed_m_s)
             return self._hold_target()
         if stage == _LAND:
             if landed:
@@ -154,9 +154,10 @@ class MissionTask:
         """Run an item that acts at once; returns the next item's index, -1 when the commander
         takes over, None for an item that flies (or waits)."""
         cmd = item.command
-        if cmd == mt.DO_CHANGE_SPEED:
+        if cmd == mt.DO_CHANGE_SPEED:     # PX4: param2 > 0 sets the cruising speed, else resets it
             speed = float(item.param2)
-            self.cruise_speed_m_s = speed if math.isfinite(speed) and speed > 0.0 else math.nan
+            self.requests.append(("speed", speed if math.isfinite(speed) and speed > 0.0 else math.nan))
+            self._cruise_m_s = speed if math.isfinite(speed) and speed > 0.0 else math.nan
             return seq + 1
         if cmd == mt.DO_JUMP:
             return self._jump_target(item, seq)
@@ -186,7 +187,7 @@ class MissionTask:
 
     def _start_position_item(self, item, cfg: CommanderConfig, pos_ned_m, home_ned_m, landed: bool) -> None:
         if item.command == mt.NAV_DELAY:
-            self._target = list(stopping_point(pos_ned_m, (0.0, 0.0, 0.0)))
+            self._target = [float(v) for v in pos_ned_m]      # wait where the vehicle is
             self._wait(float(item.param1))
             return
         target = mt.target_ned_m(item, self._origin, self._home_alt_m(home_ned_m), pos_ned_m)
@@ -241,13 +242,13 @@ class MissionTask:
     def _fly_leg(self, dt_s: float, cfg: CommanderConfig, pos_ned_m, home_ned_m, landed: bool) -> Setpoint:
         item = self._items[self._seq]
         radius_m = mt.acceptance_radius_m(item, cfg.nav_acc_rad)
-        speed = self.cruise_speed_m_s if math.isfinite(self.cruise_speed_m_s) else cfg.mpc_xy_cruise
+        speed = self._cruise_m_s if math.isfinite(self._cruise_m_s) else cfg.mpc_xy_cruise
         path = self._smoother.update(dt_s, pos_ned_m, self._leg_start, self._target, self._next_target,
                                      speed, radius_m)
+        sp = self._out.fill_path(path, self._track.yaw_rad, self._smoother.limits)
         if self._reached(pos_ned_m, radius_m, cfg):
             self._on_reached(item, cfg, pos_ned_m, home_ned_m, landed)
-        p, v, a = path.pos_ned_m, path.vel_ned_m_s, path.acc_ned_m_s2
-        return self._out.fill(p[0], p[1], p[2], v[0], v[1], v[2], self._track.yaw_rad, acc=a)
+        return sp
 
     def _reached(self, pos_ned_m, radius_m: float, cfg: CommanderConfig) -> bool:
         t = self._target

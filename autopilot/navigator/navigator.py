@@ -13,8 +13,11 @@ Tasks, started by the commander on mode entry (one module each):
 The auto tasks' horizontal speed is `cruise_speed_m_s` (cruise_speed.py): MPC_XY_CRUISE unless
 DO_CHANGE_SPEED (`set_cruise_speed`) or a reposition's speed set another.
 
-Moving targets ("carrots", carrot.py) carry a velocity feed-forward, slow down to stop at their
-target and never run far ahead of the vehicle. All positions are local NED (m) from the
+Flights to a point (a reposition, Return's leg home) follow smooth, jerk- and
+acceleration-limited paths (path_smoothing.py) with velocity and acceleration feed-forward; the
+vertical tasks (takeoff, Return's climb and descent) lead the vehicle with moving targets
+("carrots", carrot.py) that carry a velocity feed-forward, slow down to stop at their target and
+never run far ahead of the vehicle. All positions are local NED (m) from the
 estimator's origin; heights "above home" are -(pos_d - home_d). Without a position estimate the
 vehicle idles on the ground and stops moving in the air.
 """
@@ -57,8 +60,8 @@ class Navigator:
         self._hold = HoldTask(self._track, self._out)
         self._takeoff = TakeoffTask(self._track, self._out)
         self._land = LandTask(self._track, self._out)
-        self._rtl = RtlTask(self._track, self._out, self._land)
-        self._reposition = RepositionTask(self._track, self._out)
+        self._rtl = RtlTask(self._track, self._out, self._land, self._cfg)
+        self._reposition = RepositionTask(self._track, self._out, self._cfg)
         self._mission = MissionTask(self._track, self._out, self._takeoff, self._land,
                                     PathSmoother(PathLimits.from_config(self._cfg)))
         self._orbit = OrbitTask(self._track, self._out)
@@ -70,7 +73,6 @@ class Navigator:
     # ------------------------------------------------------------------ configuration and state
     def apply_config(self, config: CommanderConfig) -> None:
         self._cfg = config
-        self._mission.apply_limits(PathLimits.from_config(config))
 
     def set_rally_points(self, rally: RallyPoints) -> None:
         """The rally points a Return may go to (rally.py), in the local frame."""
@@ -151,7 +153,7 @@ class Navigator:
 
     def start_hold(self, pos_ned_m, vel_ned_m_s, yaw_rad: float) -> None:
         """Hold where the vehicle comes to rest from its current motion."""
-        self._hold.start(pos_ned_m, vel_ned_m_s, yaw_rad)
+        self._hold.start(pos_ned_m, vel_ned_m_s, yaw_rad, self._cfg.mpc_acc_hor)
         self._task = self._hold
 
     def hold_at(self, target_ned_m, yaw_rad: float) -> None:
@@ -167,7 +169,7 @@ class Navigator:
         self._task = self._takeoff
 
     def start_land(self, pos_ned_m, vel_ned_m_s, yaw_rad: float) -> None:
-        self._land.start(pos_ned_m, vel_ned_m_s, yaw_rad)
+        self._land.start(pos_ned_m, vel_ned_m_s, yaw_rad, self._cfg.mpc_acc_hor)
         self._task = self._land
 
     def start_rtl(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m) -> ReturnDestination:
@@ -197,13 +199,16 @@ class Navigator:
                 if not math.isfinite(yaw_rad):
                     yaw_rad = self._track.yaw_rad
             else:
-                target[0], target[1], _ = stopping_point(pos_ned_m, vel_ned_m_s)
-        self._reposition.start(pos_ned_m, vel_ned_m_s, yaw_rad, target, held_d)
+                target[0], target[1], _ = stopping_point(pos_ned_m, vel_ned_m_s, self._cfg.mpc_acc_hor)
+        self._reposition.start(self._cfg, pos_ned_m, vel_ned_m_s, yaw_rad, target, held_d,
+                               continuing=self.phase == REPOSITION)
         self._task = self._reposition
 
     def start_mission(self, items, progress, origin, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m,
                       landed: bool, new_mission: bool) -> None:
-        """Fly the mission from progress.current_seq (mission.py)."""
+        """Fly the mission from progress.current_seq (mission.py); a new upload starts at MPC_XY_CRUISE."""
+        if new_mission:
+            self._cruise_override_m_s = math.nan
         self._mission.start(items, progress, origin, self._cfg, pos_ned_m, vel_ned_m_s, yaw_rad, home_ned_m,
                             landed, new_mission)
         self._task = self._mission
@@ -231,13 +236,14 @@ class Navigator:
         if not (math.isfinite(pos_ned_m[0]) and math.isfinite(pos_ned_m[2])):
             return self._no_position(landed)
         if task is self._hold:
-            return self._hold.fly(pos_ned_m, vel_ned_m_s, yaw_rad, landed)
+            return self._hold.fly(pos_ned_m, vel_ned_m_s, yaw_rad, landed, cfg.mpc_acc_hor)
         if task is self._takeoff:
             return self._takeoff.fly(dt_s, cfg, pos_ned_m, yaw_rad, home_ned_m)
         if task is self._land:
             return self._land.fly(cfg, pos_ned_m, home_ned_m, ground_contact, maybe_landed)
         if task is self._mission:
-            return self._mission.fly(t_us, dt_s, cfg, pos_ned_m, home_ned_m, landed, ground_contact, maybe_landed)
+            return self._mission.fly(t_us, dt_s, cfg, pos_ned_m, home_ned_m, landed, ground_contact, maybe_landed,
+                                     self.cruise_speed_m_s)
         if task is self._reposition:
             sp = self._reposition.fly(dt_s, cfg, pos_ned_m, yaw_rad, self.cruise_speed_m_s)
             if self._reposition.arrived:

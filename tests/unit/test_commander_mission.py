@@ -67,7 +67,7 @@ def test_no_mission_is_refused_with_pxs_reason():
 
 
 @pytest.mark.parametrize("items,words", [
-    ([item(0, M.MAV_CMD_NAV_WAYPOINT, 2000.0, 0.0)], "First waypoint too far away: 2000m, 900 max"),
+    ([item(0, M.MAV_CMD_NAV_WAYPOINT, 2000.5, 0.0)], "First waypoint too far away: 2000m, 900 max"),
     ([item(0, M.MAV_CMD_NAV_WAYPOINT, 10.0, 0.0), item(1, M.MAV_CMD_NAV_TAKEOFF, here=True)],
      "takeoff not first waypoint item"),
     ([item(0, M.MAV_CMD_NAV_LAND, here=True)], "starts with landing"),

@@ -122,7 +122,7 @@ def test_a_jump_loop_without_a_position_item_stops_with_a_hold_request():
 def test_change_speed_sets_the_cruise_speed_and_rtl_item_asks_the_commander():
     items = [do(0, M.MAV_CMD_DO_CHANGE_SPEED, p1=1, p2=2.5), wp(1, 10, 0, 10), do(2, M.MAV_CMD_NAV_RETURN_TO_LAUNCH)]
     nav, progress, vehicle = start(items)
-    assert nav.mission.cruise_speed_m_s == 2.5
+    assert ("speed", 2.5) in nav.mission.requests, nav.mission.requests   # for the commander: the cruise speed
     vehicle.step(2000)
     assert ("rtl",) in nav.mission.requests, nav.mission.requests
     assert progress.reached == [1, 2], progress.reached
