@@ -223,7 +223,10 @@ class PathSmoother:
         scale = math.hypot(xy_speed, z_speed) / norm
         v = [d[0] * scale, d[1] * scale, d[2] * scale]
         _clamp_xy(v, xy_speed)
-        _clamp_z(v, z_speed)
+        # the vertical part alone (PX4's clampToZNorm scales the whole vector): a trajectory off
+        # the leg's altitude (a climb not yet settled when the leg starts) returns to it at the
+        # vertical speed without holding the horizontal speed back
+        v[2] = max(-z_speed, min(z_speed, v[2]))
         return v
 
     def _is_turning(self, traj, target, radius_m: float) -> bool:
@@ -282,11 +285,6 @@ def _look_ahead_point(traj, previous, target, radius_m: float, l1_m: float):
 def _clamp_xy(v, max_xy: float) -> None:
     """Scale v so its horizontal norm is at most max_xy (PX4 clampToXYNorm)."""
     _clamp(v, (0, 1), math.hypot(v[0], v[1]), max_xy)
-
-
-def _clamp_z(v, max_z: float) -> None:
-    """Scale v so its vertical part is at most max_z (PX4 clampToZNorm)."""
-    _clamp(v, (2,), abs(v[2]), max_z)
 
 
 def _clamp(v, own_axes, norm: float, limit: float) -> None:

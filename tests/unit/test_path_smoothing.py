@@ -185,3 +185,20 @@ def test_limits_are_checked():
         replace(LIMITS, err_max_xy_m=math.nan)
     with pytest.raises(ValueError, match="PathLimits"):
         PathSmoother(LIMITS).limits = {"jerk_m_s3": 4.0}
+
+
+def test_a_leg_started_below_its_altitude_keeps_its_horizontal_speed():
+    """The vehicle is still 0.8 m below the leg (a takeoff just ended) and climbing at 1 m/s: the
+    trajectory climbs back at the vertical speed while the horizontal speed reaches cruise (the
+    whole vector scaled to the small vertical speed near the altitude held it at 0.4 m/s)."""
+    limits = PathLimits.from_config(CommanderConfig.defaults())
+    smoother = PathSmoother(limits)
+    smoother.reset((0.0, 0.0, -4.2), (0.0, 0.0, -1.0))
+    start, target = [0.0, 0.0, -4.2], (50.0, 0.0, -5.0)
+    speeds = []
+    for _ in range(250):                      # 5 s at 50 Hz, the vehicle on the trajectory
+        sp = smoother.update(0.02, sp_pos if speeds else start, start, target, None, 5.0, 2.0)
+        sp_pos = list(sp.pos_ned_m)
+        speeds.append(math.hypot(sp.vel_ned_m_s[0], sp.vel_ned_m_s[1]))
+    assert max(speeds) >= 4.9, f"horizontal speed reached only {max(speeds):.2f} m/s"
+    assert abs(sp.pos_ned_m[2] + 5.0) < 0.3, f"altitude {-sp.pos_ned_m[2]:.2f} m, leg at 5 m"
