@@ -1,7 +1,8 @@
 """Missions flown by outside clients on a real stack at --speed 0, judged by ground truth:
 MAVSDK's mission plugin (upload, start, pause, resume, progress, set current item, download,
 clear), MAVSDK's mission_raw with a QGroundControl .plan the test writes (mission, fence and rally
-points round-trip), MAVSDK's geofence plugin, and MAVProxy (`wp load` of a waypoint file, `mode AUTO`)."""
+points round-trip), MAVSDK's geofence plugin, and MAVProxy (`wp load` of a waypoint file, AUTO.MISSION
+by DO_SET_MODE: MAVProxy's own `mode` command cannot switch any PX4 vehicle, see the test)."""
 from __future__ import annotations
 
 import json
@@ -199,9 +200,14 @@ def test_mavproxy_wp_load_and_mode_auto_fly_the_waypoints(stack, tmp_path):
         console.type(f"wp load {wps}")
         wait_for("the upload", lambda: console.saw("Sent all 3 waypoints") or console.saw("Loaded 3 waypoints"),
                  status=lambda: console.lines[-5:])
+        # MAVProxy's `mode` cannot switch a PX4 vehicle: for MAV_AUTOPILOT_PX4 its mode table is
+        # pymavlink's px4_map, which has no AUTO ("Unknown mode AUTO") and whose MISSION entry is a
+        # tuple its set_mode() cannot send. PX4 users of MAVProxy send DO_SET_MODE instead: base 1
+        # (custom), main 4 (AUTO), sub 4 (MISSION); armed in AUTO.MISSION the mission starts (PX4).
+        console.type("long DO_SET_MODE 1 4 4")
+        wait_for("DO_SET_MODE accepted", lambda: console.saw("DO_SET_MODE: ACCEPTED"), status=lambda: console.lines[-5:])
         console.type("arm throttle")
         wait_for("arming accepted", lambda: console.saw("COMPONENT_ARM_DISARM: ACCEPTED"), status=lambda: console.lines[-5:])
-        console.type("mode AUTO")
         wait_for("the last waypoint in ground truth", lambda: closest_approach_m(truth, 15.0, 10.0, ALT_M) < REACH_TOLERANCE_M,
                  status=lambda: f"closest {closest_approach_m(truth, 15.0, 10.0, ALT_M):.2f} m; {console.lines[-3:]}")
         print(f"MAVProxy mission: closest approach to the last waypoint "
