@@ -136,16 +136,18 @@ class MissionProtocol:
         if self._transfer is not None:
             self._check_timeouts(self._transfer, schedule_us)
         progress = self._progress
-        if progress.version != self._sent_version:
-            self._sent_version = progress.version
-            msg = self._current_message()
-            for link in links:
-                link.send(msg)
+        # reached items first: a ground station that sees MISSION_CURRENT say COMPLETE has
+        # already heard that the last item was reached
         if progress.reached_count != self._sent_reached:
             for seq in progress.reached_since(self._sent_reached):
                 for link in links:
                     link.send(mm.mission_item_reached(link.encoder, seq))
             self._sent_reached = progress.reached_count
+        if progress.version != self._sent_version:
+            self._sent_version = progress.version
+            msg = self._current_message()
+            for link in links:
+                link.send(msg)
 
     # ----- uploads -----------------------------------------------------------------------
     def _on_count(self, msg, link) -> None:

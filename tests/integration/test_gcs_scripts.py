@@ -150,3 +150,57 @@ def test_sysid_picks_one_vehicle_on_the_shared_gcs_port(tmp_path, port_slot):
             assert seen.get("autopilot/0/status") != "POSCTL", f"vehicle 1 changed mode too: {seen}"
         finally:
             sub.undeclare()
+
+
+def write_plan(path: Path) -> None:
+    """A QGroundControl plan around the simulator's home: takeoff to 8 m, two waypoints; an
+    inclusion fence around them; a rally point."""
+    import json
+
+    from contract.map_projection import reproject
+    from sitl.geo import DEFAULT_HOME
+
+    def ll(north_m, east_m):
+        return list(reproject(DEFAULT_HOME.lat_deg, DEFAULT_HOME.lon_deg, north_m, east_m))
+
+    def item(command, north_m, east_m, params=(0, 2.0, 0, None)):
+        return {"type": "SimpleItem", "autoContinue": True, "command": command, "frame": 3,
+                "params": [*params, *ll(north_m, east_m), 8.0]}
+    path.write_text(json.dumps({
+        "fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
+        "mission": {"version": 2, "items": [item(22, 0, 0, (0, 0, 0, None)), item(16, 12, 0), item(16, 12, 12)]},
+        "geoFence": {"version": 2, "circles": [],
+                     "polygons": [{"inclusion": True, "polygon": [ll(-40, -40), ll(60, -40), ll(60, 60), ll(-40, 60)]}]},
+        "rallyPoints": {"version": 2, "points": [[*ll(-5, 0), 10.0]]}}))
+
+
+def test_mission_script_uploads_a_qgc_plan_flies_it_and_lands(stack, tmp_path):
+    from gcs_scripts.common import MAV, connect
+    from gcs_scripts.mission_transfer import download, upload
+
+    plan = tmp_path / "flight.plan"
+    write_plan(plan)
+    done = run_script("mission", "--url", gcs_url(stack), "--plan", str(plan), timeout_s=120.0)
+    try:
+        assert done.returncode == 0, done.stderr
+        out = done.stdout
+        for words in ("uploading 4 fence items", "uploading 1 rally points items", "uploading 3 mission items",
+                      "reached item 1 of 3", "reached item 2 of 3", "reached item 3 of 3", "mission complete",
+                      "landing", "disarmed", "3 of 3 items reached"):
+            assert words in out, f"{words!r} not in the output:\n{out}"
+        assert out.index("reached item 1 of 3") < out.index("reached item 3 of 3") < out.index("mission complete")
+        vehicle = connect(gcs_url(stack), echo_statustext=False)
+        fence = download(vehicle, MAV.MAV_MISSION_TYPE_FENCE)
+        assert len(fence) == 4 and all(i.command == MAV.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION for i in fence), fence
+    finally:   # the module's stack flies on: no fence or rally point left behind
+        vehicle = connect(gcs_url(stack), echo_statustext=False)
+        for mission_type in (MAV.MAV_MISSION_TYPE_FENCE, MAV.MAV_MISSION_TYPE_RALLY, MAV.MAV_MISSION_TYPE_MISSION):
+            upload(vehicle, [], mission_type)
+        vehicle.conn.close()
+
+
+def test_mission_script_refuses_a_broken_plan_file_in_one_line(stack, tmp_path):
+    plan = tmp_path / "broken.plan"
+    plan.write_text('{"fileType": "Plan", "mission": {"items": [{"command": 16}]}}')
+    done = run_script("mission", "--url", gcs_url(stack), "--plan", str(plan))
+    assert done.returncode == 1 and "params" in done.stderr and "Traceback" not in done.stderr, done.stderr
