@@ -1,4 +1,4 @@
-"""`autopilot run` + `sitl run --speed 2`, driven over the GCS MAVLink link: arm, takeoff, hold,
+"""`autopilot run` + `sitl run --speed 4`, driven over the GCS MAVLink link: arm, takeoff, hold,
 HIL outage mid-air (simulator frozen, GCS still served, flight continues), GCS-link-loss
 failsafe (the ground station falls silent), land, auto-disarm, back to Hold."""
 from __future__ import annotations
@@ -14,9 +14,9 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.commander.px4_modes import decode_custom_mode, mode_name
 from autopilot_process import Processes, free_port
 
-# The simulator runs at 2x real time: a wall-clock ground station must look alive in sim time
-# (COM_DL_LOSS_T 5 s of sim time is 2.5 s wall), even when this process is descheduled briefly.
-SIM_SPEED = "2"
+# The simulator runs at 4x real time: a wall-clock ground station must look alive in sim time
+# (COM_DL_LOSS_T 5 s of sim time is 1.25 s wall), even when this process is descheduled briefly.
+SIM_SPEED = "4"
 HEARTBEAT_PERIOD_S = 0.1   # wall
 
 
@@ -160,8 +160,11 @@ def test_takeoff_hold_hil_outage_gcs_loss_failsafe_land_and_auto_disarm():
             failsafe_text = "Failsafe: GCS link lost, landing"
             gcs.wait(lambda: failsafe_text in gcs.texts, 60.0, "GCS-loss failsafe")
             elapsed_s = (gcs.text_times_ms[gcs.texts.index(failsafe_text)] - t_silent_ms) / 1000.0
-            # the last heartbeat left up to one period before the silence; ATTITUDE ticks at 15 Hz
-            assert 4.7 < elapsed_s < 5.5, f"failsafe after {elapsed_s:.2f} s sim time, COM_DL_LOSS_T 5 s"
+            # the last heartbeat left up to one period (0.1 s wall, 0.4 s of sim time at 4x) before
+            # the silence; ATTITUDE ticks at 15 Hz
+            earliest_s = 5.0 - HEARTBEAT_PERIOD_S * float(SIM_SPEED) - 0.1
+            assert earliest_s < elapsed_s < 5.5, (
+                f"failsafe after {elapsed_s:.2f} s sim time, COM_DL_LOSS_T 5 s (earliest {earliest_s:.2f} s)")
             gcs.wait(lambda: gcs.mode == "AUTO.LAND", 5.0, "Land mode in the HEARTBEAT")
 
             gcs.wait(lambda: not gcs.armed, 90.0, "auto-disarm after landing")
