@@ -10,6 +10,10 @@ DO_SET_HOME and RETURN_TO_LAUNCH (asked of the commander through `requests`), NA
 where the vehicle stops for param1 s). On the ground the mission starts with a climb: its
 takeoff item's, or PX4's implicit one to MIS_TAKEOFF_ALT. Progress (current item, reached items,
 mission state) is kept in the shared MissionProgress, which the MAVLink side reports.
+
+Heading: an item's yaw (param4), else the nose toward the waypoint (PX4 MPC_YAW_MODE 0); the
+setpoint turns to it at MPC_YAWRAUTO_MAX with its rate as feed-forward (yaw_slew.py, PX4
+FlightTaskAuto::_limitYawRate), not in one step at the corner.
 """
 from __future__ import annotations
 
@@ -24,6 +28,7 @@ from autopilot.navigator.land import LandTask
 from autopilot.navigator.setpoint_writer import SetpointWriter
 from autopilot.navigator.takeoff import TakeoffTask
 from autopilot.navigator.track import Track
+from autopilot.navigator.yaw_slew import YawSlew
 from autopilot.setpoint import Setpoint
 
 MISSION = "mission"
@@ -47,6 +52,7 @@ class MissionTask:
         self._takeoff = takeoff
         self._land = land
         self._smoother = smoother
+        self._yaw = YawSlew()               # the flown yaw setpoint, toward self._track.yaw_rad
         # for the commander, after each update: ("rtl",), ("set_home", lat, lon, alt_amsl),
         # ("set_home_here",), ("hold", reason), ("speed", m/s: DO_CHANGE_SPEED, NaN: MPC_XY_CRUISE)
         self.requests: list[tuple] = []
@@ -86,6 +92,7 @@ class MissionTask:
         if new_mission:
             self._jump_counts = {}
         self._track.yaw_rad = yaw_rad
+        self._yaw.reset(yaw_rad)
         self._smoother.reset(pos_ned_m, vel_ned_m_s)
         progress.set_state(STATE_ACTIVE)
         if landed and not self._starts_with_takeoff(progress.current_seq):
@@ -120,7 +127,7 @@ class MissionTask:
                 self._enter(self._seq + 1, cfg, pos_ned_m, home_ned_m, landed)
                 return self.fly(t_us, 0.0, cfg, pos_ned_m, home_ned_m, landed, ground_contact, maybe_landed,
                                 cruise_speed_m_s)
-            return self._hold_target()
+            return self._hold_target(dt_s)
         if stage == _LAND:
             if landed:
                 self._finish()
@@ -128,7 +135,7 @@ class MissionTask:
             return self._land.fly(cfg, pos_ned_m, home_ned_m, ground_contact, maybe_landed)
         if landed:
             return self._out.idle()
-        return self._hold_target()
+        return self._hold_target(dt_s)
 
     # ------------------------------------------------------------------ items
     def _enter(self, seq: int, cfg: CommanderConfig, pos_ned_m, home_ned_m, landed: bool) -> None:
@@ -231,6 +238,7 @@ class MissionTask:
 
     def _after_climb(self, cfg: CommanderConfig, pos_ned_m, home_ned_m, landed: bool) -> None:
         self._smoother.reset(pos_ned_m, (0.0, 0.0, 0.0))
+        self._yaw.reset(self._track.yaw_rad)         # the heading the climb held
         item = self._items[self._seq] if self._seq < len(self._items) else None
         self._stage = _WAIT                          # not a leg: the next item starts from here
         if item is not None and item.command == mt.NAV_TAKEOFF:
@@ -245,7 +253,8 @@ class MissionTask:
         speed = self._cruise_m_s if math.isfinite(self._cruise_m_s) else cfg.mpc_xy_cruise
         path = self._smoother.update(dt_s, pos_ned_m, self._leg_start, self._target, self._next_target,
                                      speed, radius_m)
-        sp = self._out.fill_path(path, self._track.yaw_rad, self._smoother.limits)
+        yaw = self._yaw.update(self._track.yaw_rad, dt_s)
+        sp = self._out.fill_path(path, yaw, self._smoother.limits, self._yaw.yawspeed_rad_s)
         if self._reached(pos_ned_m, radius_m, cfg):
             self._on_reached(item, cfg, pos_ned_m, home_ned_m, landed)
         return sp
@@ -277,9 +286,10 @@ class MissionTask:
         seconds = seconds if math.isfinite(seconds) and seconds > 0.0 else 0.0
         self._wait_until_us = self._t_us + int(round(seconds * 1e6))
 
-    def _hold_target(self) -> Setpoint:
+    def _hold_target(self, dt_s: float) -> Setpoint:
         t = self._target
-        return self._out.fill(t[0], t[1], t[2], 0.0, 0.0, 0.0, self._track.yaw_rad)
+        yaw = self._yaw.update(self._track.yaw_rad, dt_s)
+        return self._out.fill(t[0], t[1], t[2], 0.0, 0.0, 0.0, yaw, yawspeed_rad_s=self._yaw.yawspeed_rad_s)
 
     def _finish(self) -> None:
         if self._stage == _LAND:

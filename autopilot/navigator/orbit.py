@@ -27,6 +27,7 @@ from autopilot.commander.params import CommanderConfig
 from autopilot.navigator.carrot import advance_3d
 from autopilot.navigator.setpoint_writer import SetpointWriter
 from autopilot.navigator.track import Track
+from autopilot.navigator.yaw_slew import YAW_SLEW_RAD_S, YawSlew
 from autopilot.setpoint import Setpoint
 
 ORBIT = "orbit"
@@ -36,9 +37,6 @@ SPEED_MAX_M_S = 10.0            # PX4 FlightTaskOrbit.hpp _velocity_max
 ACCEL_MAX_M_S2 = 2.0            # PX4 FlightTaskOrbit.hpp _acceleration_max (centripetal)
 ON_CIRCLE_RADIAL_M = 2.0        # PX4 FlightTaskOrbit.hpp _horizontal_acceptance_radius
 DEFAULT_SPEED_M_S = 1.0         # PX4 FlightTaskOrbit::activate, _orbit_velocity = 1 (clockwise)
-# PX4 slews the orbit's yaw setpoint at MPC_YAWRAUTO_MAX (multicopter_autonomous_params.yaml
-# default 60 deg/s); this stack has no such parameter, so the default is used.
-YAW_SLEW_RAD_S = math.radians(60.0)
 AT_CENTRE_M = 0.1               # our choice: closer than this to the centre, fly out along the heading
 
 # ORBIT_YAW_BEHAVIOUR (MAVLink common.xml)
@@ -76,10 +74,6 @@ def sanitize(radius_m: float, speed_m_s: float, radius_max_m: float) -> tuple[fl
     return radius, speed
 
 
-def _wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def circle_yaw_rad(behaviour: int, c2p_n: float, c2p_e: float, clockwise: bool, initial_yaw_rad: float) -> float:
     """The yaw setpoint on the circle (PX4 _generate_circle_yaw_setpoints); NaN: uncontrolled.
     c2p: centre to vehicle, NED m."""
@@ -103,7 +97,7 @@ class OrbitTask:
         self.centre_ned_m = [math.nan, math.nan, math.nan]
         self.approaching = True
         self._initial_yaw_rad = math.nan
-        self._yaw_sp_rad = math.nan
+        self._yaw = YawSlew(YAW_SLEW_RAD_S)     # PX4 slews the orbit's yaw setpoint at MPC_YAWRAUTO_MAX
 
     def apply(self, pos_ned_m, yaw_rad: float, centre_ned_m, shape: OrbitShape, new: bool,
               alt_rad_m: float) -> None:
@@ -120,7 +114,7 @@ class OrbitTask:
         self.shape = shape
         self._initial_yaw_rad = yaw_rad
         if new:
-            self._yaw_sp_rad = math.nan
+            self._yaw.reset(math.nan)
         if new or not self.on_circle(pos_ned_m, alt_rad_m):
             self._start_approach(pos_ned_m, yaw_rad)
 
@@ -159,7 +153,7 @@ class OrbitTask:
         to_centre_n, to_centre_e = c[0] - pos_ned_m[0], c[1] - pos_ned_m[1]
         face = math.atan2(to_centre_e, to_centre_n) if math.hypot(to_centre_n, to_centre_e) >= AT_CENTRE_M \
             else yaw_rad
-        yaw = self._slew(face, yaw_rad, dt_s)
+        yaw = self._yaw.update(face, dt_s, yaw_rad)
         return self._out.fill(k[0], k[1], k[2], vn, ve, vd, yaw, max_climb=cfg.mpc_z_v_auto_up,
                               max_descent=cfg.mpc_z_v_auto_dn, max_xy=cfg.mpc_xy_cruise)
 
@@ -176,22 +170,8 @@ class OrbitTask:
         a_in = v * v / r                                   # centripetal, toward the centre
         behaviour = shape.yaw_behaviour
         target = circle_yaw_rad(behaviour, c2p_n, c2p_e, v >= 0.0, self._initial_yaw_rad)
-        yaw = self._slew(target, yaw_rad, dt_s)
+        yaw = self._yaw.update(target, dt_s, yaw_rad)
         # PX4: the yaw rate the circle needs as feed-forward, facing the centre or the tangent
         yawspeed = v / r if behaviour in (YAW_FRONT_TO_CENTRE, YAW_FRONT_TANGENT) else math.nan
         return self._out.fill(math.nan, math.nan, c[2], vn, ve, 0.0, yaw, acc_ned_m_s2=(-un * a_in, -ue * a_in, 0.0),
                               yawspeed_rad_s=yawspeed)
-
-    def _slew(self, target_rad: float, yaw_rad: float, dt_s: float) -> float:
-        """The yaw setpoint moved toward target_rad by at most YAW_SLEW_RAD_S (PX4 SlewRateYaw);
-        NaN target: uncontrolled (the slew restarts from the vehicle's yaw)."""
-        if not math.isfinite(target_rad):
-            self._yaw_sp_rad = math.nan
-            return math.nan
-        last = self._yaw_sp_rad
-        if not math.isfinite(last):
-            last = yaw_rad if math.isfinite(yaw_rad) else target_rad
-        step = YAW_SLEW_RAD_S * dt_s
-        delta = _wrap_pi(target_rad - last)
-        self._yaw_sp_rad = _wrap_pi(last + max(-step, min(step, delta)))
-        return self._yaw_sp_rad

@@ -46,9 +46,10 @@ class SetpointWriter:
         self.vz_sp_down_m_s = vd
         return sp
 
-    def fill_path(self, path_sp, yaw_rad: float, limits) -> Setpoint:
+    def fill_path(self, path_sp, yaw_rad: float, limits, yawspeed_rad_s: float = math.nan) -> Setpoint:
         """A smoothed path's position, velocity and acceleration (path_smoothing.PathSetpoint)
-        with the vertical speed limits of its PathLimits."""
+        with the vertical speed limits of its PathLimits; a yaw-rate feed-forward (NaN: none)."""
         p, v = path_sp.pos_ned_m, path_sp.vel_ned_m_s
         return self.fill(p[0], p[1], p[2], v[0], v[1], v[2], yaw_rad, max_climb=limits.control_climb_m_s,
-                         max_descent=limits.control_descent_m_s, acc_ned_m_s2=path_sp.acc_ned_m_s2)
+                         max_descent=limits.control_descent_m_s, acc_ned_m_s2=path_sp.acc_ned_m_s2,
+                         yawspeed_rad_s=yawspeed_rad_s)

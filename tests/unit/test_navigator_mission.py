@@ -162,3 +162,24 @@ def test_altitude_frames(frame, z, expected_down):
     nav, progress, vehicle = start([wp(0, 0, 5, z, frame=frame)])
     vehicle.step(1500)
     assert abs(vehicle.pos[2] - expected_down) < 0.5, (vehicle.pos, expected_down)
+
+
+def test_the_nose_turns_toward_the_next_waypoint_at_mpc_yawrauto_max_with_its_rate_as_feed_forward():
+    items = [wp(0, 20, 0, 10, p2=2.0), wp(1, 20, 20, 10, p2=2.0)]      # north, then east: 90 deg at the corner
+    nav, progress, vehicle = start(items)
+    yaw_deg, yawspeed_deg_s = [], []
+    update = nav.update
+
+    def recording_update(*args):
+        sp = update(*args)
+        yaw_deg.append(math.degrees(sp.yaw_rad))
+        yawspeed_deg_s.append(math.degrees(sp.yawspeed_rad_s))
+        return sp
+
+    nav.update = recording_update
+    vehicle.step(1500)
+    assert progress.reached == [0, 1], progress.reached
+    steps_deg = [b - a for a, b in zip(yaw_deg, yaw_deg[1:])]
+    assert yaw_deg[0] == pytest.approx(0.0) and yaw_deg[-1] == pytest.approx(90.0, abs=0.01), (yaw_deg[0], yaw_deg[-1])
+    assert max(steps_deg) <= 60.0 * DT_US * 1e-6 + 1e-9, max(steps_deg)       # PX4 MPC_YAWRAUTO_MAX 60 deg/s
+    assert max(yawspeed_deg_s) == pytest.approx(60.0, abs=1.0), max(yawspeed_deg_s)
