@@ -1,7 +1,9 @@
 """The commander + navigator flying the real flight core on the simulator's physics and sensors
 in process (closed_loop_harness, no sockets), as the app runs them: commander.update, then the
 core's sensor step and control, then physics. Times are simulation time; `log` keeps every
-event as (t_s, text); `plans` is an optional fence / rally plan source (tests/plan_fakes.py)."""
+event as (t_s, text); `plans` is an optional plan source (tests/plan_fakes.py, or a PlanStore
+made on the `events` bus handed in), `mission_progress` the MissionProgress AUTO.MISSION reports
+to (a mission needs both)."""
 from __future__ import annotations
 
 from autopilot.airframe import load_autopilot_airframe
@@ -17,14 +19,15 @@ STEPS_PER_S = 250          # HIL_SENSOR rate
 
 class Flight:
     def __init__(self, overrides: dict | None = None, airframe_name: str = "quad_x",
-                 wind_ned_m_s=(0.0, 0.0, 0.0), seed: int = 1, plans=None) -> None:
+                 wind_ned_m_s=(0.0, 0.0, 0.0), seed: int = 1, plans=None, mission_progress=None,
+                 events: EventBus | None = None) -> None:
         airframe = load_autopilot_airframe(airframe_name)
         self.params = ParamStore(all_param_defs(), None, {**airframe.param_overrides, **(overrides or {})})
         self.loop = ClosedLoop(airframe_name, seed=seed, wind_ned_m_s=wind_ned_m_s, params=self.params.as_dict())
-        self.events = EventBus()
+        self.events = EventBus() if events is None else events
         self.log: list[tuple[float, str]] = []
         self.events.subscribe(lambda e: self.log.append((self.t_s, e.text)))
-        self.cmd = Commander(self.loop.core, self.params, Navigator(), self.events, plans)
+        self.cmd = Commander(self.loop.core, self.params, Navigator(), self.events, plans, mission_progress)
 
     @property
     def t_s(self) -> float:
