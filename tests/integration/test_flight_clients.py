@@ -11,11 +11,11 @@ measured in process, calm and windy (tests/closed_loop/test_takeoff_hover_land_c
 """
 
 import threading
-import time
 
 import pytest
 
 from mavproxy_console import MavproxyConsole
+import client_waits
 from stack_support import fast_stack_config
 from fleet.stack import Stack
 from fleet.truth_recorder import TruthRecorder
@@ -34,13 +34,7 @@ def sim_time_s(truth: TruthRecorder) -> float:
 
 
 def wait_for(what: str, condition, timeout_s: float = CLIENT_WALL_S, status=lambda: ""):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout_s:g} s wall waiting for {what} {status()}")
+    return client_waits.wait_for(what, condition, timeout_s, status)
 
 
 def sleep_sim(truth: TruthRecorder, duration_s: float) -> None:

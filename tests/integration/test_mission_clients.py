@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 
 import numpy as np
 import pytest
@@ -17,6 +16,7 @@ from fleet.stack import Stack
 from fleet.truth_recorder import TruthRecorder
 from mavproxy_console import MavproxyConsole
 from sitl.geo import DEFAULT_HOME
+import client_waits
 from stack_support import fast_stack_config
 
 CLIENT_WALL_S = 90.0          # wall bound on each waiting step at --speed 0
@@ -30,13 +30,7 @@ def lat_lon(north_m: float, east_m: float) -> tuple[float, float]:
 
 
 def wait_for(what: str, condition, timeout_s: float = CLIENT_WALL_S, status=lambda: ""):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout_s:g} s wall waiting for {what} {status()}")
+    return client_waits.wait_for(what, condition, timeout_s, status)
 
 
 def closest_approach_m(truth: TruthRecorder, north_m: float, east_m: float, up_m: float) -> float:
