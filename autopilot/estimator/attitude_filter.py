@@ -2,11 +2,18 @@
 
 Error state: dtheta (rad, body frame, q_true = q * exp(dtheta)) and dbias (rad/s).
 - predict with the bias-corrected gyro; process noise from EKF2_GYR_NOISE and EKF2_GYR_B_NOISE;
-- tilt: the accelerometer's direction as an observation of "down" in the body frame,
-  h = R^T e_z, H = [h x]. On a multirotor the accelerometer sees thrust + drag, whose direction
-  equals gravity only on average, so the observation is weak: EKF2_GRAV_NOISE (g0, i.e. rad of
-  direction), inflated by the specific-force magnitude error (|f| - g) / g and by the estimated
-  horizontal acceleration (ACCEL_DEWEIGHT);
+- tilt without horizontal aiding (before the first GPS fix, or GPS velocity not fused for
+  imu_step.GPS_TILT_AID_TIMEOUT_US): the accelerometer's direction as an observation of "down"
+  in the body frame, h = R^T e_z, H = [h x]. On a multirotor the accelerometer sees thrust +
+  drag, whose direction equals gravity only on average, so the observation is weak:
+  EKF2_GRAV_NOISE (g0, i.e. rad of direction), inflated by the specific-force magnitude error
+  (|f| - g) / g and by the estimated horizontal acceleration (ACCEL_DEWEIGHT);
+- tilt with GPS velocity (PX4 EKF2 controlGravityFusion fuses gravity only while no horizontal
+  aiding is active): the position filter's estimate of this attitude's tilt error, with the
+  variance it leaves, applied by apply_tilt_correction as the Kalman update of the whole state,
+  so the gyro bias follows through its correlation with the tilt. Fusing gravity as well pulled
+  the tilt toward the thrust direction in every sustained acceleration (a 20 m square at 5 m/s,
+  perfect sensors: 2.8 deg of tilt error, 0.35 m/s RMS of velocity error; 0.02 m/s without);
 - heading: magnetic heading, psi = declination - atan2 of the field rotated into NED; it
   corrects yaw only (the correction is projected onto rotation about NED down).
 
@@ -36,8 +43,9 @@ PX4_PREDICT_PERIOD_S = 0.01         # PX4 EKF2_PREDICT_US default (10000 us)
 # While the vehicle accelerates horizontally its specific force leans a_h/g rad away from
 # gravity; that angle (from the estimated a_h, itself tied to the tilt) counts twice as
 # observation noise, so 0.2 g of manoeuvring acceleration cuts the observation's weight ~17-fold
-# and the tilt rides on the gyro and the GPS-velocity tilt correction of the position filter.
-# Project choice, from closed-loop transits at 5 m/s (factor 0 lets the tilt wander during them).
+# and the tilt rides on the gyro. Only without horizontal aiding (with it the GPS velocity holds
+# the tilt and gravity is not fused). Project choice, from closed-loop transits at 5 m/s, made
+# when gravity was fused in aided flight too (factor 0 let the tilt wander during them).
 ACCEL_DEWEIGHT = 2.0
 
 @njit(cache=True)
@@ -232,6 +240,61 @@ def fuse_gravity(att_state, P, accel, accel_ned, params, status):
         for i in range(6):
             for j in range(6):
                 P[i, j] -= K[i] * PHt[j]
+    _apply_correction(att_state, dx, params[K_GYRO_BIAS_LIM_RAD_S])
+
+
+@njit(cache=True)
+def world_tilt_covariance(q, P, out):
+    """out (2x2) <- the covariance of the attitude's rotation error about NED north and east, rad^2
+    (the tilt part of R P_rot R^T)."""
+    R = np.empty((3, 3))
+    quat_to_dcm(q, R)
+    for k in range(2):
+        for m in range(2):
+            acc = 0.0
+            for i in range(3):
+                for j in range(3):
+                    acc += R[k, i] * P[i, j] * R[m, j]
+            out[k, m] = acc
+
+
+@njit(cache=True)
+def apply_tilt_correction(att_state, P, tilt_n_rad, tilt_e_rad, cov_post_ne_rad2, params):
+    """The position filter's GPS-velocity estimate of this attitude's tilt error (rotation about
+    NED north and east, rad) with the covariance it leaves (2x2, rad^2), applied as the Kalman
+    update of the whole attitude state that moves the tilt by exactly that and takes its
+    uncertainty to that: with psi = Hw e the tilt part of the error e, S = Hw P Hw^T and
+    K = P Hw^T S^-1, e += K psi_hat and P -= K (S - cov_post) K^T. The gyro bias moves through
+    its correlation with the tilt (GPS velocity observes it, as in PX4's one-filter EKF2), and
+    the attitude covariance stays the tilt uncertainty the GPS velocity left."""
+    q = att_state[ATT_Q_NED_FRD:ATT_Q_NED_FRD + 4]
+    R = np.empty((3, 3))
+    quat_to_dcm(q, R)
+    PHt = np.zeros((6, 2))        # P Hw^T; Hw = [[R[0, :], 0], [R[1, :], 0]] (world N/E of the rotation error)
+    for i in range(6):
+        for k in range(2):
+            for j in range(3):
+                PHt[i, k] += P[i, j] * R[k, j]
+    S = np.zeros((2, 2))
+    for k in range(2):
+        for m in range(2):
+            for j in range(3):
+                S[k, m] += R[k, j] * PHt[j, m]
+    det = S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0]
+    if not det > 0.0:
+        return
+    Si = np.empty((2, 2))
+    Si[0, 0], Si[1, 1] = S[1, 1] / det, S[0, 0] / det
+    Si[0, 1], Si[1, 0] = -S[0, 1] / det, -S[1, 0] / det
+    K = PHt @ Si
+    # P - K S K^T (the Schur complement: PSD) + K cov_post K^T: PSD whichever of S, cov_post is larger
+    Pn = P - K @ (S - cov_post_ne_rad2) @ K.T
+    for i in range(6):
+        for j in range(6):
+            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+    dx = np.empty(6)
+    for i in range(6):
+        dx[i] = K[i, 0] * tilt_n_rad + K[i, 1] * tilt_e_rad
     _apply_correction(att_state, dx, params[K_GYRO_BIAS_LIM_RAD_S])
 
 

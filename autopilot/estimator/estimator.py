@@ -30,7 +30,7 @@ from autopilot.estimator.layout import (ATT_ERR_GYRO_BIAS_FRD_RAD_S, ATT_ERR_ROT
                                         K_GYRO_BIAS_VAR_RATE_RAD2_S3, K_GYRO_RANGE2_RAD2_S2, K_HEADING_GATE_SD,
                                         K_HEADING_VAR_RAD2, K_HGT_GATE_SD, K_HGT_OFFSET_VAR_RATE_M2_S, K_HGT_REF_GPS,
                                         K_MAG_DECL_RAD, K_MAG_MAX_GAUSS, K_MAG_MIN_GAUSS, K_MAG_REF_GAUSS,
-                                        K_MAG_TOL_GAUSS, K_POS_GATE_SD, K_TILT_VAR_INIT_RAD2, K_TILT_VAR_RATE_RAD2_S,
+                                        K_MAG_TOL_GAUSS, K_POS_GATE_SD, K_TILT_VAR_RATE_RAD2_S,
                                         K_VEL_GATE_SD, K_VEL_VAR_RATE_M2_S3, K_XY_AIDED, N_ATT_ERR, N_ATT_STATE, N_IN,
                                         N_NAV, N_PARAMS, N_POS_STATE, N_SAMPLE, N_SNAPSHOT, N_STATUS,
                                         NAV_Q_NED_FRD, POS_NED_M, ROW_HORIZON, ROW_NOW, SMP_ACCEL_FRD_M_S2,
@@ -151,7 +151,6 @@ class Estimator:
         k[K_GPS_DELAY_US] = p["EKF2_GPS_DELAY"] * 1000.0
         k[K_ACCEL_BIAS_LIM_M_S2] = p["EKF2_ABL_LIM"]
         k[K_TILT_VAR_RATE_RAD2_S] = k[K_GYRO_ANGLE_VAR_RATE_RAD2_S]
-        k[K_TILT_VAR_INIT_RAD2] = p["EKF2_ANGERR_INIT"] ** 2
         k[K_MAG_MIN_GAUSS], k[K_MAG_MAX_GAUSS] = MAG_RANGE_GAUSS
         k[K_MAG_TOL_GAUSS] = p["EKF2_MAG_CHK_STR"]
         k[K_ACCEL_RANGE2_M2_S4] = ACCEL_RANGE_M_S2 ** 2

@@ -24,9 +24,10 @@ ESTIMATOR_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("EKF2_GYR_B_LIM", 0.15, "rad/s", 0.0, 0.4, "Gyro bias learning limit"),
     ParamDef("EKF2_ABL_LIM", 0.4, "m/s^2", 0.0, 0.8, "Accelerometer bias learning limit"),
     ParamDef("EKF2_GRAV_NOISE", 0.1, "g0", 0.1, 10.0,
-             "Accelerometer direction noise as an observation of gravity (tilt correction). Default "
-             "differs from PX4 (1.0, where gravity is a secondary aid to GPS velocity): here it is "
-             "the only tilt observation, and 0.1 g0 gives a ~4 s correction time constant"),
+             "Accelerometer direction noise as an observation of gravity (tilt correction), fused "
+             "only while no GPS velocity aids (as PX4 EKF2): before the first fix and after GPS "
+             "loss. Default differs from PX4 (1.0): 0.1 g0 gives a ~4 s correction time constant "
+             "for the alignment on the ground and the gyro bias learnt there"),
     # --- magnetometer heading
     ParamDef("EKF2_HEAD_NOISE", 0.3, "rad", 0.01, 1.0, "Measurement noise for magnetic heading fusion"),
     ParamDef("EKF2_HDG_GATE", 2.6, "SD", 1.0, 100.0, "Gate size for heading fusion"),

@@ -11,8 +11,12 @@ after a 180 deg turn, and the velocity error it integrates lasts as long as its 
 f_ned = a_ned - g, and phi = (phi_n, phi_e) is the error of that attitude's tilt, a small
 rotation about north and east (R_true = (I + [phi x]) R). GPS velocity therefore observes the
 tilt, as in an INS error-state filter (PX4 EKF2 does the same in one filter): after each
-fusion the estimated phi is handed to the attitude filter (a world-frame rotation of its
-quaternion), the buffered IMU samples are re-rotated by it, and phi is reset to 0.
+fusion the estimated phi is handed to the attitude filter with the variance it leaves
+(attitude_filter.apply_tilt_correction, a Kalman update of its state that also moves the gyro
+bias), the buffered IMU samples are re-rotated by it, and phi is reset to 0. While the attitude
+filter's gravity fusion holds the tilt instead (no GPS velocity: imu_step.gps_tilt_aided), phi's
+covariance is set from the attitude's tilt uncertainty and the accelerometer bias's
+(set_tilt_covariance), so the first GPS velocity starts from the tilt uncertainty there is.
 h_off is the offset of the height sensor that is not the reference (EKF2_HGT_REF):
   baro reference:  baro_h - h_ref = -p_d          gps_alt - h_ref = -p_d + h_off
   GPS reference:   baro_h - h_ref = -p_d + h_off  gps_alt - h_ref = -p_d
@@ -40,7 +44,7 @@ from autopilot.estimator.layout import (ACCEL_BIAS_FRD_M_S2, BARO_HGT_M, BARO_RI
                                         GPS_USE_POS, GPS_USE_VEL, GPS_VAR, HGT_OFFSET_M, IMU_RING,
                                         K_ACCEL_BIAS_LIM_M_S2, K_ACCEL_BIAS_VAR_RATE_M2_S5, K_BARO_VAR_M2,
                                         K_GPS_DELAY_US, K_HGT_GATE_SD, K_HGT_OFFSET_VAR_RATE_M2_S, K_HGT_REF_GPS,
-                                        K_POS_GATE_SD, K_TILT_VAR_INIT_RAD2, K_TILT_VAR_RATE_RAD2_S, K_VEL_GATE_SD,
+                                        K_POS_GATE_SD, K_TILT_VAR_RATE_RAD2_S, K_VEL_GATE_SD,
                                         K_VEL_VAR_RATE_M2_S3, K_XY_AIDED, N_BARO_COLS, N_G, N_GPS, N_POS_ROWS,
                                         N_POS_STATE, N_RING_COLS, N_RING_INDEX, POS_NED_M, RI_BARO_COUNT, RI_BARO_HEAD,
                                         RI_IMU_COUNT, RI_IMU_HEAD, RING_ACCEL_NED_M_S2, RING_DT_S, RING_R_NED_FRD,
@@ -112,10 +116,10 @@ def _predict(x, P, a, R, dt, params):
 
 
 @njit(cache=True)
-def _hold_horizontal(x, P, var_pos, var_vel, var_tilt):
-    """Before horizontal aiding: keep north/east position and velocity at 0 with fixed variance,
-    and the tilt error (unobservable without GPS velocity) at 0."""
-    for i in (POS_NED_M, POS_NED_M + 1, VEL_NED_M_S, VEL_NED_M_S + 1, TILT_ERR_NE_RAD, TILT_ERR_NE_RAD + 1):
+def _hold_horizontal(x, P, var_pos, var_vel):
+    """Before horizontal aiding: keep north/east position and velocity at 0 with fixed variance.
+    (The tilt error's variance is the attitude filter's then: set_tilt_covariance.)"""
+    for i in (POS_NED_M, POS_NED_M + 1, VEL_NED_M_S, VEL_NED_M_S + 1):
         x[i] = 0.0
         for j in range(N_POS_STATE):
             P[i, j] = 0.0
@@ -124,8 +128,36 @@ def _hold_horizontal(x, P, var_pos, var_vel, var_tilt):
     P[POS_NED_M + 1, POS_NED_M + 1] = var_pos
     P[VEL_NED_M_S, VEL_NED_M_S] = var_vel
     P[VEL_NED_M_S + 1, VEL_NED_M_S + 1] = var_vel
-    P[TILT_ERR_NE_RAD, TILT_ERR_NE_RAD] = var_tilt
-    P[TILT_ERR_NE_RAD + 1, TILT_ERR_NE_RAD + 1] = var_tilt
+
+
+@njit(cache=True)
+def set_tilt_covariance(P, cov_ne_rad2, R):
+    """The tilt error's covariance while the attitude filter's gravity fusion holds the tilt (before
+    GPS velocity observes it): the tilt it leaves is off by its own uncertainty cov_ne_rad2 (2x2,
+    rotation about north and east) plus what the accelerometer bias error db does to the measured
+    direction of gravity, phi = G db with G = [R[1, :], -R[0, :]] / g (the tilt whose phi x f
+    cancels R db in hover, so the two leave no velocity error together). Hence
+    P[phi, phi] = cov + G P[b, b] G^T and P[phi, x] = G P[b, x] for every other state x: the
+    correlation PX4's one-filter EKF2 gets from fusing gravity with the bias-corrected
+    accelerometer. R: body -> NED of the current attitude."""
+    t, b = TILT_ERR_NE_RAD, ACCEL_BIAS_FRD_M_S2
+    G = np.empty((2, 3))
+    for k in range(3):
+        G[0, k] = R[1, k] / GRAVITY_M_S2
+        G[1, k] = -R[0, k] / GRAVITY_M_S2
+    for i in range(2):
+        for j in range(N_POS_STATE):
+            if t <= j < t + 2:
+                continue
+            c = G[i, 0] * P[b, j] + G[i, 1] * P[b + 1, j] + G[i, 2] * P[b + 2, j]
+            P[t + i, j] = c
+            P[j, t + i] = c
+    for i in range(2):
+        for m in range(2):
+            c = cov_ne_rad2[i, m]
+            for k in range(3):
+                c += G[i, k] * P[t + m, b + k]     # P[phi_m, b] = G[m] P[b, b] (written above)
+            P[t + i, t + m] = c
 
 
 @njit(cache=True)
@@ -258,7 +290,7 @@ def _advance_one(pos_state, P, imu_ring, baro_ring, gps, ring_index, params, sta
     ring_index[RI_IMU_HEAD] = (k + 1) % n
     ring_index[RI_IMU_COUNT] -= 1
     if not xy_aided:
-        _hold_horizontal(x, P, 1.0, 0.25, params[K_TILT_VAR_INIT_RAD2])
+        _hold_horizontal(x, P, 1.0, 0.25)
     dx = np.zeros(N_POS_STATE)
     corrected = False
     nb = baro_ring.shape[0]

@@ -163,12 +163,15 @@ def test_square_reaches_every_waypoint_in_about_the_planned_time(airframe):
     assert abs(f.time_ratio - 1.0) <= TIME_TOLERANCE, f.report()
 
 
-# Known miss, measured and left at the issue's bound: hex_x flies 0.32 m RMS on ground truth (0.22 m
-# on its own estimate). Not the path (0.05 m RMS open loop) nor the gains: the estimator's velocity is
-# off by ~0.35 m/s RMS through the square even with perfect sensors (its tilt error grows to 2.3 deg
-# in the seconds-long accelerations), and the position loop then sits velocity error / MPC_XY_P off
-# the path; with EKF2_GPS_V_NOISE 0.1 instead of 0.3 the same perfect-sensor flight gives 0.07 m.
-HEX_ESTIMATOR_MISS = pytest.mark.xfail(strict=True, reason="estimator velocity error in manoeuvres (see above)")
+# Known miss, measured and left at the issue's bound: hex_x flies 0.35 m RMS on ground truth with
+# the default noise (0.17 m on its own estimate). It was the estimator's velocity error (0.35 m/s
+# RMS with perfect sensors: gravity fused in aided flight pulled the tilt toward the thrust axis);
+# since that was fixed, the perfect-sensor flight gives 0.19 m, as on the ground-truth estimator
+# (0.20 m). What is left is the simulated GPS's own drift over the square (its Gauss-Markov error
+# changes by 0.31 m RMS there for this seed; no estimator sees it) on top of the controllers' own
+# tracking error. The other airframes met the bound with help from the old estimator's lag (see
+# the estimator commit): on ground truth quad_x flies 0.29 m.
+HEX_ESTIMATOR_MISS = pytest.mark.xfail(strict=True, reason="GPS drift + tracking error (see above)")
 
 
 @pytest.mark.parametrize("airframe", [a if a != "hex_x" else pytest.param(a, marks=HEX_ESTIMATOR_MISS)

@@ -114,9 +114,12 @@ def test_attitude_tracks_a_steady_yaw_rotation():
 def _sinusoid_run(delay_param_ms: float) -> tuple[float, float]:
     """RMS position and velocity error while moving north as 2 sin(t) m, GPS 110 ms late."""
     # Level flight with horizontal acceleration is not a multirotor's motion, so the attitude
-    # filter is held exact (perfect gyro, no initial tilt uncertainty, weakest gravity
-    # observation): this test is about the position filter.
-    est = Estimator(defaults(EKF2_GPS_DELAY=delay_param_ms, EKF2_GRAV_NOISE=10.0, EKF2_ANGERR_INIT=0.0,
+    # filter is held as exact as it can be (perfect gyro, weakest gravity observation): this test
+    # is about the position filter. The initial tilt uncertainty stays (EKF2_ANGERR_INIT): the
+    # alignment averages the first 40 ms of the motion and leaves a 0.26 deg pitch error, which the
+    # GPS velocity corrects once it aids (as in PX4, the gravity fusion then stops); a zero
+    # variance there would claim the alignment exact and keep the GPS from correcting it.
+    est = Estimator(defaults(EKF2_GPS_DELAY=delay_param_ms, EKF2_GRAV_NOISE=10.0,
                              EKF2_GYR_NOISE=0.0001, EKF2_GBIAS_INIT=0.0, EKF2_REQ_GPS_H=0.5))
     syn = Synthetic(est, seed=3, noise=False, gps_delay_us=110_000)
     q = attitude(0.0, 0.0, 0.0)
@@ -256,3 +259,62 @@ def test_body_frame_accel_bias_survives_a_half_turn():
     assert worst_vel < 0.12, f"horizontal velocity error up to {worst_vel:.3f} m/s in the 20 s after the turn"
     assert worst_tilt < math.radians(0.5), f"tilt error {math.degrees(worst_tilt):.2f} deg after the turn"
     assert np.max(np.abs(body_bias[:2] - bias[:2])) < 0.08, f"body bias {body_bias} vs {bias}"
+
+
+def _sustained_acceleration_run(accel_m_s2: float) -> tuple[float, float, float]:
+    """Perfect sensors, GPS aiding, then a multirotor's sustained horizontal manoeuvre: the body tilts
+    so that the specific force stays along its thrust axis while the vehicle accelerates north at
+    accel_m_s2 for 3 s (1 s ramps in and out), coasts, and brakes back to rest the same way.
+    Returns (RMS, max) of the horizontal velocity error (m/s) and the max tilt error (rad) from the
+    start of the manoeuvre until 5 s after it."""
+    est = Estimator(defaults())
+    syn = Synthetic(est, seed=4, noise=False)
+    run_static(est, syn, 20.0, attitude(0.0, 0.0, 0.0))
+    ramp_s, hold_s, coast_s = 1.0, 3.0, 2.0
+    phase_s = 2.0 * ramp_s + hold_s
+
+    def accel_north(t):
+        """Smooth (cosine-ramped) acceleration profile, m/s^2; t from the manoeuvre's start."""
+        def pulse(u):
+            if u <= 0.0 or u >= phase_s:
+                return 0.0
+            if u < ramp_s:
+                return 0.5 * (1.0 - math.cos(math.pi * u / ramp_s))
+            if u > ramp_s + hold_s:
+                return 0.5 * (1.0 - math.cos(math.pi * (phase_s - u) / ramp_s))
+            return 1.0
+        return accel_m_s2 * (pulse(t) - pulse(t - phase_s - coast_s))
+
+    def pitch(a):   # nose down to accelerate north: body z along -(f_ned) / |f_ned|
+        return -math.atan2(a, G)
+
+    dt = DT_US * 1e-6
+    pos, vel = np.zeros(3), np.zeros(3)
+    errors, worst_tilt = [], 0.0
+    pitch_prev = 0.0
+    for k in range(int((2.0 * phase_s + coast_s + 5.0) / dt)):
+        t = (k + 1) * dt
+        a = np.array([accel_north(t), 0.0, 0.0])
+        th = pitch(a[0])
+        omega = np.array([0.0, (th - pitch_prev) / dt, 0.0])
+        pitch_prev = th
+        pos = pos + vel * dt + 0.5 * a * dt * dt
+        vel = vel + a * dt
+        syn.step(attitude(0.0, th, 0.0), omega, a, pos, vel)
+        e = est.snapshot()
+        errors.append(float(np.hypot(e.vel_ned_m_s[0] - vel[0], e.vel_ned_m_s[1] - vel[1])))
+        worst_tilt = max(worst_tilt, abs(e.pitch_rad - th), abs(e.roll_rad))
+    return float(np.sqrt(np.mean(np.square(errors)))), max(errors), worst_tilt
+
+
+def test_velocity_stays_right_through_a_sustained_manoeuvre():
+    """The accelerometer's direction is not gravity's while a multirotor accelerates: with GPS velocity
+    aiding, the tilt is the GPS velocity's to correct (PX4 EKF2 fuses gravity only without horizontal
+    aiding). Fusing gravity as well pulled the tilt toward the thrust axis (0.3 rad away at 3 m/s^2):
+    before that was stopped this manoeuvre left 1.46 deg of tilt error and 0.28 m/s of velocity
+    error (0.16 m/s RMS) with perfect sensors; now 0.02 deg and 0.015 m/s (0.009 m/s RMS)."""
+    rms, worst, tilt = _sustained_acceleration_run(3.0)
+    print(f"\nsustained 3 m/s^2, perfect sensors: velocity error RMS {rms:.3f} m/s, max {worst:.3f} m/s; "
+          f"tilt error max {math.degrees(tilt):.2f} deg")
+    assert rms < 0.03 and worst < 0.06, f"velocity error RMS {rms:.3f} m/s, max {worst:.3f} m/s"
+    assert tilt < math.radians(0.3), f"tilt error up to {math.degrees(tilt):.2f} deg"
