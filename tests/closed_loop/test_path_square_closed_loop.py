@@ -160,12 +160,15 @@ def flown(airframe: str) -> SquareFigures:
     return figures
 
 
-# Known miss, measured and left at the issue's bound: hex_x flies 0.30 m RMS on ground truth (0.19 m
-# on its own estimate; 0.32 m and 0.22 m with the heading held through the square). Not the path (0.05 m RMS open loop) nor the gains: the estimator's velocity is
-# off by ~0.35 m/s RMS through the square even with perfect sensors (its tilt error grows to 2.3 deg
-# in the seconds-long accelerations), and the position loop then sits velocity error / MPC_XY_P off
-# the path; with EKF2_GPS_V_NOISE 0.1 instead of 0.3 the same perfect-sensor flight gives 0.07 m.
-HEX_ESTIMATOR_MISS = pytest.mark.xfail(strict=True, reason="estimator velocity error in manoeuvres (see above)")
+# Known miss, measured and left at the issue's bound: hex_x flies 0.35 m RMS on ground truth with
+# the default noise (0.17 m on its own estimate). It was the estimator's velocity error (0.35 m/s
+# RMS with perfect sensors: gravity fused in aided flight pulled the tilt toward the thrust axis);
+# since that was fixed, the perfect-sensor flight gives 0.19 m, as on the ground-truth estimator
+# (0.20 m). What is left is the simulated GPS's own drift over the square (its Gauss-Markov error
+# changes by 0.31 m RMS there for this seed; no estimator sees it) on top of the controllers' own
+# tracking error. The other airframes met the bound with help from the old estimator's lag (see
+# the estimator commit): on ground truth quad_x flies 0.29 m.
+HEX_ESTIMATOR_MISS = pytest.mark.xfail(strict=True, reason="GPS drift + tracking error (see above)")
 # Known misses of the mission-flown square, measured: the nose turns 90 deg at each corner (PX4's
 # MPC_YAW_MODE 0, at MPC_YAWRAUTO_MAX), and quad_x flies 0.35 m RMS in +25.7 % of the expected time,
 # tri 0.33 m in +27.5 % (the same square with the heading held, param4 0: quad_x 0.24 m, +20.9 %).
