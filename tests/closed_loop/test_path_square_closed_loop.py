@@ -160,47 +160,19 @@ def flown(airframe: str) -> SquareFigures:
     return figures
 
 
-# Known miss, measured and left at the issue's bound: hex_x flies 0.35 m RMS on ground truth with
-# the default noise (0.17 m on its own estimate). It was the estimator's velocity error (0.35 m/s
-# RMS with perfect sensors: gravity fused in aided flight pulled the tilt toward the thrust axis);
-# since that was fixed, the perfect-sensor flight gives 0.19 m, as on the ground-truth estimator
-# (0.20 m). What is left is the simulated GPS's own drift over the square (its Gauss-Markov error
-# changes by 0.31 m RMS there for this seed; no estimator sees it) on top of the controllers' own
-# tracking error. The other airframes met the bound with help from the old estimator's lag (see
-# the estimator commit): on ground truth quad_x flies 0.29 m.
-HEX_ESTIMATOR_MISS = pytest.mark.xfail(strict=True, reason="GPS drift + tracking error (see above)")
-# Known misses of the mission-flown square, measured: the nose turns 90 deg at each corner (PX4's
-# MPC_YAW_MODE 0, at MPC_YAWRAUTO_MAX), and quad_x flies 0.35 m RMS in +25.7 % of the expected time,
-# tri 0.33 m in +27.5 % (the same square with the heading held, param4 0: quad_x 0.24 m, +20.9 %).
-# Not the mission's yaw: a 90 deg step, a 30, 60 or 120 deg/s slew, with or without the yaw-rate
-# feed-forward all give 0.33-0.36 m on quad_x, and on the ground-truth estimate the turns cost
-# nothing (0.28 m either way). Most likely the estimator's tilt error (~2 deg in the corners'
-# accelerations, also with perfect sensors, where the turns double the estimate's own cross-track
-# RMS, 0.08 -> 0.19 m): an error in the body frame that the turn swings across the path, which the
-# velocity integrator then unlearns over the next leg (the hex_x miss above, in another guise).
-YAW_TURN_ESTIMATOR_MISS = pytest.mark.xfail(strict=True, reason="estimator tilt error swung across the path by "
-                                                               "the corners' yaw turns (see above)")
-
-
-def with_marks(marks: dict) -> list:
-    """AIRFRAMES as parameters, those in `marks` with their mark."""
-    return [pytest.param(a, marks=marks[a]) if a in marks else a for a in AIRFRAMES]
-
-
 @pytest.mark.parametrize("airframe", AIRFRAMES)
 def test_square_mission_reaches_every_waypoint_and_completes(airframe):
     f = flown(airframe)
     assert f.reached == 4 and f.mission_state == M.MISSION_STATE_COMPLETE, f.report()
 
 
-@pytest.mark.parametrize("airframe", with_marks({"quad_x": YAW_TURN_ESTIMATOR_MISS, "tri": YAW_TURN_ESTIMATOR_MISS}))
+@pytest.mark.parametrize("airframe", AIRFRAMES)
 def test_square_flown_in_about_the_planned_time(airframe):
     f = flown(airframe)
     assert abs(f.path.time_ratio - 1.0) <= BOUNDS.time_tolerance, f.report()
 
 
-@pytest.mark.parametrize("airframe", with_marks({"hex_x": HEX_ESTIMATOR_MISS, "quad_x": YAW_TURN_ESTIMATOR_MISS,
-                                                 "tri": YAW_TURN_ESTIMATOR_MISS}))
+@pytest.mark.parametrize("airframe", AIRFRAMES)
 def test_square_cross_track_rms(airframe):
     f = flown(airframe)
     assert f.path.cross_track_rms_m <= BOUNDS.cross_track_rms_m, f.report()
