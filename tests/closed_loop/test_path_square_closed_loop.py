@@ -160,28 +160,14 @@ def flown(airframe: str) -> SquareFigures:
     return figures
 
 
-# Known miss, measured and left at the issue's bound: hex_x flies 0.30 m RMS on ground truth (0.19 m
-# on its own estimate; 0.32 m and 0.22 m with the heading held through the square). Not the path (0.05 m RMS open loop) nor the gains: the estimator's velocity is
-# off by ~0.35 m/s RMS through the square even with perfect sensors (its tilt error grows to 2.3 deg
-# in the seconds-long accelerations), and the position loop then sits velocity error / MPC_XY_P off
-# the path; with EKF2_GPS_V_NOISE 0.1 instead of 0.3 the same perfect-sensor flight gives 0.07 m.
-HEX_ESTIMATOR_MISS = pytest.mark.xfail(strict=True, reason="estimator velocity error in manoeuvres (see above)")
-# Known misses of the mission-flown square, measured: the nose turns 90 deg at each corner (PX4's
-# MPC_YAW_MODE 0, at MPC_YAWRAUTO_MAX), and quad_x flies 0.35 m RMS in +25.7 % of the expected time,
-# tri 0.33 m in +27.5 % (the same square with the heading held, param4 0: quad_x 0.24 m, +20.9 %).
-# Not the mission's yaw: a 90 deg step, a 30, 60 or 120 deg/s slew, with or without the yaw-rate
-# feed-forward all give 0.33-0.36 m on quad_x, and on the ground-truth estimate the turns cost
-# nothing (0.28 m either way). Most likely the estimator's tilt error (~2 deg in the corners'
-# accelerations, also with perfect sensors, where the turns double the estimate's own cross-track
-# RMS, 0.08 -> 0.19 m): an error in the body frame that the turn swings across the path, which the
-# velocity integrator then unlearns over the next leg (the hex_x miss above, in another guise).
-YAW_TURN_ESTIMATOR_MISS = pytest.mark.xfail(strict=True, reason="estimator tilt error swung across the path by "
-                                                               "the corners' yaw turns (see above)")
-
-
-def with_marks(marks: dict) -> list:
-    """AIRFRAMES as parameters, those in `marks` with their mark."""
-    return [pytest.param(a, marks=marks[a]) if a in marks else a for a in AIRFRAMES]
+# Known miss, measured: with the velocity loop tuned for the rotor drag (autopilot/airframes/*.toml)
+# the controllers hold the estimate 0.12-0.15 m RMS off the path (0.27-0.30 m at PX4's default
+# gains) and with perfect sensors the truth is 0.09-0.12 m off it (0.15-0.28 m at the defaults),
+# but for this seed the navigation error alone (truth - estimate, less its value at the start) is
+# 0.31 m RMS across the path, 0.23 m of it the simulated GPS's own Gauss-Markov drift over the
+# square, which no estimator can see; on ground truth quad_x flies 0.354 m, hex_x 0.321 m, tri
+# 0.342 m, tcopter 0.317 m. Seeds 2-4 give 0.14-0.18 m (quad_x, tri).
+GPS_DRIFT_MISS = pytest.mark.xfail(strict=True, reason="seed 1's GPS drift over the square (see above)")
 
 
 @pytest.mark.parametrize("airframe", AIRFRAMES)
@@ -190,14 +176,13 @@ def test_square_mission_reaches_every_waypoint_and_completes(airframe):
     assert f.reached == 4 and f.mission_state == M.MISSION_STATE_COMPLETE, f.report()
 
 
-@pytest.mark.parametrize("airframe", with_marks({"quad_x": YAW_TURN_ESTIMATOR_MISS, "tri": YAW_TURN_ESTIMATOR_MISS}))
+@pytest.mark.parametrize("airframe", AIRFRAMES)
 def test_square_flown_in_about_the_planned_time(airframe):
     f = flown(airframe)
     assert abs(f.path.time_ratio - 1.0) <= BOUNDS.time_tolerance, f.report()
 
 
-@pytest.mark.parametrize("airframe", with_marks({"hex_x": HEX_ESTIMATOR_MISS, "quad_x": YAW_TURN_ESTIMATOR_MISS,
-                                                 "tri": YAW_TURN_ESTIMATOR_MISS}))
+@pytest.mark.parametrize("airframe", [pytest.param(a, marks=GPS_DRIFT_MISS) for a in AIRFRAMES])
 def test_square_cross_track_rms(airframe):
     f = flown(airframe)
     assert f.path.cross_track_rms_m <= BOUNDS.cross_track_rms_m, f.report()
