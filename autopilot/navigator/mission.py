@@ -96,7 +96,7 @@ class MissionTask:
         self._smoother.reset(pos_ned_m, vel_ned_m_s)
         progress.set_state(STATE_ACTIVE)
         if landed and not self._starts_with_takeoff(progress.current_seq):
-            self._begin_climb(cfg, cfg.mis_takeoff_alt, home_ned_m)     # PX4: implicit takeoff first
+            self._begin_climb(cfg.mis_takeoff_alt)     # PX4: implicit takeoff first
             self._seq = progress.current_seq
             return
         self._enter(progress.current_seq, cfg, pos_ned_m, home_ned_m, landed)
@@ -200,7 +200,7 @@ class MissionTask:
         target = mt.target_ned_m(item, self._origin, self._home_alt_m(home_ned_m), pos_ned_m)
         if item.command == mt.NAV_TAKEOFF and landed:
             height_m = home_ned_m[2] - target[2]
-            self._begin_climb(cfg, max(height_m, cfg.mis_takeoff_alt), home_ned_m)
+            self._begin_climb(max(height_m, cfg.mis_takeoff_alt))
             return
         self._leg_start = [float(p) for p in pos_ned_m] if self._stage != _GOTO else list(self._target)
         self._target = list(target)
@@ -232,7 +232,8 @@ class MissionTask:
             self._track.yaw_rad = math.atan2(de, dn)   # PX4 MPC_YAW_MODE 0: front toward the waypoint
 
     # ------------------------------------------------------------------ stages
-    def _begin_climb(self, cfg: CommanderConfig, height_m: float, home_ned_m) -> None:
+    def _begin_climb(self, height_m: float) -> None:
+        """Climb straight up to height_m above home (the takeoff task), then go on with the item."""
         self._takeoff.start(height_m)
         self._stage = _CLIMB
 

@@ -8,15 +8,12 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.navigator.mission_targets import POSITION_COMMANDS
 from contract.map_projection import project
 
 M = mavlink
 POLYGON_COMMANDS = {M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION: True, M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION: False}
 CIRCLE_COMMANDS = {M.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION: True, M.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION: False}
-POSITION_COMMANDS = {M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_UNLIM, M.MAV_CMD_NAV_LOITER_TIME,
-                     M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_TAKEOFF}
-
-
 @dataclass
 class PlanOverlay:
     waypoints_ne_m: list[tuple[float, float]] = field(default_factory=list)
