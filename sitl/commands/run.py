@@ -57,6 +57,9 @@ def register(subparsers) -> None:
     parser.add_argument("--physics-hz", type=int, default=DEFAULT_PHYSICS_HZ,
                         help="physics substep rate, a multiple of the 250 Hz sensor rate")
     parser.add_argument("--no-noise", action="store_true", help="exact sensor readings (no noise, no bias)")
+    parser.add_argument("--gps-profile", default="px4", metavar="NAME",
+                        help="GPS receiver errors: px4 (PX4 SITL's F9P-based receiver, ~2.5 cm; default) or "
+                             "standalone (0.2 m white plus a 0.3 m, 60 s wander per axis; docs/sensors.md)")
     parser.add_argument("--hil-port", type=port_number, default=None, metavar="PORT",
                         help="HIL port (default 4560 + instance)")
     parser.add_argument("--zenoh-connect", default=None, metavar="ENDPOINT",
@@ -120,7 +123,7 @@ def build(args):
     from sitl.hil_link import HilLink, LinkCounters, LinkError, open_transport
     from sitl.hil_messages import HilPacker
     from sitl.lockstep import LoopConfig, Simulation
-    from sitl.sensors import SensorSuite
+    from sitl.sensors import GPS_PROFILES, SensorParams, SensorSuite
     from sitl.telemetry import ZenohTelemetry
     from sitl.warmup import warm_up_dynamics
 
@@ -138,7 +141,10 @@ def build(args):
     except ValueError as exc:
         raise CliError(str(exc)) from None
     try:
-        sensors = SensorSuite(home, seed=args.seed, noise=not args.no_noise)
+        gps = GPS_PROFILES.get(args.gps_profile)
+        if gps is None:
+            raise CliError(f"--gps-profile {args.gps_profile!r}: not one of {', '.join(sorted(GPS_PROFILES))}")
+        sensors = SensorSuite(home, seed=args.seed, noise=not args.no_noise, params=SensorParams(gps=gps))
         wind = Wind(args.wind, args.turbulence, seed=args.seed)
     except ValueError as exc:
         raise CliError(str(exc)) from None

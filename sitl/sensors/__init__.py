@@ -1,6 +1,8 @@
 """Sensor models of the simulated vehicle: IMU, magnetometer, barometer, GPS (docs/sensors.md)."""
 
 from sitl.sensors.params import (
+    GPS_PROFILES,
+    STANDALONE_GPS,
     BarometerParams,
     GpsParams,
     ImuParams,
@@ -16,6 +18,8 @@ from sitl.sensors.samples import (
 from sitl.sensors.suite import SensorSuite
 
 __all__ = [
+    "GPS_PROFILES",
+    "STANDALONE_GPS",
     "BarometerParams",
     "GpsParams",
     "GpsSample",

@@ -1,10 +1,10 @@
-"""GPS receiver: 10 Hz fixes with latency, Gauss-Markov plus white position error, velocity noise.
+"""GPS receiver: 10 Hz fixes with latency, Gauss-Markov plus white position error, velocity error.
 
 Every sensor step the true position and velocity are recorded. When sim time reaches a fix
 boundary (multiples of ``period_us``), the receiver reports the truth of ``latency_us`` earlier,
 linearly interpolated between the recorded steps around it, with errors added:
 - position, per NED axis: a Gauss-Markov error (stepped fix to fix) plus white noise;
-- velocity, per NED axis: white noise.
+- velocity, per NED axis: a Gauss-Markov error (white noise when its correlation time is 0).
 Ground speed and course over ground come from the noisy velocity. Reported accuracy (eph, epv),
 fix type and satellite count are constants from ``GpsParams``. Figures and sources there.
 """
@@ -36,10 +36,13 @@ class Gps:
         "_last_fix_us",
         "_last_t_us",
         "_error_ned_m",
+        "_vel_error_ned_m_s",
         "_dt_us",
         "_phi",
         "_step_h_m",
         "_step_v_m",
+        "_vel_phi",
+        "_vel_step_ned_m_s",
     )
 
     def __init__(self, params: GpsParams, home: GeoPoint, stream: NormalStream | None) -> None:
@@ -47,10 +50,13 @@ class Gps:
         self._home = home
         self._stream = stream
         self._error_ned_m = [0.0, 0.0, 0.0]  # Gauss-Markov position error, survives reset()
+        self._vel_error_ned_m_s = [0.0, 0.0, 0.0]  # Gauss-Markov velocity error, survives reset()
         self._dt_us = 0
         self._phi = 1.0
         self._step_h_m = 0.0
         self._step_v_m = 0.0
+        self._vel_phi = 0.0
+        self._vel_step_ned_m_s = (0.0, 0.0, 0.0)
         self.reset()
 
     def reset(self) -> None:
@@ -99,19 +105,14 @@ class Gps:
         return target_us, [a + frac * (b - a) for a, b in zip(first[1:], second[1:])]
 
     def _step_errors(self, t_us: int) -> tuple[list[float], list[float]]:
-        """Advance the position error to this fix; (position error NED m, velocity error NED m/s)."""
+        """Advance the errors to this fix; (position error NED m, velocity error NED m/s)."""
         stream = self._stream
         if stream is None:
             return [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         p = self._params
         dt_us = p.period_us if self._last_fix_us is None else t_us - self._last_fix_us
         if dt_us != self._dt_us:
-            self._dt_us = dt_us
-            dt_s = dt_us * 1e-6
-            self._phi, self._step_h_m = gauss_markov_coefficients(
-                dt_s, p.position_correlation_time_s, p.horizontal_drift_sigma_m
-            )
-            _, self._step_v_m = gauss_markov_coefficients(dt_s, p.position_correlation_time_s, p.vertical_drift_sigma_m)
+            self._set_fix_interval(dt_us)
         g0, g1, g2, w0, w1, w2, u0, u1, u2 = stream.take(9)
         phi = self._phi
         err = self._error_ned_m
@@ -119,8 +120,29 @@ class Gps:
         err[1] = phi * err[1] + self._step_h_m * g1
         err[2] = phi * err[2] + self._step_v_m * g2
         h, v = p.horizontal_white_sigma_m, p.vertical_white_sigma_m
-        sn, se, sd = p.velocity_white_sigma_ned_m_s
-        return [err[0] + h * w0, err[1] + h * w1, err[2] + v * w2], [sn * u0, se * u1, sd * u2]
+        vel_phi = self._vel_phi
+        sn, se, sd = self._vel_step_ned_m_s
+        vel = self._vel_error_ned_m_s
+        vel[0] = vel_phi * vel[0] + sn * u0
+        vel[1] = vel_phi * vel[1] + se * u1
+        vel[2] = vel_phi * vel[2] + sd * u2
+        return [err[0] + h * w0, err[1] + h * w1, err[2] + v * w2], list(vel)
+
+    def _set_fix_interval(self, dt_us: int) -> None:
+        """The Gauss-Markov coefficients for fixes ``dt_us`` apart."""
+        p = self._params
+        self._dt_us = dt_us
+        dt_s = dt_us * 1e-6
+        tau_s = p.position_correlation_time_s
+        self._phi, self._step_h_m = gauss_markov_coefficients(dt_s, tau_s, p.horizontal_drift_sigma_m)
+        _, self._step_v_m = gauss_markov_coefficients(dt_s, tau_s, p.vertical_drift_sigma_m)
+        tau_s = p.velocity_correlation_time_s
+        if tau_s == 0.0:  # white: no memory, the full sigma every fix
+            self._vel_phi, self._vel_step_ned_m_s = 0.0, p.velocity_sigma_ned_m_s
+        else:
+            steps = [gauss_markov_coefficients(dt_s, tau_s, sigma) for sigma in p.velocity_sigma_ned_m_s]
+            self._vel_phi = steps[0][0]
+            self._vel_step_ned_m_s = tuple(step for _, step in steps)
 
     def _fix(self, t_us: int, target_us: int) -> GpsSample:
         measured_us, truth = self._delayed_truth(target_us)

@@ -6,8 +6,9 @@ Sources (checked against the code they name):
   random walk 2*4/3600 deg/s^2/sqrt(Hz), ...).
 - PX4-SITL_gazebo-classic / PX4-gazebo-models ``gazebo_magnetometer_plugin.h`` defaults.
 - PX4 ``sensor_baro_sim`` and the Gazebo barometer plugin: 1 Pa RMS pressure noise.
-- PX4 ``sensor_gps_sim`` parameters (SIM_GPS_XY_STD, SIM_GPS_Z_STD, SIM_GPS_VN/VE/VD_STD,
-  SIM_GPS_EPH, SIM_GPS_EPV, SIM_GPS_USED) and the Gazebo GPS plugin (delay, correlation time).
+- PX4 ``SensorGpsSim.cpp`` / ``GZBridge::addGpsNoise`` (the default receiver's errors, eph, epv),
+  PX4's earlier ``SensorGpsSim`` (the standalone receiver's white errors) and the Gazebo GPS
+  plugin (delay, the standalone receiver's correlation time).
 Figures marked "project choice" have no upstream value; the reason is given next to them.
 """
 
@@ -84,20 +85,28 @@ class BarometerParams:
 
 @dataclass(frozen=True)
 class GpsParams:
-    """GPS receiver: rate, latency, position and velocity errors, reported quality."""
+    """GPS receiver: rate, latency, position and velocity errors, reported quality.
+
+    The defaults are PX4's own simulated receiver (the ``px4`` profile of ``GPS_PROFILES``):
+    ``SensorGpsSim.cpp`` (SIH) and ``GZBridge::addGpsNoise`` (Gazebo), "based on ublox F9P".
+    Per axis PX4 steps, at 8 Hz, ``x[k+1] = 0.76 x[k] + 0.02 * 0.8 * n`` for the position error and
+    ``v[k+1] = 0.54 v[k] + 0.4 * 0.05 * n`` for the velocity error (vertical 1.5x and 1.2x); as
+    continuous Gauss-Markov processes: tau = -0.125 s / ln(phi), sigma = step / sqrt(1 - phi^2).
+    """
 
     period_us: int = 100_000  # 10 Hz fixes on the 100 ms boundaries of sim time; project choice
     latency_us: int = 120_000  # PX4-SITL_gazebo-classic gazebo_gps_plugin gps_delay_ (120 ms)
-    # Slowly wandering position error (multipath, atmosphere), Gauss-Markov per axis.
-    position_correlation_time_s: float = 60.0  # gazebo_gps_plugin gps_corellation_time_ (60 s)
-    horizontal_drift_sigma_m: float = 0.3  # m per axis; project choice, below the reported eph
-    vertical_drift_sigma_m: float = 0.45  # m; project choice, 1.5x horizontal as in PX4 GZBridge's GPS noise
-    # White position noise per fix.
-    horizontal_white_sigma_m: float = 0.2  # m per axis; PX4 SIM_GPS_XY_STD
-    vertical_white_sigma_m: float = 0.5  # m; PX4 SIM_GPS_Z_STD
-    velocity_white_sigma_ned_m_s: tuple[float, float, float] = (0.06, 0.077, 0.158)  # PX4 SIM_GPS_VN/VE/VD_STD
-    eph_m: float = 0.9  # reported horizontal accuracy; PX4 SIM_GPS_EPH
-    epv_m: float = 1.78  # reported vertical accuracy; PX4 SIM_GPS_EPV
+    # Position error per NED axis: a Gauss-Markov process plus white noise.
+    position_correlation_time_s: float = 0.456  # s; PX4 SensorGpsSim: -0.125 s / ln 0.76
+    horizontal_drift_sigma_m: float = 0.0246  # m per axis; PX4 SensorGpsSim: 0.016 / sqrt(1 - 0.76^2)
+    vertical_drift_sigma_m: float = 0.0369  # m; PX4 SensorGpsSim: 1.5x horizontal
+    horizontal_white_sigma_m: float = 0.0  # m per axis; PX4's receiver has no white part
+    vertical_white_sigma_m: float = 0.0  # m
+    # Velocity error per NED axis: Gauss-Markov, white noise when the correlation time is 0.
+    velocity_correlation_time_s: float = 0.203  # s; PX4 SensorGpsSim: -0.125 s / ln 0.54
+    velocity_sigma_ned_m_s: tuple[float, float, float] = (0.0238, 0.0238, 0.0285)  # PX4: 0.02 / sqrt(1 - 0.54^2); down 1.2x
+    eph_m: float = 0.9  # reported horizontal accuracy; PX4 SensorGpsSim (3D fix)
+    epv_m: float = 1.78  # reported vertical accuracy; PX4 SensorGpsSim (3D fix)
     fix_type: int = 3  # GPS_FIX_TYPE_3D_FIX (MAVLink common.xml)
     satellites_visible: int = 10  # PX4 SIM_GPS_USED
 
@@ -108,11 +117,30 @@ class GpsParams:
                 raise ValueError(f"GpsParams.{name} must be a non-negative int, got {value!r}")
         if self.period_us == 0:
             raise ValueError("GpsParams.period_us must be > 0")
-        if len(self.velocity_white_sigma_ned_m_s) != 3:
+        if len(self.velocity_sigma_ned_m_s) != 3:
             raise ValueError(
-                f"GpsParams.velocity_white_sigma_ned_m_s must have 3 values, got {self.velocity_white_sigma_ned_m_s!r}"
+                f"GpsParams.velocity_sigma_ned_m_s must have 3 values, got {self.velocity_sigma_ned_m_s!r}"
             )
         _check_fields(self, positive=("position_correlation_time_s",))
+
+
+# A single-frequency receiver without corrections (an M8N-class module), the harder case: PX4's
+# SensorGpsSim before its F9P model, white errors (0.2 m, 0.5 m; velocity 0.06, 0.077, 0.158 m/s) plus a slow
+# wander (multipath, atmosphere) of 0.3 m per horizontal axis with the Gazebo GPS plugin's 60 s
+# correlation time (gazebo_gps_plugin gps_corellation_time_); the 0.3 m and the vertical 1.5x are
+# project choices that keep the total 1-sigma error below the reported eph / epv.
+STANDALONE_GPS = GpsParams(
+    position_correlation_time_s=60.0,
+    horizontal_drift_sigma_m=0.3,
+    vertical_drift_sigma_m=0.45,
+    horizontal_white_sigma_m=0.2,
+    vertical_white_sigma_m=0.5,
+    velocity_correlation_time_s=0.0,
+    velocity_sigma_ned_m_s=(0.06, 0.077, 0.158),
+)
+
+# `sitl run --gps-profile NAME`: the receiver models by name; "px4" is the default.
+GPS_PROFILES: dict[str, GpsParams] = {"px4": GpsParams(), "standalone": STANDALONE_GPS}
 
 
 @dataclass(frozen=True)

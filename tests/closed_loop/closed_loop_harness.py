@@ -45,10 +45,10 @@ class Log:
 
 class ClosedLoop:
     def __init__(self, airframe: str, noise: bool = True, seed: int = 1, wind_ned_m_s=(0.0, 0.0, 0.0),
-                 turbulence_m_s: float = 0.0, params: dict | None = None) -> None:
+                 turbulence_m_s: float = 0.0, params: dict | None = None, sensor_params=None) -> None:
         sim_airframe = load_airframe(airframe)
         self.vehicle = Vehicle(sim_airframe)
-        self.sensors = SensorSuite(DEFAULT_HOME, seed=seed, noise=noise)
+        self.sensors = SensorSuite(DEFAULT_HOME, seed=seed, noise=noise, params=sensor_params)
         self.actuators = ActuatorMap(sim_airframe)
         self.wind = Wind(mean_ned_m_s=wind_ned_m_s, turbulence_m_s=turbulence_m_s, seed=seed)
         self._wind_mean = np.zeros(3)

@@ -20,10 +20,11 @@ STEPS_PER_S = 250          # HIL_SENSOR rate
 class Flight:
     def __init__(self, overrides: dict | None = None, airframe_name: str = "quad_x",
                  wind_ned_m_s=(0.0, 0.0, 0.0), seed: int = 1, plans=None, mission_progress=None,
-                 events: EventBus | None = None) -> None:
+                 events: EventBus | None = None, sensor_params=None) -> None:
         airframe = load_autopilot_airframe(airframe_name)
         self.params = ParamStore(all_param_defs(), None, {**airframe.param_overrides, **(overrides or {})})
-        self.loop = ClosedLoop(airframe_name, seed=seed, wind_ned_m_s=wind_ned_m_s, params=self.params.as_dict())
+        self.loop = ClosedLoop(airframe_name, seed=seed, wind_ned_m_s=wind_ned_m_s, params=self.params.as_dict(),
+                               sensor_params=sensor_params)
         self.events = EventBus() if events is None else events
         self.log: list[tuple[float, str]] = []
         self.events.subscribe(lambda e: self.log.append((self.t_s, e.text)))

@@ -40,6 +40,7 @@ from autopilot.mission.plans import PlanStore
 from autopilot.mission.progress import MissionProgress
 from commander_flight import Flight
 from fleet.path_metrics import MISSION_BOUNDS, PathMetrics, SpeedProfile, path_metrics
+from sitl.sensors import STANDALONE_GPS, SensorParams
 
 M = mavlink
 AIRFRAMES = ("quad_x", "hex_x", "tri", "tcopter")
@@ -75,12 +76,13 @@ class SquareFigures:
                 f"cross-track RMS of the estimate {self.cross_track_rms_estimate_m:.3f} m")
 
 
-def _take_off(airframe: str) -> tuple[Flight, PlanStore, MissionProgress]:
+def _take_off(airframe: str, sensor_params=None) -> tuple[Flight, PlanStore, MissionProgress]:
     events = EventBus()
     plans = PlanStore(None, events)
     progress = MissionProgress()
     progress.follow(plans)
-    f = Flight(airframe_name=airframe, plans=plans, mission_progress=progress, events=events)
+    f = Flight(airframe_name=airframe, plans=plans, mission_progress=progress, events=events,
+               sensor_params=sensor_params)
     f.until(lambda: f.cmd.home is not None and f.cmd.status.checks_ok, 60.0, "checks pass")
     assert f.cmd.request_arm().ok, f.log[-3:]
     assert f.cmd.request_takeoff_above_home(HEIGHT_M).ok, f.log[-3:]
@@ -125,8 +127,8 @@ def _fly_square(f: Flight, progress: MissionProgress) -> tuple[int, list[float]]
     return i_start, reached_t_s
 
 
-def _fly(airframe: str) -> SquareFigures:
-    f, plans, progress = _take_off(airframe)
+def _fly(airframe: str, sensor_params=None) -> SquareFigures:
+    f, plans, progress = _take_off(airframe, sensor_params)
     cfg = CommanderConfig.from_params(f.params)
     state = f.loop.core.state
     p0 = state.pos_ned_m.copy()
@@ -160,16 +162,6 @@ def flown(airframe: str) -> SquareFigures:
     return figures
 
 
-# Known miss, measured: with the velocity loop tuned for the rotor drag (autopilot/airframes/*.toml)
-# the controllers hold the estimate 0.12-0.15 m RMS off the path (0.27-0.30 m at PX4's default
-# gains) and with perfect sensors the truth is 0.09-0.12 m off it (0.15-0.28 m at the defaults),
-# but for this seed the navigation error alone (truth - estimate, less its value at the start) is
-# 0.31 m RMS across the path, 0.23 m of it the simulated GPS's own Gauss-Markov drift over the
-# square, which no estimator can see; on ground truth quad_x flies 0.354 m, hex_x 0.321 m, tri
-# 0.342 m, tcopter 0.317 m. Seeds 2-4 give 0.14-0.18 m (quad_x, tri).
-GPS_DRIFT_MISS = pytest.mark.xfail(strict=True, reason="seed 1's GPS drift over the square (see above)")
-
-
 @pytest.mark.parametrize("airframe", AIRFRAMES)
 def test_square_mission_reaches_every_waypoint_and_completes(airframe):
     f = flown(airframe)
@@ -182,7 +174,7 @@ def test_square_flown_in_about_the_planned_time(airframe):
     assert abs(f.path.time_ratio - 1.0) <= BOUNDS.time_tolerance, f.report()
 
 
-@pytest.mark.parametrize("airframe", [pytest.param(a, marks=GPS_DRIFT_MISS) for a in AIRFRAMES])
+@pytest.mark.parametrize("airframe", AIRFRAMES)
 def test_square_cross_track_rms(airframe):
     f = flown(airframe)
     assert f.path.cross_track_rms_m <= BOUNDS.cross_track_rms_m, f.report()
@@ -198,3 +190,22 @@ def test_square_cross_track_max(airframe):
 def test_square_turns_inside_the_acceptance_circles(airframe):
     f = flown(airframe)
     assert f.path.overshoot_max_m <= BOUNDS.overshoot_m, f.report()
+
+
+# The standalone receiver (sitl --gps-profile standalone: 0.2 m white plus a 0.3 m, 60 s wander per
+# axis) moves the fix by about 0.2-0.3 m during the ~26 s square (seed 1: the navigation error
+# reaches 0.62 m), which no estimator can see: the truth's cross-track RMS then is 0.32-0.35 m. What
+# the flight stack controls, the estimate's distance from the path, stays within the figure, and the
+# truth stays within the 1 m bound anywhere.
+@lru_cache(maxsize=None)
+def flown_on_the_standalone_receiver() -> SquareFigures:
+    figures = _fly("quad_x", SensorParams(gps=STANDALONE_GPS))
+    print(f"\nstandalone GPS: {figures.report()}")
+    return figures
+
+
+def test_square_on_the_standalone_receiver_keeps_the_estimate_on_the_path():
+    f = flown_on_the_standalone_receiver()
+    assert f.reached == 4, f.report()
+    assert f.cross_track_rms_estimate_m <= BOUNDS.cross_track_rms_m, f.report()
+    assert f.path.cross_track_max_m <= BOUNDS.cross_track_max_m, f.report()

@@ -1,5 +1,6 @@
 """SensorSuite: readings at rest, rotation, latency, determinism, flags, bad input."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,6 +11,7 @@ from sitl.dynamics import Truth, Vehicle
 from sitl.environment import GRAVITY_M_S2, isa, magnetic_field_ned_gauss
 from sitl.geo import DEFAULT_HOME, geodetic_to_ned
 from sitl.sensors import (
+    STANDALONE_GPS,
     GpsParams,
     HilSensorSample,
     SensorParams,
@@ -187,9 +189,13 @@ def test_noisy_magnetometer_and_barometer_at_rest():
     assert np.all(data[:, 11] == 0.0)
 
 
-def test_gps_noise_statistics_at_home():
-    # a short correlation time so that one run holds many independent Gauss-Markov samples
-    gp = GpsParams(position_correlation_time_s=1.0)
+@pytest.mark.parametrize("gp", [
+    # the standalone receiver with a short correlation time, so that one run holds many
+    # independent Gauss-Markov samples of its wander, and its white velocity noise
+    dataclasses.replace(STANDALONE_GPS, position_correlation_time_s=1.0),
+    GpsParams(),   # PX4's receiver: Gauss-Markov position (0.46 s) and velocity (0.2 s) errors
+], ids=["standalone", "px4"])
+def test_gps_noise_statistics_at_home(gp):
     suite = SensorSuite(DEFAULT_HOME, seed=13, noise=True, params=SensorParams(gps=gp))
     n_fix = 20000
     ned, vel = [], []
@@ -201,12 +207,18 @@ def test_gps_noise_statistics_at_home():
     ned, vel = np.array(ned)[50:], np.array(vel)[50:]  # skip the first 5 s (0.5 correlation times from zero)
     sigma_pos = np.array([math.hypot(gp.horizontal_drift_sigma_m, gp.horizontal_white_sigma_m)] * 2
                          + [math.hypot(gp.vertical_drift_sigma_m, gp.vertical_white_sigma_m)])
-    # effective sample count of the correlated part: T / (2 tau) = 1000
-    assert np.all(np.abs(ned.mean(axis=0)) < 4 * sigma_pos / math.sqrt(1000)), (ned.mean(axis=0), sigma_pos)
+    # effective sample count of a correlated part: T / (2 tau) (1000 for a 1 s correlation time)
+    n_pos = min(len(ned), len(ned) * 0.1 / (2 * gp.position_correlation_time_s))
+    assert np.all(np.abs(ned.mean(axis=0)) < 4 * sigma_pos / math.sqrt(n_pos)), (ned.mean(axis=0), sigma_pos)
     assert np.all(np.abs(ned.std(axis=0) / sigma_pos - 1) < 0.1), (ned.std(axis=0), sigma_pos)
-    sigma_vel = np.array(gp.velocity_white_sigma_ned_m_s)
-    assert np.all(np.abs(vel.mean(axis=0)) < 4 * sigma_vel / math.sqrt(len(vel))), vel.mean(axis=0)
-    assert np.all(np.abs(vel.std(axis=0) / sigma_vel - 1) < 0.03), (vel.std(axis=0), sigma_vel)
+    sigma_vel = np.array(gp.velocity_sigma_ned_m_s)
+    n_vel = min(len(vel), len(vel) * 0.1 / (2 * gp.velocity_correlation_time_s or 0.1))
+    assert np.all(np.abs(vel.mean(axis=0)) < 4 * sigma_vel / math.sqrt(n_vel)), vel.mean(axis=0)
+    assert np.all(np.abs(vel.std(axis=0) / sigma_vel - 1) < 0.05), (vel.std(axis=0), sigma_vel)
+    # the correlation of successive fixes is the model's: exp(-0.1 s / tau), 0 when white
+    lag1 = np.mean([np.corrcoef(vel[:-1, k], vel[1:, k])[0, 1] for k in range(3)])
+    expected = math.exp(-0.1 / gp.velocity_correlation_time_s) if gp.velocity_correlation_time_s else 0.0
+    assert abs(lag1 - expected) < 0.03, (lag1, expected)
     # the reported accuracy is no smaller than the actual 1-sigma error
     assert gp.eph_m >= sigma_pos[0] and gp.epv_m >= sigma_pos[2]
 
@@ -374,7 +386,8 @@ def test_bad_construction_arguments(kwargs, fragment):
     lambda: GpsParams(period_us=0),
     lambda: GpsParams(latency_us=-1),
     lambda: GpsParams(latency_us=0.1),
-    lambda: GpsParams(velocity_white_sigma_ned_m_s=(0.1, 0.1)),
+    lambda: GpsParams(velocity_sigma_ned_m_s=(0.1, 0.1)),
+    lambda: GpsParams(velocity_correlation_time_s=-0.1),
     lambda: GpsParams(horizontal_white_sigma_m=float("nan")),
     lambda: BarometerParams(drift_correlation_time_s=0.0),
     lambda: BarometerParams(white_noise_pa=-1.0),
