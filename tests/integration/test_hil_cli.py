@@ -9,7 +9,7 @@ from conftest import run_sitl_command
 from scripted_autopilot import ScriptedAutopilot
 
 RUN_FLAGS = ("--airframe", "--instance", "--speed", "--seed", "--tcp", "--no-lockstep", "--wind",
-             "--turbulence", "--home", "--physics-hz", "--no-noise", "--hil-port",
+             "--turbulence", "--home", "--physics-hz", "--no-noise", "--gps-profile", "--hil-port",
              "--zenoh-connect", "--no-zenoh", "--log-level")
 
 
@@ -50,6 +50,11 @@ def test_bad_airframe_is_a_clear_error():
 
 def test_bad_physics_rate_is_a_clear_error():
     assert_user_error(run_sitl_command("run", "--no-zenoh", "--physics-hz", "300"), "300")
+
+
+def test_unknown_gps_profile_is_a_clear_error_naming_the_profiles():
+    assert_user_error(run_sitl_command("run", "--no-zenoh", "--gps-profile", "rtk9000"),
+                      "--gps-profile", "rtk9000", "px4", "standalone")
 
 
 def test_port_in_use_is_a_clear_error(free_udp_port):
