@@ -10,7 +10,11 @@ once, then telemetry is off for the rest of the run), publishing is a no-op, exc
 wait in a bounded queue (EVENT_BACKLOG) and go out once it opens, so the first arming of a run
 is never lost to a slow start. Puts use Zenoh's DROP congestion control, so a slow subscriber
 never stalls the loop. Rates are simulation time: status every STATUS_INTERVAL_US; estimate,
-setpoint and actuators every STATE_INTERVAL_US; events as they happen.
+setpoint and actuators every STATE_INTERVAL_US; events as they happen. The high-rate keys
+(LISTENED_ONLY: estimate, setpoint, actuators) are encoded and put only while a subscriber
+matches them (contract.zenoh_session.has_subscribers), and the MAVLink interface packs nothing
+for `mavlink/{i}/out` while nobody subscribes to it (mavlink_listened); status and events always
+go out.
 
 MAVLink over Zenoh: `publish_mavlink(frame)` puts one frame on `mavlink/{i}/out`; frames put on
 `mavlink/{i}/in` arrive on Zenoh's thread and wait in a bounded queue (MAVLINK_IN_BACKLOG
@@ -28,7 +32,7 @@ from contract import autopilot_keys as keys
 from autopilot.telemetry_payloads import (
     encode_actuators, encode_estimate, encode_event, encode_setpoint, encode_status,
 )
-from contract.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
+from contract.zenoh_session import LOOPBACK_ANY_PORT, close_session, has_subscribers, session_config
 
 log = logging.getLogger("autopilot.telemetry")
 
@@ -40,6 +44,7 @@ MAVLINK_IN_BACKLOG = 512              # payloads from mavlink/{i}/in waiting for
 MAX_MAVLINK_IN_BYTES = 4096           # a larger put on mavlink/{i}/in is dropped (a frame is <= 280 bytes)
 
 PUBLISHED = ("status", "estimate", "setpoint", "actuators", "events", "mavlink_out")
+LISTENED_ONLY = frozenset({"estimate", "setpoint", "actuators"})   # mavlink_out: the Zenoh link asks
 
 
 def zenoh_config(connect_endpoint: str | None):
@@ -124,6 +129,11 @@ class AutopilotTelemetry:
             return False
         return self._put("mavlink_out", lambda seq: frame)
 
+    def mavlink_listened(self) -> bool:
+        """True while the session is open and a subscriber matches `mavlink/{i}/out`."""
+        pubs = self._pubs
+        return pubs is not None and has_subscribers(pubs["mavlink_out"])
+
     def take_mavlink(self) -> bytes | None:
         """The oldest payload from `mavlink/{i}/in`, or None."""
         try:
@@ -165,12 +175,17 @@ class AutopilotTelemetry:
         close_session(session)   # closing at exit must not raise; an error there changes nothing
 
     def _put(self, name: str, encode) -> bool:
+        """Encode and put one sample; False when not sent (session not open, nobody subscribed
+        to a LISTENED_ONLY key, or a failed put, which disables telemetry)."""
         pubs = self._pubs
         if pubs is None:
             return False
+        pub = pubs[name]
+        if name in LISTENED_ONLY and not has_subscribers(pub):
+            return False
         seq = self.seq[name]
         try:
-            pubs[name].put(encode(seq))
+            pub.put(encode(seq))
         except Exception as exc:
             self._disable(f"put on {name} failed: {exc}")
             return False

@@ -50,3 +50,15 @@ def close_session(session) -> Exception | None:
     except Exception as exc:  # zenoh raises its own error types
         return exc
     return None
+
+
+def has_subscribers(publisher) -> bool:
+    """True while some subscriber anywhere matches the publisher's key (Zenoh's matching status:
+    known from the routing declarations, a ~2 us query, updated within a millisecond of a
+    subscriber coming or going). The high-rate keys skip encoding and putting a sample nobody
+    would receive. A publisher that cannot answer counts as listened to, so that its put runs
+    and reports the problem."""
+    try:
+        return bool(publisher.matching_status.matching)
+    except Exception:  # zenoh raises its own error types
+        return True

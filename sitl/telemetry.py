@@ -17,7 +17,8 @@ OPEN_CONNECT_TIMEOUT_MS. No Python thread is ever left inside
 `zenoh.open` when the process exits (which aborts it: "FATAL: exception not rethrown"). A session
 that fails to open, or a failed put, is logged once and turns telemetry off for the rest of the
 run; the simulation runs on. The publishers use congestion control DROP, so a slow subscriber can
-never stall the loop.
+never stall the loop. The truth (50 Hz) is encoded and put only while a subscriber matches its key
+(contract.zenoh_session.has_subscribers): nothing is packed for a key nobody listens to.
 
 Payloads are JSON objects (UTF-8); the fields are documented in docs/telemetry.md. The session also
 subscribes to `sitl/{i}/reset`: a put there raises a flag the loop reads between steps.
@@ -31,7 +32,7 @@ import math
 import threading
 import time
 
-from contract.zenoh_session import LOOPBACK_ANY_PORT, close_session, session_config
+from contract.zenoh_session import LOOPBACK_ANY_PORT, close_session, has_subscribers, session_config
 from contract import sitl_keys as keys
 from contract.ports import standalone_zenoh_endpoint
 
@@ -205,7 +206,7 @@ class ZenohTelemetry:
         """Encode and put now: truth may be the loop's views (Vehicle.truth_view), which the
         next step overwrites, so nothing of it is kept."""
         pub = self._truth_pub
-        if pub is None:
+        if pub is None or not has_subscribers(pub):   # nobody subscribed: nothing to encode
             return
         try:
             pub.put(encode_truth(seq, t_us, truth, geodetic, armed, wind_ned_m_s))

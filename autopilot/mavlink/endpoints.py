@@ -64,6 +64,10 @@ def default_endpoints(
 
 
 class UdpEndpoint:
+    # A UDP link always sends its streams: PX4's MAVLink instances send to their remote port
+    # whether or not a ground station is there (a GCS that appears later sees them at once).
+    listening = True
+
     def __init__(self, config: EndpointConfig) -> None:
         self.config = config
         self.name = config.name

@@ -159,9 +159,11 @@ class MavlinkInterface:
         for link in self.links:
             sched = link.scheduler
             if s_us >= sched.next_due_us:
-                if built is None:
-                    built = {}
-                self._send_streams(link, sched.due(s_us), t_us, built)
+                due = sched.due(s_us)     # the schedule moves on whether or not the link is heard
+                if link.endpoint.listening:
+                    if built is None:
+                        built = {}
+                    self._send_streams(link, due, t_us, built)
             if link.param_cursor is not None:
                 self._param_protocol.pump(link)
         self._missions.pump(self.links, s_us)

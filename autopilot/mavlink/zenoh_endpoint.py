@@ -4,7 +4,9 @@ It behaves as a UdpEndpoint does for the interface (recv / send / note_peer / co
 Zenoh link is one more Link with its own sequence numbers, stream schedule and replies: a ground
 station behind `sitl bridge` sees exactly what one on the UDP GCS link sees. The frames travel
 through the autopilot's Zenoh session (autopilot/telemetry.py); while it is not open, sends are
-counted as not delivered and nothing arrives.
+counted as not delivered and nothing arrives. While no subscriber matches `mavlink/{i}/out`
+(`listening` False), the interface packs no streams for this link (nothing is packed for a link
+nobody listens to); replies to what arrives on `mavlink/{i}/in` still go out.
 """
 from __future__ import annotations
 
@@ -27,6 +29,7 @@ class ZenohMavlinkEndpoint:
         self.rx_datagrams = 0
         self.tx_datagrams = 0
         self.tx_errors = 0          # frames not delivered (session not open, or a failed put)
+        self.tx_unheard = 0         # frames not put because nobody subscribed to mavlink/{i}/out
         self.rx_errors = 0
 
     def recv(self) -> tuple[bytes, tuple[str, int]] | None:
@@ -37,10 +40,17 @@ class ZenohMavlinkEndpoint:
         self.rx_datagrams += 1
         return data, ZENOH_PEER
 
+    @property
+    def listening(self) -> bool:
+        return self._telemetry.mavlink_listened()
+
     def note_peer(self, addr) -> None:
         """Every Zenoh subscriber gets every frame: there are no peers to learn."""
 
     def send(self, data: bytes) -> None:
+        if not self.listening:
+            self.tx_unheard += 1
+            return
         if self._telemetry.publish_mavlink(data):
             self.tx_datagrams += 1
         else:
