@@ -36,18 +36,21 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(name)
 
 
-# Warm-up order per xdist worker: on a cold numba cache one worker compiles the autopilot's
-# kernels while the other compiles the simulator's, each under its package's compile lock
-# (contract/kernel_cache.py); afterwards every test process and every child process loads the
-# machine code from the cache instead of compiling it again side by side.
-def _warm_autopilot() -> None:
+# Warm-up order per xdist worker: on a cold numba cache the workers compile different kernels side
+# by side, each under its own compile lock (contract/kernel_cache.py): gw0 the autopilot's estimator
+# half first, gw1 the simulator's and then the autopilot's control half, any other worker the
+# control half first; whoever comes to a half another worker is compiling waits and loads it from
+# the cache. Afterwards every test process and child process loads the machine code from the
+# cache instead of compiling it again side by side.
+def _warm_autopilot(estimator_first: bool = True) -> None:
     from autopilot.airframe import load_autopilot_airframe
     from autopilot.params.definitions import all_param_defs
     from autopilot.params.store import ParamStore
     from autopilot.warmup import warm_up_flight_core
 
     airframe = load_autopilot_airframe("quad_x")
-    warm_up_flight_core(airframe, ParamStore(all_param_defs(), None, airframe.param_overrides).as_dict())
+    warm_up_flight_core(airframe, ParamStore(all_param_defs(), None, airframe.param_overrides).as_dict(),
+                        estimator_first=estimator_first)
 
 
 def _warm_simulator() -> None:
@@ -57,9 +60,17 @@ def _warm_simulator() -> None:
     warm_up_dynamics(load_airframe("quad_x"))
 
 
+def _warm_up_order(worker_id: str):
+    if worker_id in ("master", "gw0"):
+        return (_warm_autopilot, _warm_simulator)
+    control_first = lambda: _warm_autopilot(estimator_first=False)   # noqa: E731
+    if worker_id == "gw1":
+        return (_warm_simulator, control_first)
+    return (control_first, _warm_simulator)
+
+
 @pytest.fixture(scope="session", autouse=True)
 def compiled_kernels(worker_id):
     """Every kernel compiled (or loaded) once per test process before its first test."""
-    order = (_warm_simulator, _warm_autopilot) if worker_id.endswith("1") else (_warm_autopilot, _warm_simulator)
-    for warm in order:
+    for warm in _warm_up_order(worker_id):
         warm()
