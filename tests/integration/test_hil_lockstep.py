@@ -3,10 +3,12 @@
 import time
 
 from scripted_autopilot import ScriptedAutopilot
+from sitl.lockstep import MAX_PACE_LAG_S
 
 SENSOR_PERIOD_US = 4000
 PAUSE_AFTER_S = 1.0         # wall seconds of silence before the sim declares a pause
 RESEND_PERIOD_S = 0.5       # wall seconds between re-sends of the pending HIL_SENSOR
+PACED_SIM_S = 2.0           # sim seconds timed at --speed 4
 
 
 def start(sitl_process, port: int):
@@ -92,13 +94,17 @@ def test_speed_factor_paces_lockstep(sitl_process, free_udp_port):
     try:
         start_us = ap.run_until(200_000, wall_timeout_s=30.0)
         t0 = time.monotonic()
-        ap.run_until(start_us + 1_000_000, wall_timeout_s=30.0)
+        ap.run_until(start_us + int(PACED_SIM_S * 1e6), wall_timeout_s=30.0)
         wall_s = time.monotonic() - t0
     finally:
         ap.close()
-    # 1 s of sim time at 4x real time: 0.25 s of wall time, never earlier; later only by the
-    # machine's load, and well short of the 1 s that real time (speed ignored) would take
-    assert 0.24 <= wall_s <= 0.9, f"1 sim s at --speed 4 took {wall_s:.3f} s of wall time"
+    # 2 s of sim time at 4x real time: 0.5 s of wall time. Earlier only by the lag the pacer may
+    # make up (a sim behind its schedule by up to MAX_PACE_LAG_S races to catch up, beyond that it
+    # re-anchors), later only by the machine's load, and well short of the 2 s of real time
+    ideal_s = PACED_SIM_S / 4
+    assert ideal_s - MAX_PACE_LAG_S <= wall_s <= 3 * ideal_s, (
+        f"{PACED_SIM_S:g} sim s at --speed 4 took {wall_s:.3f} s of wall time (ideal {ideal_s:.3f} s, "
+        f"catch-up allowance {MAX_PACE_LAG_S} s)")
 
 
 def test_no_lockstep_runs_free_with_the_latest_actuators(sitl_process, free_udp_port):
