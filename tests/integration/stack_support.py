@@ -139,6 +139,12 @@ def command_line(pid: int) -> str:
 
 def read_until_ready(proc: subprocess.Popen, timeout_s: float) -> tuple[str | None, list[str]]:
     """(the ready line or None, every stdout line seen), bounded by timeout_s."""
+    return read_until_line(proc, "ready:", timeout_s)
+
+
+def read_until_line(proc: subprocess.Popen, prefix: str, timeout_s: float) -> tuple[str | None, list[str]]:
+    """(the first stdout line starting with prefix, or None; every stdout line seen), bounded by
+    timeout_s wall seconds."""
     lines: list[str] = []
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
@@ -148,8 +154,9 @@ def read_until_ready(proc: subprocess.Popen, timeout_s: float) -> tuple[str | No
             if not line:
                 return None, lines
             lines.append(line.rstrip("\n"))
-            if line.startswith("ready:"):
+            if line.startswith(prefix):
                 return line.rstrip("\n"), lines
         elif proc.poll() is not None:
             return None, lines
+    return None, lines
     return None, lines

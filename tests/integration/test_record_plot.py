@@ -16,7 +16,7 @@ import pytest
 
 from fleet.recording.reader import read_recording
 from fleet.zenoh_router import free_tcp_endpoint
-from stack_support import port_offset
+from stack_support import port_offset, read_until_line
 from test_stack_up import finish, read_until_ready
 
 REPO = Path(__file__).resolve().parents[2]
@@ -71,9 +71,13 @@ def test_record_idle_vehicle_without_drops_then_plot(idle_stack, tmp_path):
                     "--duration", str(RECORD_S))
     interrupted = sitl("record", "--out", str(stopped), "--zenoh-connect", idle_stack,
                        "--keys", "sitl/0/truth")
+    # SIGTERM once it records (on a loaded machine its start-up alone may take seconds)
+    started, early = read_until_line(interrupted, "sitl record: recording", READY_WALL_S)
+    assert started, f"the recorder did not start: {early}"
     time.sleep(SIGTERM_AFTER_S)
     interrupted.send_signal(signal.SIGTERM)
     out_i, err_i = interrupted.communicate(timeout=15)
+    out_i = "\n".join(early) + "\n" + out_i
     out, err = recorder.communicate(timeout=RECORD_S + 15)
 
     assert recorder.returncode == 0, f"exit {recorder.returncode}; stdout {out}; stderr {err}"
