@@ -52,10 +52,13 @@ def recorded(ap: ScriptedAutopilot) -> dict[str, list[bytes]]:
             for kind in ("HIL_SENSOR", "HIL_GPS", "HIL_STATE_QUATERNION")}
 
 
+SLOW_REPLY_S = 0.05   # wall: 12 real-time sensor periods, so that even a loaded simulator freewheels
+
+
 def slow_start(ap: ScriptedAutopilot, t_us: int) -> None:
-    """Answer the first steps late (more than a real-time sensor period): the sim freewheels."""
+    """Answer the first steps late (far more than a real-time sensor period): the sim freewheels."""
     if t_us <= 40_000:
-        time.sleep(0.006)
+        time.sleep(SLOW_REPLY_S)
 
 
 def test_same_seed_same_inputs_bit_identical(sitl_process, free_udp_port):
