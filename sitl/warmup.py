@@ -11,8 +11,7 @@ from sitl.actuators import ActuatorMap
 from sitl.dynamics.cache_guard import PACKAGE_DIR
 from sitl.dynamics.vehicle import Vehicle
 from sitl.environment import Wind
-
-DEFAULT_PHYSICS_HZ = 1000      # the lockstep loop's default physics rate (sitl run --physics-hz)
+from sitl.physics_rate import DEFAULT_PHYSICS_HZ
 
 
 def warm_up_dynamics(airframe, physics_hz: int = DEFAULT_PHYSICS_HZ) -> None:

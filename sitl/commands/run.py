@@ -10,7 +10,7 @@ import math
 from contract.cli_support import (EXIT_INTERNAL_ERROR, CliError, StopRequest, add_log_level_option,
                                   instance_number, non_negative_number, port_number)
 from contract.ports import hil_port
-from sitl.warmup import DEFAULT_PHYSICS_HZ
+from sitl.physics_rate import DEFAULT_PHYSICS_HZ
 
 log = logging.getLogger("sitl.run")
 

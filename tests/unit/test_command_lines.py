@@ -60,3 +60,15 @@ def test_process_packages_import_no_fleet_nor_each_other(package, forbidden):
     offending = {path: sorted(names & forbidden)
                  for path, names in imported_packages(package).items() if names & forbidden}
     assert not offending, offending
+
+
+def test_the_command_line_starts_without_loading_the_numba_kernels():
+    """Every `sitl` process (up, demo, record, monitor, plot, bridge, --help) parses its arguments
+    without importing numba (about 0.4 s of CPU); `sitl run` loads it once it builds the loop."""
+    import subprocess
+    import sys
+
+    probe = "import sys, fleet.cli, sitl.cli; print(sorted(m for m in ('numba', 'llvmlite') if m in sys.modules))"
+    result = subprocess.run([sys.executable, "-c", probe], cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[]", f"imported by the command line: {result.stdout.strip()}"
