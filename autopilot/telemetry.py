@@ -99,10 +99,11 @@ class AutopilotTelemetry:
         if t_us >= self._next_state_us:
             self._next_state_us = _next_due(self._next_state_us, t_us, STATE_INTERVAL_US)
             self._put("estimate", lambda seq: encode_estimate(seq, core.state))
-            outputs = core.outputs
-            self._put("setpoint", lambda seq: encode_setpoint(seq, t_us, commander.setpoint, outputs))
-            if controls is not None:
-                self._put("actuators", lambda seq: encode_actuators(seq, t_us, commander.armed, controls, outputs))
+            if self._heard("setpoint") or (controls is not None and self._heard("actuators")):
+                outputs = core.outputs      # a snapshot (copies): taken only for someone
+                self._put("setpoint", lambda seq: encode_setpoint(seq, t_us, commander.setpoint, outputs))
+                if controls is not None:
+                    self._put("actuators", lambda seq: encode_actuators(seq, t_us, commander.armed, controls, outputs))
         if t_us >= self._next_status_us:
             self._next_status_us = _next_due(self._next_status_us, t_us, STATUS_INTERVAL_US)
             self._put("status", lambda seq: encode_status(seq, commander.status, battery))
@@ -131,8 +132,12 @@ class AutopilotTelemetry:
 
     def mavlink_listened(self) -> bool:
         """True while the session is open and a subscriber matches `mavlink/{i}/out`."""
+        return self._heard("mavlink_out")
+
+    def _heard(self, name: str) -> bool:
+        """True while the session is open and a subscriber matches the key `name`."""
         pubs = self._pubs
-        return pubs is not None and has_subscribers(pubs["mavlink_out"])
+        return pubs is not None and has_subscribers(pubs[name])
 
     def take_mavlink(self) -> bytes | None:
         """The oldest payload from `mavlink/{i}/in`, or None."""
@@ -180,12 +185,11 @@ class AutopilotTelemetry:
         pubs = self._pubs
         if pubs is None:
             return False
-        pub = pubs[name]
-        if name in LISTENED_ONLY and not has_subscribers(pub):
+        if name in LISTENED_ONLY and not self._heard(name):
             return False
         seq = self.seq[name]
         try:
-            pub.put(encode(seq))
+            pubs[name].put(encode(seq))
         except Exception as exc:
             self._disable(f"put on {name} failed: {exc}")
             return False

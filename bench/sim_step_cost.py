@@ -36,6 +36,8 @@ class EncodingTelemetry:
     def __init__(self):
         self.published = 0
 
+    truth_heard = True      # a subscriber is there: every truth sample is built and encoded
+
     def take_reset_request(self) -> bool:
         return False
 

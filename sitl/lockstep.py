@@ -254,10 +254,11 @@ class Simulation:
         t0 = self._clock()
         if t_us >= self._next_telemetry_us:
             self._next_telemetry_us = _next_due(self._next_telemetry_us, t_us, TELEMETRY_INTERVAL_US)
-            truth = self._truth
-            telemetry.publish_truth(self._truth_seq, t_us, truth, self._geodetic(truth),
-                                    self._armed, self._wind_ned_m_s)
-            self._truth_seq += 1
+            if telemetry.truth_heard:       # nobody subscribed: nothing built, nothing encoded
+                truth = self._truth
+                telemetry.publish_truth(self._truth_seq, t_us, truth, self._geodetic(truth),
+                                        self._armed, self._wind_ned_m_s)
+                self._truth_seq += 1        # counts the samples put, as the autopilot's seq do
         if t_us >= self._next_status_us:
             self._next_status_us = _next_due(self._next_status_us, t_us, STATUS_INTERVAL_US)
             telemetry.publish_status(self.status())

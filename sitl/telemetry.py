@@ -202,11 +202,18 @@ class ZenohTelemetry:
             self._status_pub = None
         log.error("zenoh telemetry disabled: %s", reason)
 
+    @property
+    def truth_heard(self) -> bool:
+        """True while the session is open and a subscriber matches `sitl/{i}/truth`: the loop
+        builds (geodetic position) and encodes a truth sample only then."""
+        pub = self._truth_pub
+        return pub is not None and has_subscribers(pub)
+
     def publish_truth(self, seq: int, t_us: int, truth, geodetic, armed: bool, wind_ned_m_s) -> None:
         """Encode and put now: truth may be the loop's views (Vehicle.truth_view), which the
         next step overwrites, so nothing of it is kept."""
         pub = self._truth_pub
-        if pub is None or not has_subscribers(pub):   # nobody subscribed: nothing to encode
+        if pub is None:
             return
         try:
             pub.put(encode_truth(seq, t_us, truth, geodetic, armed, wind_ned_m_s))

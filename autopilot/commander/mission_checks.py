@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from typing import Callable
 
+from autopilot.mission.items import DEG_E7_PER_DEG
 from autopilot.navigator import mission_targets as mt
 from contract.map_projection import project
 
@@ -33,7 +34,7 @@ def mission_refusal(items, home, landed: bool, cfg, inside_fence: Callable | Non
         cmd = item.command
         if index == 0 and cmd == mt.NAV_LAND and landed:
             return "Mission rejected: starts with landing"
-        if item.frame in mt.FRAMES_ABOVE_HOME and home is None and mt.has_position(item):
+        if item.frame in mt.FRAMES_ABOVE_HOME and home is None and mt.flies_to_position(item):
             return f"Mission rejected: No home pos, WP {number} uses rel alt"
         if cmd == mt.NAV_TAKEOFF:
             refusal = _takeoff_refusal(item, home_alt, cfg, found_position)
@@ -41,7 +42,7 @@ def mission_refusal(items, home, landed: bool, cfg, inside_fence: Callable | Non
                 return refusal
             has_takeoff = True
         has_land |= cmd == mt.NAV_LAND
-        if not mt.has_position(item):
+        if not mt.flies_to_position(item):
             continue
         found_position = True
         if not first_checked and home is not None and not mt.means_here(item):
@@ -51,7 +52,7 @@ def mission_refusal(items, home, landed: bool, cfg, inside_fence: Callable | Non
                 return refusal
         if inside_fence is not None and not mt.means_here(item):
             alt = mt.altitude_amsl_m(item, home_alt)
-            if not inside_fence(item.x * mt.DEG_E7, item.y * mt.DEG_E7, alt):
+            if not inside_fence(item.x / DEG_E7_PER_DEG, item.y / DEG_E7_PER_DEG, alt):
                 return f"Geofence violation for waypoint {number}"
     return _takeoff_land_refusal(int(cfg.mis_tko_land_req), has_takeoff, has_land)
 
@@ -70,7 +71,7 @@ def _takeoff_refusal(item, home_alt_m: float, cfg, found_position: bool) -> str 
 def _first_waypoint_refusal(item, home, max_dist_m: float) -> str | None:
     if max_dist_m <= 0.0:
         return None
-    north, east = project(home.lat_deg, home.lon_deg, item.x * mt.DEG_E7, item.y * mt.DEG_E7)
+    north, east = project(home.lat_deg, home.lon_deg, item.x / DEG_E7_PER_DEG, item.y / DEG_E7_PER_DEG)
     dist_m = math.hypot(north, east)
     if dist_m < max_dist_m:
         return None

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+from autopilot.mission.items import DEG_E7_PER_DEG
+
 # MAV_MISSION_TYPE (MAVLink common.xml)
 MISSION_TYPE_FENCE = 1
 MISSION_TYPE_RALLY = 2
@@ -30,7 +32,6 @@ ABSOLUTE_ALT_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT})
 RELATIVE_ALT_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
 GLOBAL_FRAMES = ABSOLUTE_ALT_FRAMES | RELATIVE_ALT_FRAMES
 
-DEG_E7 = 1e-7                     # MISSION_ITEM_INT x / y: degrees * 1e7
 
 
 class PlanItemError(ValueError):
@@ -63,7 +64,7 @@ def item_frame(item) -> int:
 def item_lat_lon_deg(item) -> tuple[float, float]:
     """Latitude and longitude (deg) of the item's x / y (degE7), checked for range."""
     lat, lon = _finite(item, "x"), _finite(item, "y")
-    lat_deg, lon_deg = lat * DEG_E7, lon * DEG_E7
+    lat_deg, lon_deg = lat / DEG_E7_PER_DEG, lon / DEG_E7_PER_DEG
     if abs(lat_deg) > 90.0:
         raise PlanItemError(f"{item_label(item)}: latitude {lat_deg:g} deg is outside [-90, 90]")
     if abs(lon_deg) > 180.0:

@@ -7,9 +7,10 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.mission.items import DEG_E7_PER_DEG
+
 INT32_MAX = 2**31 - 1        # COMMAND_INT x and y both INT32_MAX: no location (MAVLink, PX4 mavlink_receiver.cpp)
 NAN_BITS_AS_INT = 0x7FF80000  # a float NaN's bits sent as x and y: PX4 refuses it ("x/y invalid")
-DEG_E7 = 1e-7                # COMMAND_INT x, y in a global frame: degrees * 1e7
 
 FRAMES_AMSL = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
 FRAMES_ABOVE_HOME = (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
@@ -24,7 +25,7 @@ def global_lat_lon(req, what: str) -> tuple[float, float] | str:
             return f"{what}: x/y hold a float NaN sent as integers (use INT32_MAX for no location)"
         if x == INT32_MAX and y == INT32_MAX:
             return math.nan, math.nan
-        lat, lon = x * DEG_E7, y * DEG_E7
+        lat, lon = x / DEG_E7_PER_DEG, y / DEG_E7_PER_DEG
     else:
         lat, lon = float(req.params[4]), float(req.params[5])
         if math.isnan(lat) and math.isnan(lon):

@@ -22,6 +22,7 @@ import math
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.commander.params import CommanderConfig
+from autopilot.mission.items import DEG_E7_PER_DEG
 from autopilot.navigator import mission_targets as mt
 from autopilot.navigator.carrot import YAW_TOWARD_HOME_MIN_DIST_M
 from autopilot.navigator.land import LandTask
@@ -163,8 +164,9 @@ class MissionTask:
         cmd = item.command
         if cmd == mt.DO_CHANGE_SPEED:     # PX4: param2 > 0 sets the cruising speed, else resets it
             speed = float(item.param2)
-            self.requests.append(("speed", speed if math.isfinite(speed) and speed > 0.0 else math.nan))
-            self._cruise_m_s = speed if math.isfinite(speed) and speed > 0.0 else math.nan
+            speed = speed if math.isfinite(speed) and speed > 0.0 else math.nan
+            self.requests.append(("speed", speed))
+            self._cruise_m_s = speed
             return seq + 1
         if cmd == mt.DO_JUMP:
             return self._jump_target(item, seq)
@@ -172,7 +174,7 @@ class MissionTask:
             if item.param1 == 1:
                 self.requests.append(("set_home_here",))
             else:
-                self.requests.append(("set_home", item.x * mt.DEG_E7, item.y * mt.DEG_E7, float(item.z)))
+                self.requests.append(("set_home", item.x / DEG_E7_PER_DEG, item.y / DEG_E7_PER_DEG, float(item.z)))
             return seq + 1
         if cmd == mt.NAV_RETURN_TO_LAUNCH:      # the mission ends in Return mode (PX4 switches to RTL)
             self._progress.note_reached(seq)

@@ -11,6 +11,8 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.mission.items import DEG_E7_PER_DEG
+
 NAV_WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
 NAV_LOITER_UNLIM = mavlink.MAV_CMD_NAV_LOITER_UNLIM
 NAV_LOITER_TIME = mavlink.MAV_CMD_NAV_LOITER_TIME
@@ -29,10 +31,10 @@ PASS_THROUGH_COMMANDS = frozenset({NAV_WAYPOINT})
 
 FRAMES_AMSL = frozenset({mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT})
 FRAMES_ABOVE_HOME = frozenset({mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
-DEG_E7 = 1e-7
 
 
-def has_position(item) -> bool:
+def flies_to_position(item) -> bool:
+    """The item sends the vehicle to a point (MissionItem.has_position: it holds one in x, y)."""
     return item.command in POSITION_COMMANDS
 
 
@@ -58,7 +60,7 @@ def target_ned_m(item, origin, home_alt_m: float, current_ned_m) -> tuple[float,
     if means_here(item):
         north, east = float(current_ned_m[0]), float(current_ned_m[1])
     else:
-        local = origin.to_local(item.x * DEG_E7, item.y * DEG_E7, origin.alt_m)
+        local = origin.to_local(item.x / DEG_E7_PER_DEG, item.y / DEG_E7_PER_DEG, origin.alt_m)
         north, east = float(local[0]), float(local[1])
     down = origin.alt_m - alt_m if math.isfinite(alt_m) else float(current_ned_m[2])
     return north, east, down

@@ -30,6 +30,8 @@ class RecordingTelemetry:
     def __init__(self):
         self.payloads: list[bytes] = []
 
+    truth_heard = True      # a subscriber is there: every truth sample is built and encoded
+
     def take_reset_request(self) -> bool:
         return False
 

@@ -129,10 +129,39 @@ def test_a_frame_for_the_zenoh_link_nobody_hears_is_counted_not_an_error():
     assert (endpoint.tx_unheard, endpoint.tx_datagrams, len(zenoh_side.frames)) == (1, 1, 1)
 
 
-def test_the_simulator_truth_is_not_encoded_without_a_subscriber():
+def test_the_simulator_truth_is_heard_only_with_a_subscriber():
     telemetry = ZenohTelemetry(0)
+    assert not telemetry.truth_heard                 # not open yet
     pub = FakePublisher(matching=False)
     telemetry._truth_pub = pub
-    # an argument that cannot be encoded proves encoding is skipped: nothing is touched
-    telemetry.publish_truth(0, 0, truth=None, geodetic=None, armed=False, wind_ned_m_s=None)
-    assert pub.puts == [] and telemetry.published == 0
+    assert not telemetry.truth_heard
+    pub.status.matching = True
+    assert telemetry.truth_heard
+
+
+def test_the_loop_builds_no_truth_sample_nobody_hears():
+    """sitl/lockstep.py asks truth_heard before it converts the position and encodes the sample,
+    and its truth seq counts the samples put."""
+    from sitl.lockstep import Simulation
+
+    class Unheard:
+        truth_heard = False
+        published: list = []
+
+        def publish_truth(self, *args):
+            self.published.append(args)
+
+        def publish_status(self, status):
+            pass
+
+    sim = Simulation.__new__(Simulation)      # only the fields _publish reads
+    sim._telemetry, sim.t_us, sim._truth_seq = Unheard(), 40_000, 0
+    sim._next_telemetry_us, sim._next_status_us = 0, 10**12
+    sim._clock = lambda: 0.0
+
+    class Times:
+        telemetry = 0.0
+    sim.times = Times()
+    sim._geodetic = lambda truth: (_ for _ in ()).throw(AssertionError("geodetic built for nobody"))
+    sim._publish()
+    assert Unheard.published == [] and sim._truth_seq == 0
