@@ -213,8 +213,7 @@ class Commander:
         self._check_geofence(est)
         if self._nav.phase == "takeoff" and self._nav.takeoff_done:
             self._finish_takeoff(est)
-        home_ned = self._home.pos_ned_m if self._home is not None else (math.nan,) * 3
-        self._nav.update(t_us, self.armed, est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, home_ned,
+        self._nav.update(t_us, self.armed, est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, self._home_ned(),
                          self._land.landed, self._land.ground_contact, self._land.maybe_landed)
         if self._nav.in_mission and self._nav.mission.requests:
             self._run_mission_requests(est)
@@ -490,11 +489,20 @@ class Commander:
 
     # ------------------------------------------------------------------ internals
     def _start_mission_task(self, est) -> None:
-        home_ned = self._home.pos_ned_m if self._home is not None else (math.nan,) * 3
+        home_ned = self._home_ned()
         self._nav.start_mission(self._mission.items(), self._mission.progress, est.origin, est.pos_ned_m,
                                 est.vel_ned_m_s, est.yaw_rad, home_ned, self._land.landed,
                                 self._mission.new_upload)
         self._mission.note_started()
+
+    def _home_ned(self):
+        """Home in the estimator's frame (m); NaNs before home is set."""
+        return self._home.pos_ned_m if self._home is not None else (math.nan,) * 3
+
+    @property
+    def _flying_mission(self) -> bool:
+        """Armed in AUTO.MISSION with the navigator's mission task flying."""
+        return (self.main_mode, self.sub_mode) == MISSION_MODE and self.armed and self._nav.in_mission
 
     def _inside_fence(self, lat_deg: float, lon_deg: float, alt_amsl_m: float) -> bool:
         """Whether a mission item's point lies inside the geofence areas (mission feasibility)."""
@@ -528,7 +536,7 @@ class Commander:
         if mission_type != MISSION_TYPE:
             return
         self._mission.note_new_upload()
-        if (self.main_mode, self.sub_mode) != MISSION_MODE or not self.armed or not self._nav.in_mission:
+        if not self._flying_mission:
             return
         est = self._core.state
         if self._mission.items():
@@ -540,10 +548,10 @@ class Commander:
 
     def _on_mission_jump(self, seq: int) -> None:
         """MISSION_SET_CURRENT: flying the mission, go to item seq now; else it starts there."""
-        if (self.main_mode, self.sub_mode) != MISSION_MODE or not self.armed or not self._nav.in_mission:
+        if not self._flying_mission:
             return
         est = self._core.state
-        home_ned = self._home.pos_ned_m if self._home is not None else (math.nan,) * 3
+        home_ned = self._home_ned()
         self._nav.jump_mission(seq, est.pos_ned_m, est.vel_ned_m_s, home_ned, self._land.landed)
 
     def _on_param_change(self, name: str, value: float) -> None:
