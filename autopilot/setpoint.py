@@ -1,4 +1,5 @@
-"""What FlightCore.control flies this iteration: a position/velocity/yaw setpoint in local NED.
+"""What FlightCore.control flies this iteration: a position/velocity/yaw setpoint in local NED, or
+an attitude or body-rate setpoint with a collective thrust (offboard SET_ATTITUDE_TARGET).
 
 The commander and navigator build one of these per iteration (or keep one and update it);
 FlightCore reads it and never keeps a reference to its arrays.
@@ -10,8 +11,15 @@ Axes are independent:
   (NaN velocity counts as 0, i.e. stop on that axis).
 - ``acc_ned_m_s2[i]`` is an acceleration feed-forward added to what the velocity controller
   asks for (PX4 PositionControl: acceleration setpoint = feed-forward + velocity PID); NaN = none.
+- ``pos_ned_m[i]`` and ``vel_ned_m_s[i]`` NaN with ``acc_ned_m_s2[i]`` finite: acceleration
+  control on that axis (no velocity feedback, PX4 PositionControl: offboard acceleration).
 - ``yawspeed_rad_s`` is a yaw-rate feed-forward about the world z axis added to the attitude
-  controller's rate setpoint (PX4 AttitudeControl yawspeed_setpoint); NaN = none.
+  controller's rate setpoint (PX4 AttitudeControl yawspeed_setpoint); NaN = none. With
+  ``yaw_rad`` NaN it turns the vehicle on its own (the yaw is not held then).
+- ``q_ned_frd`` finite: fly that attitude with collective ``thrust`` (0..1 of the maximum, along
+  the body -z axis), ``yawspeed_rad_s`` as its yaw-rate feed-forward; the position, velocity and
+  acceleration fields are not used.
+- else ``rate_frd_rad_s`` finite: fly those body rates (FRD, rad/s) with collective ``thrust``.
 Horizontal north/east are controlled together (both finite or both NaN); a setpoint with
 exactly one of them NaN is refused by ``validate``.
 """
@@ -23,8 +31,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+UNIT_QUATERNION_TOLERANCE = 1e-3    # |q| may differ from 1 by this (float32 rounding of a sender's q)
+
+
 def _nan3() -> np.ndarray:
     return np.full(3, np.nan)
+
+
+def _nan4() -> np.ndarray:
+    return np.full(4, np.nan)
 
 
 @dataclass
@@ -38,6 +53,9 @@ class Setpoint:
     max_descent_m_s: float = math.nan    # downward speed limit, m/s (>0); NaN = MPC_Z_VEL_MAX_DN
     max_speed_xy_m_s: float = math.nan   # horizontal speed limit, m/s (>0); NaN = MPC_XY_VEL_MAX
     idle: bool = False                   # armed on the ground: motors at idle, no control
+    q_ned_frd: np.ndarray = field(default_factory=_nan4)      # attitude setpoint [w, x, y, z] FRD -> NED; NaN = none
+    rate_frd_rad_s: np.ndarray = field(default_factory=_nan3)  # body-rate setpoint, FRD rad/s; NaN = none
+    thrust: float = math.nan             # collective thrust 0..1 with an attitude or rate setpoint; NaN = none
 
     def __post_init__(self) -> None:
         self.validate()
@@ -63,6 +81,33 @@ class Setpoint:
             if not (math.isnan(value) or (math.isfinite(value) and value > 0.0)):
                 raise ValueError(f"Setpoint.{name} must be > 0 or NaN, got {value}")
             setattr(self, name, value)
+        self._validate_inner_loop()
+
+    def _validate_inner_loop(self) -> None:
+        """The attitude / body-rate setpoint: each vector all finite or all NaN, a unit quaternion,
+        a thrust in [0, 1] whenever one of them is set."""
+        for name, size in (("q_ned_frd", 4), ("rate_frd_rad_s", 3)):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (size,):
+                raise ValueError(f"Setpoint.{name} must have shape ({size},), got {value.shape}")
+            if not (np.all(np.isfinite(value)) or np.all(np.isnan(value))):
+                raise ValueError(f"Setpoint.{name} must be all finite or all NaN, got {value}")
+            setattr(self, name, value)
+        if not math.isnan(self.q_ned_frd[0]):
+            norm = float(np.linalg.norm(self.q_ned_frd))
+            if abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE:
+                raise ValueError(f"Setpoint.q_ned_frd must be a unit quaternion, got norm {norm:.6f}")
+        self.thrust = float(self.thrust)
+        inner = not (math.isnan(self.q_ned_frd[0]) and math.isnan(self.rate_frd_rad_s[0]))
+        if inner and not 0.0 <= self.thrust <= 1.0:
+            raise ValueError(f"Setpoint.thrust must be in [0, 1] with an attitude or rate setpoint, got {self.thrust}")
+        if not inner and math.isinf(self.thrust):
+            raise ValueError(f"Setpoint.thrust must be finite or NaN, got {self.thrust}")
+
+    @property
+    def flies_attitude(self) -> bool:
+        """An attitude or body-rate setpoint: the position, velocity and acceleration loops do not run."""
+        return not (math.isnan(self.q_ned_frd[0]) and math.isnan(self.rate_frd_rad_s[0]))
 
     @classmethod
     def hold(cls, pos_ned_m, yaw_rad: float = math.nan) -> "Setpoint":

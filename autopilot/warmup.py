@@ -66,13 +66,19 @@ def _warm_estimator(airframe, params: dict, should_stop: Callable[[], bool], sta
 
 def _warm_control(airframe, params: dict, should_stop: Callable[[], bool], start: float) -> None:
     """The allocation's and the cascade's kernels: a scratch FlightCore (its allocator) commanded
-    idle, hold, armed and disarmed, its outputs read."""
+    idle, and, armed and disarmed, every path of the cascade: hold (position), acceleration
+    control with a yaw rate, an attitude and body rates with collective thrust (offboard); its
+    outputs read."""
     core = FlightCore(airframe, params)
     out = np.zeros(16)
-    hold = Setpoint.hold((0.0, 0.0, -1.0), 0.0)
     idle = Setpoint.on_ground_idle()
+    flown = (Setpoint.hold((0.0, 0.0, -1.0), 0.0),
+             Setpoint(acc_ned_m_s2=np.array([0.5, 0.0, -0.2]), yawspeed_rad_s=0.1),
+             Setpoint(q_ned_frd=np.array([1.0, 0.0, 0.0, 0.0]), thrust=0.5, yawspeed_rad_s=0.1),
+             Setpoint(rate_frd_rad_s=np.array([0.0, 0.1, 0.0]), thrust=0.5))
     for k in range(1, CONTROL_WARM_UP_STEPS + 1):
         _check_stop(should_stop, start)
-        core.control(k * SENSOR_PERIOD_US, hold if k % 3 == 0 else idle, k % 2 == 0, out)
+        setpoint = idle if k % 5 == 0 else flown[(k // 2) % len(flown)]   # each flown armed (k even) and not
+        core.control(k * SENSOR_PERIOD_US, setpoint, k % 2 == 0, out)
         if k % 50 == 0:
             core.outputs   # noqa: B018  (snapshot kernels)

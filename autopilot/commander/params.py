@@ -21,6 +21,16 @@ DLL_ACT_LAND = 3
 DLL_ACT_TERMINATE = 5
 DLL_ACT_DISARM = 6
 
+# Offboard loss actions, COM_OBL_RC_ACT values (PX4 commander_params.c, v1.14)
+OBL_ACT_POSITION = 0
+OBL_ACT_ALTITUDE = 1
+OBL_ACT_MANUAL = 2
+OBL_ACT_RETURN = 3
+OBL_ACT_LAND = 4
+OBL_ACT_HOLD = 5
+OBL_ACT_TERMINATE = 6
+OBL_ACT_DISARM = 7
+
 COMMANDER_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("COM_DISARM_LAND", 2.0, "s", -1.0, 20.0,
              "Time-out for auto disarm after landing; zero or negative disables it "
@@ -35,6 +45,15 @@ COMMANDER_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("NAV_DLL_ACT", DLL_ACT_DISABLED, "enum", 0, 6,
              "GCS connection loss failsafe action: 0 disabled, 1 Hold, 2 Return, 3 Land, "
              "5 Terminate (motors off), 6 Disarm (PX4 commander_params.c default 0)",
+             is_int=True),
+    ParamDef("COM_OF_LOSS_T", 1.0, "s", 0.0, 60.0,
+             "Offboard loss timeout: OFFBOARD is available while the last offboard setpoint is newer "
+             "than this (simulation time); after it, COM_OBL_RC_ACT (PX4 commander_params.c default 1 s, "
+             "range 0..60)"),
+    ParamDef("COM_OBL_RC_ACT", OBL_ACT_POSITION, "enum", 0, 7,
+             "Offboard loss failsafe action: 0 Position, 1 Altitude, 2 Manual, 3 Return, 4 Land, 5 Hold, "
+             "6 Terminate (motors off), 7 Disarm; Altitude and Manual (modes this stack does not fly) "
+             "continue PX4's fallback chain to Hold (PX4 commander_params.c default 0, failsafe/framework.cpp)",
              is_int=True),
 )
 
@@ -169,6 +188,8 @@ class CommanderConfig:
     com_disarm_prflt: float
     com_dl_loss_t: int
     nav_dll_act: int
+    com_of_loss_t: float
+    com_obl_rc_act: int
     mis_takeoff_alt: float
     nav_mc_alt_rad: float
     nav_acc_rad: float

@@ -9,6 +9,7 @@
     request_mission(first_seq) / request_change_speed(speed) /
     request_orbit(radius, speed, yaw_behaviour, lat, lon, alt) -> Result
     cmd.note_gcs_heartbeat(t_us); cmd.note_gps_fix(t_us, fix_type); cmd.status; cmd.orbit_status
+    cmd.note_offboard_setpoint(setpoint)   # each offboard setpoint (OFFBOARD: offboard_mode.py)
 
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
 time behaves exactly like one at 1x. Every mode change, refusal and failsafe goes to the
@@ -35,6 +36,7 @@ from autopilot.commander.status import (
 )
 from autopilot.commander.landing_detector import LandDetector, ThrustModel
 from autopilot.commander.mission_mode import MISSION_TYPE, MissionMode
+from autopilot.commander.offboard_mode import LOST, OFFBOARD_MODE, REGAINED, SWITCH_REFUSED, OffboardMode
 from autopilot.commander.orbit_request import describe as describe_orbit, resolve_orbit
 from autopilot.commander.px4_modes import (
     MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_MISSION, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF,
@@ -60,6 +62,7 @@ SUPPORTED_MODES = frozenset({
     (MAIN_AUTO, SUB_AUTO_RTL),
     (MAIN_AUTO, SUB_AUTO_LAND),
     (MAIN_AUTO, SUB_AUTO_MISSION),
+    OFFBOARD_MODE,
 })
 MISSION_MODE = (MAIN_AUTO, SUB_AUTO_MISSION)
 ORBIT_MODE = (MAIN_POSCTL, SUB_POSCTL_ORBIT)   # entered by MAV_CMD_DO_ORBIT only (PX4 NAVIGATION_STATE_ORBIT)
@@ -75,6 +78,7 @@ CHECKS_REFRESH_US = 100_000                    # status checks recomputed at mos
 UPDATE_PERIOD_US = 20_000
 _LANDED_SINCE_NONE = -1
 GEOFENCE_FAILSAFE = "Geofence breach"          # VehicleStatus.failsafe while a geofence action runs
+OFFBOARD_FAILSAFE = "Offboard signal lost"     # ... while the offboard-loss fallback flies
 
 
 class Commander:
@@ -115,6 +119,7 @@ class Commander:
         self._rally_plan = PlanFollower(plans, MISSION_TYPE_RALLY)
         self._nav.start_hold((math.nan,) * 3, (0.0,) * 3, math.nan)
         self._mission = MissionMode(plans, mission_progress)
+        self._offboard = OffboardMode()
         if plans is not None:
             plans.subscribe(self._on_plan_change)
         if mission_progress is not None:
@@ -132,6 +137,11 @@ class Commander:
             self._failsafe = None
             self._status = None
             self._emit(ev.INFO, "GCS link regained", "failsafe")
+
+    def note_offboard_setpoint(self, setpoint) -> None:
+        """An offboard setpoint (commander/offboard_signal.OffboardSetpoint) from the MAVLink side,
+        stamped with the commander's own simulation time as the GCS heartbeats are."""
+        self._offboard.signal.note(setpoint, self._t_us)
 
     def note_gps_fix(self, t_us: int, fix_type: int) -> None:
         """Fix type of each HIL_GPS (for the 'GPS fix' preflight check)."""
@@ -209,6 +219,7 @@ class Commander:
         self._update_home(est)
         self._check_auto_disarm(t_us)
         self._check_gcs_link(t_us, est)
+        self._check_offboard(t_us, est)
         self._refresh_rally_points(est)
         self._check_geofence(est)
         if self._nav.phase == "takeoff" and self._nav.takeoff_done:
@@ -233,6 +244,11 @@ class Commander:
                 return self._refuse(refusal_text(failing), ev.CRITICAL)
             if mode == MISSION_MODE:
                 refusal = self._mission.refusal(self._home, self._land.landed, self._config, self._inside_fence)
+                if refusal is not None:
+                    return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
+            if mode == OFFBOARD_MODE:
+                refusal = self._offboard.unavailable_reason(self._t_us, self._config.com_of_loss_t,
+                                                            self._core.state.flags)
                 if refusal is not None:
                     return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
         est = self._core.state
@@ -272,6 +288,8 @@ class Commander:
             return self.request_land()
         if (main, sub) == MISSION_MODE:
             return self.request_mission()
+        if (main, sub) == OFFBOARD_MODE:
+            return self._request_offboard()
         refusal = self._position_refusal(name)
         if refusal is not None:
             return refusal
@@ -279,6 +297,20 @@ class Commander:
         self._nav.start_hold(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
         self._set_mode(main, sub)
         return Result(True, f"mode {name}")
+
+    def _request_offboard(self) -> Result:
+        """OFFBOARD: armed, only while the offboard setpoint stream is available (offboard_mode.py);
+        the refusal is PX4's, a temporary one (COMMAND_ACK TEMPORARILY_REJECTED)."""
+        est = self._core.state
+        if self.armed:
+            reason = self._offboard.unavailable_reason(self._t_us, self._config.com_of_loss_t, est.flags)
+            if reason is not None:
+                text = f"{SWITCH_REFUSED}: {reason}"
+                self._emit(ev.CRITICAL, text, "refusal")
+                return Result(False, text, temporary=True)
+        self._nav.start_offboard(self._offboard.signal, est.yaw_rad)
+        self._set_mode(*OFFBOARD_MODE)
+        return Result(True, "offboard")
 
     def request_hold(self) -> Result:
         return self.request_mode(MAIN_AUTO, SUB_AUTO_LOITER)
@@ -626,6 +658,29 @@ class Commander:
             return
         self._run_failsafe_action(action, "GCS link lost")
 
+    def _check_offboard(self, t_us: int, est) -> None:
+        """OFFBOARD's setpoint stream: COM_OBL_RC_ACT when it is lost, back to OFFBOARD when it returns
+        while the fallback still flies (offboard_mode.py)."""
+        mode = (self.main_mode, self.sub_mode)
+        change = self._offboard.update(t_us, self._config.com_of_loss_t, est.flags, mode, self.armed)
+        if change == LOST:
+            cause = "offboard signal lost"
+            response = failsafes.offboard_loss_response(self._config.com_obl_rc_act, self._home is not None,
+                                                        self._land.landed)
+            self._failsafe = OFFBOARD_FAILSAFE
+            self._status = None
+            self._emit(ev.CRITICAL, f"Failsafe: {cause}, {failsafes.ANNOUNCEMENTS[response]}", "failsafe")
+            self._respond(response, cause)
+            if self.armed and (self.main_mode, self.sub_mode) != OFFBOARD_MODE:
+                self._offboard.fallback_mode = (self.main_mode, self.sub_mode)
+        elif change == REGAINED:
+            self._failsafe = None
+            self._nav.start_offboard(self._offboard.signal, est.yaw_rad)
+            self._set_mode(*OFFBOARD_MODE, " (offboard signal regained)")
+        if self._failsafe == OFFBOARD_FAILSAFE and self._offboard.fallback_mode is None:
+            self._failsafe = None
+            self._status = None
+
     def _run_failsafe_action(self, action: int, cause: str) -> None:
         response = failsafes.link_loss_response(action, self._home is not None)
         if response == failsafes.HOLD and action != DLL_ACT_HOLD:
@@ -642,6 +697,8 @@ class Commander:
             result = self.request_rtl()
         elif response == failsafes.LAND:
             result = self.request_land()
+        elif response == failsafes.POSITION:
+            result = self.request_mode(MAIN_POSCTL, 0)
         elif hold_ned_m is not None:
             self._nav.hold_at(hold_ned_m, self._core.state.yaw_rad)
             self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER, f" ({cause})")

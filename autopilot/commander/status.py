@@ -25,6 +25,8 @@ LANDED_STATE_NAMES = {
 class Result:
     ok: bool
     reason: str     # the refusal (also sent as STATUSTEXT), or what was done
+    temporary: bool = False   # a refusal that may pass later (COMMAND_ACK TEMPORARILY_REJECTED, as PX4's
+                              # mode switches to a mode that cannot run now)
 
 
 @dataclass(frozen=True)

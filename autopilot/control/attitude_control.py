@@ -10,6 +10,11 @@ setpoint 2 sign(qe_w) qe_xyz times the per-axis P gains (MC_ROLL_P, MC_PITCH_P, 
 each axis limited to MC_*RATE_MAX. The yaw gain is divided by the yaw weight so the yaw
 response keeps MC_YAW_P (PX4 does the same). A yaw-rate feed-forward about the world z axis is
 added in the body frame, then the limits again (PX4 AttitudeControl::update, yawspeed_setpoint).
+
+Offboard attitude and body-rate setpoints (SET_ATTITUDE_TARGET) bypass the outer loops: the
+thrust vector is the collective thrust along the body -z axis of the attitude flown
+(`thrust_along_body_z`), and a body-rate setpoint replaces the attitude controller's output,
+within MC_*RATE_MAX (`limit_rates`).
 """
 from __future__ import annotations
 
@@ -162,3 +167,23 @@ def add_yawspeed_feedforward(q, yawspeed_rad_s, a, rate_sp):
     for i in range(3):
         lim = a[A_RATE_MAX + i]
         rate_sp[i] = min(lim, max(-lim, rate_sp[i] + R[2, i] * yawspeed_rad_s))
+
+
+@njit(cache=True)
+def thrust_along_body_z(q, collective, thr_sp):
+    """thr_sp (normalised, NED) <- collective (0..1) along the body -z axis of q = [w, x, y, z]
+    (body FRD -> NED): the thrust vector of a multirotor flying attitude q (PX4 fill_thrust:
+    thrust_body = (0, 0, -thrust))."""
+    R = np.empty((3, 3))
+    quat_to_dcm(q, R)
+    for i in range(3):
+        thr_sp[i] = -collective * R[i, 2]
+
+
+@njit(cache=True)
+def limit_rates(rates_in, a, rate_sp):
+    """rate_sp <- rates_in (body FRD, rad/s) limited per axis to MC_ROLLRATE_MAX / MC_PITCHRATE_MAX /
+    MC_YAWRATE_MAX."""
+    for i in range(3):
+        lim = a[A_RATE_MAX + i]
+        rate_sp[i] = min(lim, max(-lim, rates_in[i]))

@@ -4,6 +4,11 @@
              -> attitude_control (rate setpoint) -> filter_rates -> rate_control (angular
              acceleration) -> torque_from_alpha -> Allocator -> HIL_ACTUATOR_CONTROLS
 
+A setpoint with an attitude (offboard SET_ATTITUDE_TARGET) enters at attitude_control with its
+collective thrust along the attitude's body -z axis; one with body rates enters at rate_control
+(thrust along the current body -z axis). The outer loops do not run then (their integrators are
+kept as they were; the yaw hold is released).
+
 All stages are numba kernels called from one compiled step; this module holds their state
 (integrators, filters, yaw hold), converts parameters into gain vectors and handles the
 disarmed and idle cases.
@@ -37,7 +42,10 @@ MIN_DT_S = 1e-4
 IN_SETPOINT = 0
 IN_DT_S = pos.SP_SIZE                  # time since the previous pass
 IN_ROTOR_FORCE_FRD_N = IN_DT_S + 1     # 3: the rotors' force of the previous allocation, body FRD
-N_INPUTS = IN_ROTOR_FORCE_FRD_N + 3
+IN_Q_SP = IN_ROTOR_FORCE_FRD_N + 3     # 4: attitude setpoint q_ned_frd [w, x, y, z]; NaN: none
+IN_RATE_SP = IN_Q_SP + 4               # 3: body-rate setpoint, body FRD rad/s; NaN: none
+IN_THRUST = IN_RATE_SP + 3             # collective thrust 0..1 with an attitude or rate setpoint
+N_INPUTS = IN_THRUST + 1
 
 # ---- parameters (ControlCascade._params): each stage's gain vector in its module's layout, then the airframe
 P_POS_GAINS = 0                                # position_control G_* slots
@@ -68,55 +76,41 @@ N_DEMAND = 4                                   # demand: torque (3) N m, body FR
 def cascade_step(nav, inputs, params, inertia, memory, out, demand):
     """One pass of the cascade on the estimate nav (estimator/layout.py NAV_*), with the inputs,
     parameters and memory laid out as above and the inertia (3x3, body FRD, kg m^2); writes
-    out[] and demand = [torque (3) N m, thrust N]. The in-plane part (body x, y) of the rotor
-    force of the previous allocation is cancelled by an acceleration feed-forward, to which the
-    setpoint's own acceleration feed-forward (SP_ACC, NaN: none) is added; the setpoint's yaw-rate
-    feed-forward (SP_YAWSPEED, NaN: none) is added to the rate setpoint."""
+    out[] and demand = [torque (3) N m, thrust N]. The rate setpoint comes from the attitude
+    setpoint (IN_Q_SP), the body-rate setpoint (IN_RATE_SP) or the outer loops, in that order of
+    precedence (_outer_loops); the setpoint's yaw-rate feed-forward (SP_YAWSPEED, NaN: none) is
+    added to what attitude control asks for."""
     q = nav[NAV_Q_NED_FRD:NAV_Q_NED_FRD + 4]
     omega = nav[NAV_OMEGA_FRD_RAD_S:NAV_OMEGA_FRD_RAD_S + 3]
     sp = inputs[IN_SETPOINT:IN_SETPOINT + pos.SP_SIZE]
     dt = inputs[IN_DT_S]
-    rotor_force_frd = inputs[IN_ROTOR_FORCE_FRD_N:IN_ROTOR_FORCE_FRD_N + 3]
-    pg = params[P_POS_GAINS:P_POS_GAINS + pos.G_SIZE]
+    q_in = inputs[IN_Q_SP:IN_Q_SP + 4]
+    rates_in = inputs[IN_RATE_SP:IN_RATE_SP + 3]
     ag = params[P_ATT_GAINS:P_ATT_GAINS + att.A_SIZE]
     rg = params[P_RATE_GAINS:P_RATE_GAINS + rc.R_SIZE]
     fc = params[P_GYRO_FILTER:P_GYRO_FILTER + rc.C_SIZE]
-    mass_kg = params[P_MASS_KG]
-    acc_f = memory[M_ACCEL_LPF_NED_M_S2:M_ACCEL_LPF_NED_M_S2 + 3]
+    pg = params[P_POS_GAINS:P_POS_GAINS + pos.G_SIZE]
     fstate = memory[M_RATE_FILTER:M_RATE_FILTER + rc.F_SIZE]
-    vel_int = memory[M_VEL_INT_NED_M_S2:M_VEL_INT_NED_M_S2 + 3]
     rate_int = memory[M_RATE_INT_FRD_RAD_S2:M_RATE_INT_FRD_RAD_S2 + 3]
     unallocated = memory[M_UNALLOCATED_FRD_NM:M_UNALLOCATED_FRD_NM + 3]
-    vel_sp = out[O_VEL_SP:O_VEL_SP + 3]
-    acc_sp = out[O_ACC_SP:O_ACC_SP + 3]
     thr_sp = out[O_THR_SP:O_THR_SP + 3]
     q_sp = out[O_Q_SP:O_Q_SP + 4]
     rate_sp = out[O_RATE_SP:O_RATE_SP + 3]
     alpha = out[O_ALPHA:O_ALPHA + 3]
     torque = out[O_TORQUE:O_TORQUE + 3]
-    pos.velocity_setpoint(nav[NAV_POS_NED_M:NAV_POS_NED_M + 3], sp, pg, vel_sp)
-    R = np.empty((3, 3))
-    quat_to_dcm(q, R)
-    acc_ff = np.empty(3)
-    for i in range(3):
-        acc_ff[i] = -(R[i, 0] * rotor_force_frd[0] + R[i, 1] * rotor_force_frd[1]) / mass_kg
-        acc_sp_ff = sp[pos.SP_ACC + i]
-        if not math.isnan(acc_sp_ff):
-            acc_ff[i] += acc_sp_ff
-    pos.filter_acceleration(nav[NAV_ACCEL_NED_M_S2:NAV_ACCEL_NED_M_S2 + 3], pg, acc_f)
-    at_min = pos.velocity_control(nav[NAV_VEL_NED_M_S:NAV_VEL_NED_M_S + 3], acc_f, vel_sp, acc_ff, pg, vel_int, dt,
-                                  acc_sp, thr_sp)
-    yaw = sp[pos.SP_YAW]
-    if math.isnan(yaw):
-        if math.isnan(memory[M_YAW_HOLD_RAD]):
-            memory[M_YAW_HOLD_RAD] = _yaw_rad(q)
-        yaw = memory[M_YAW_HOLD_RAD]
+    pos.filter_acceleration(nav[NAV_ACCEL_NED_M_S2:NAV_ACCEL_NED_M_S2 + 3], pg,
+                            memory[M_ACCEL_LPF_NED_M_S2:M_ACCEL_LPF_NED_M_S2 + 3])
+    if not math.isnan(q_in[0]) or not math.isnan(rates_in[0]):
+        collective = min(1.0, max(0.0, inputs[IN_THRUST]))
+        _inner_loop_setpoint(q, q_in, rates_in, collective, ag, memory, out)
+        at_min = collective <= pg[pos.G_THR_MIN]
     else:
-        memory[M_YAW_HOLD_RAD] = math.nan
-    out[O_YAW_SP] = yaw
-    att.attitude_from_thrust(thr_sp, yaw, q_sp)
-    att.attitude_control(q, q_sp, ag, rate_sp)
-    att.add_yawspeed_feedforward(q, sp[pos.SP_YAWSPEED], ag, rate_sp)
+        at_min = _outer_loops(nav, inputs, params, memory, out)
+    if math.isnan(q_in[0]) and not math.isnan(rates_in[0]):
+        att.limit_rates(rates_in, ag, rate_sp)
+    else:
+        att.attitude_control(q, q_sp, ag, rate_sp)
+        att.add_yawspeed_feedforward(q, sp[pos.SP_YAWSPEED], ag, rate_sp)
     omega_f = np.empty(3)
     deriv = np.empty(3)
     rc.filter_rates(omega, fc, fstate, dt, omega_f, deriv)
@@ -129,6 +123,66 @@ def cascade_step(nav, inputs, params, inertia, memory, out, demand):
     for i in range(3):
         demand[i] = torque[i]
     demand[3] = out[O_THRUST_N]
+
+
+@njit(cache=True)
+def _outer_loops(nav, inputs, params, memory, out):
+    """Position -> velocity -> thrust vector -> attitude setpoint (out O_VEL_SP, O_ACC_SP,
+    O_THR_SP, O_Q_SP, O_YAW_SP). The in-plane part (body x, y) of the rotor force of the previous
+    allocation is cancelled by an acceleration feed-forward, to which the setpoint's own
+    (SP_ACC, NaN: none) is added. Yaw NaN: the yaw held since it became NaN, or, with a yaw-rate
+    feed-forward, the current yaw (the rate alone turns the vehicle: PX4 PositionControl takes
+    the current yaw for a NaN one). Returns True when the collective sits at MPC_THR_MIN."""
+    q = nav[NAV_Q_NED_FRD:NAV_Q_NED_FRD + 4]
+    sp = inputs[IN_SETPOINT:IN_SETPOINT + pos.SP_SIZE]
+    rotor_force_frd = inputs[IN_ROTOR_FORCE_FRD_N:IN_ROTOR_FORCE_FRD_N + 3]
+    pg = params[P_POS_GAINS:P_POS_GAINS + pos.G_SIZE]
+    mass_kg = params[P_MASS_KG]
+    vel_sp = out[O_VEL_SP:O_VEL_SP + 3]
+    thr_sp = out[O_THR_SP:O_THR_SP + 3]
+    pos.velocity_setpoint(nav[NAV_POS_NED_M:NAV_POS_NED_M + 3], sp, pg, vel_sp)
+    R = np.empty((3, 3))
+    quat_to_dcm(q, R)
+    acc_ff = np.empty(3)
+    for i in range(3):
+        acc_ff[i] = -(R[i, 0] * rotor_force_frd[0] + R[i, 1] * rotor_force_frd[1]) / mass_kg
+        acc_sp_ff = sp[pos.SP_ACC + i]
+        if not math.isnan(acc_sp_ff):
+            acc_ff[i] += acc_sp_ff
+    at_min = pos.velocity_control(nav[NAV_VEL_NED_M_S:NAV_VEL_NED_M_S + 3],
+                                  memory[M_ACCEL_LPF_NED_M_S2:M_ACCEL_LPF_NED_M_S2 + 3], vel_sp, acc_ff, pg,
+                                  memory[M_VEL_INT_NED_M_S2:M_VEL_INT_NED_M_S2 + 3], inputs[IN_DT_S],
+                                  out[O_ACC_SP:O_ACC_SP + 3], thr_sp)
+    yaw = sp[pos.SP_YAW]
+    if math.isnan(yaw) and not math.isnan(sp[pos.SP_YAWSPEED]):
+        yaw = _yaw_rad(q)
+        memory[M_YAW_HOLD_RAD] = math.nan
+    elif math.isnan(yaw):
+        if math.isnan(memory[M_YAW_HOLD_RAD]):
+            memory[M_YAW_HOLD_RAD] = _yaw_rad(q)
+        yaw = memory[M_YAW_HOLD_RAD]
+    else:
+        memory[M_YAW_HOLD_RAD] = math.nan
+    out[O_YAW_SP] = yaw
+    att.attitude_from_thrust(thr_sp, yaw, out[O_Q_SP:O_Q_SP + 4])
+    return at_min
+
+
+@njit(cache=True)
+def _inner_loop_setpoint(q, q_in, rates_in, collective, ag, memory, out):
+    """An attitude setpoint q_in, or (q_in NaN) body rates flown from the current attitude q: the
+    attitude setpoint, thrust vector (collective along its body -z axis) and yaw setpoint outputs;
+    the velocity and acceleration outputs are NaN (the outer loops do not run) and the yaw hold
+    is released."""
+    q_sp = out[O_Q_SP:O_Q_SP + 4]
+    for i in range(4):
+        q_sp[i] = q[i] if math.isnan(q_in[0]) else q_in[i]
+    att.thrust_along_body_z(q_sp, collective, out[O_THR_SP:O_THR_SP + 3])
+    out[O_YAW_SP] = _yaw_rad(q_sp)
+    memory[M_YAW_HOLD_RAD] = math.nan
+    for i in range(3):
+        out[O_VEL_SP + i] = math.nan
+        out[O_ACC_SP + i] = math.nan
 
 
 @njit(cache=True)
@@ -229,6 +283,9 @@ class ControlCascade:
         sp[pos.SP_ACC:pos.SP_ACC + 3] = setpoint.acc_ned_m_s2
         sp[pos.SP_YAWSPEED] = setpoint.yawspeed_rad_s
         inputs = self._inputs
+        inputs[IN_Q_SP:IN_Q_SP + 4] = setpoint.q_ned_frd
+        inputs[IN_RATE_SP:IN_RATE_SP + 3] = setpoint.rate_frd_rad_s
+        inputs[IN_THRUST] = setpoint.thrust
         inputs[IN_DT_S] = dt
         inputs[IN_ROTOR_FORCE_FRD_N:IN_ROTOR_FORCE_FRD_N + 3] = alloc.force_frd_n
         cascade_step(state.nav, inputs, self._params, self._inertia, self._memory, self._out, self._demand)

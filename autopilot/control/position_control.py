@@ -1,9 +1,13 @@
 """Position P -> velocity PID -> acceleration -> normalised thrust vector (as PX4 PositionControl).
 
 - velocity setpoint: MPC_XY_P / MPC_Z_P times the position error plus the feed-forward, on the
-  axes with a position setpoint; the feed-forward alone elsewhere. Horizontal magnitude limited
-  to MPC_XY_VEL_MAX, vertical to [-MPC_Z_VEL_MAX_UP, MPC_Z_VEL_MAX_DN] (each possibly tightened
-  by the setpoint's own limits);
+  axes with a position setpoint; the feed-forward alone elsewhere (NaN: 0, stop). Horizontal
+  magnitude limited to MPC_XY_VEL_MAX, vertical to [-MPC_Z_VEL_MAX_UP, MPC_Z_VEL_MAX_DN] (each
+  possibly tightened by the setpoint's own limits). An axis with neither a position nor a
+  velocity but an acceleration is under acceleration control: its velocity setpoint is NaN and
+  its velocity error counts as 0, so the acceleration setpoint is the feed-forward plus the
+  integrator and D terms (PX4 PositionControl::_velocityControl, setZeroIfNanVector3f on the
+  velocity error: offboard acceleration setpoints);
 - acceleration setpoint: P (MPC_*_VEL_P_ACC) on the velocity error, integrator (MPC_*_VEL_I_ACC),
   minus D (MPC_*_VEL_D_ACC) times the estimated acceleration (D on measurement), low-passed at
   MPC_VELD_LP (PX4's cutoff for the velocity derivative, 5 Hz) so that a shock (touchdown) does
@@ -50,9 +54,12 @@ def velocity_setpoint(pos, sp, g, vel_sp):
     """Position P plus feed-forward, then the speed limits."""
     for i in range(3):
         ff = sp[SP_VEL + i]
+        target = sp[SP_POS + i]
+        if math.isnan(target) and math.isnan(ff) and not math.isnan(sp[SP_ACC + i]):
+            vel_sp[i] = math.nan            # acceleration control on this axis
+            continue
         if math.isnan(ff):
             ff = 0.0
-        target = sp[SP_POS + i]
         if math.isnan(target):
             vel_sp[i] = ff
         else:
@@ -62,7 +69,7 @@ def velocity_setpoint(pos, sp, g, vel_sp):
     if not math.isnan(sp[SP_MAX_XY]):
         max_xy = min(max_xy, sp[SP_MAX_XY])
     speed = math.sqrt(vel_sp[0] ** 2 + vel_sp[1] ** 2)
-    if speed > max_xy:
+    if speed > max_xy:                      # False for NaN: no limit on acceleration-controlled axes
         vel_sp[0] *= max_xy / speed
         vel_sp[1] *= max_xy / speed
     up = g[G_VEL_MAX_UP]
@@ -71,7 +78,8 @@ def velocity_setpoint(pos, sp, g, vel_sp):
     dn = g[G_VEL_MAX_DN]
     if not math.isnan(sp[SP_MAX_DN]):
         dn = min(dn, sp[SP_MAX_DN])
-    vel_sp[2] = min(dn, max(-up, vel_sp[2]))
+    if not math.isnan(vel_sp[2]):
+        vel_sp[2] = min(dn, max(-up, vel_sp[2]))
 
 
 @njit(cache=True)
@@ -103,10 +111,11 @@ def filter_acceleration(accel_est, g, acc_f):
 @njit(cache=True)
 def velocity_control(vel, accel_est, vel_sp, acc_ff, g, vel_int, dt, acc_sp, thr_sp):
     """Velocity PID (+ feed-forward acc_ff, NED m/s^2) -> acceleration setpoint -> thrust vector
-    (normalised, NED). Returns True when the collective thrust sits at MPC_THR_MIN."""
+    (normalised, NED); a NaN velocity setpoint axis has no velocity error (acceleration control).
+    Returns True when the collective thrust sits at MPC_THR_MIN."""
     err = np.empty(3)
     for i in range(3):
-        err[i] = vel_sp[i] - vel[i]
+        err[i] = 0.0 if math.isnan(vel_sp[i]) else vel_sp[i] - vel[i]   # NaN: acceleration control
     acc_sp[0] = g[G_XY_VEL_P] * err[0] + vel_int[0] - g[G_XY_VEL_D] * accel_est[0] + acc_ff[0]
     acc_sp[1] = g[G_XY_VEL_P] * err[1] + vel_int[1] - g[G_XY_VEL_D] * accel_est[1] + acc_ff[1]
     acc_sp[2] = g[G_Z_VEL_P] * err[2] + vel_int[2] - g[G_Z_VEL_D] * accel_est[2] + acc_ff[2]

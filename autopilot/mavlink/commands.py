@@ -121,7 +121,7 @@ class CommandDispatcher:
         if events.emitted_count == before:   # the commander did not announce it itself
             events.emit(WARNING, f"{what} refused: {result.reason}" if result.reason else f"{what} refused",
                         "refusal")
-        return CommandOutcome(DENIED)
+        return CommandOutcome(TEMPORARILY_REJECTED if result.temporary else DENIED)
 
     # ----- vehicle commands --------------------------------------------------------------
     def _arm_disarm(self, req, link, now_us):

@@ -7,11 +7,14 @@ from importlib import metadata
 from pymavlink.dialects.v20 import common as mavlink
 
 # Only what this implementation really supports: MAVLink 2 framing, COMMAND_INT, PX4's bytewise
-# encoding of integer parameters in PARAM_VALUE/PARAM_SET, and the mission protocol with
+# encoding of integer parameters in PARAM_VALUE/PARAM_SET, the mission protocol with
 # MISSION_ITEM_INT and legacy MISSION_ITEM for missions, geofence and rally points
-# (mission_protocol.py), as PX4 advertises them (PX4 src/modules/mavlink/mavlink_main.cpp
-# send_autopilot_capabilities: MISSION_FLOAT, MISSION_INT, MISSION_FENCE, MISSION_RALLY; MAVSDK
-# refuses to upload a mission without MISSION_INT). No offboard setpoints, no FTP, no terrain.
+# (mission_protocol.py), and the offboard setpoint messages (offboard_receiver.py), as PX4
+# advertises them (PX4 src/modules/mavlink/mavlink_main.cpp send_autopilot_capabilities:
+# MISSION_FLOAT, MISSION_INT, MISSION_FENCE, MISSION_RALLY, SET_ATTITUDE_TARGET,
+# SET_POSITION_TARGET_LOCAL_NED; MAVSDK refuses to upload a mission without MISSION_INT).
+# SET_POSITION_TARGET_GLOBAL_INT is advertised too: PX4 v1.14 handles the message but leaves the
+# bit out. No FTP, no terrain, no actuator targets.
 CAPABILITIES = (
     mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
     | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
@@ -20,6 +23,9 @@ CAPABILITIES = (
     | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
     | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
     | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
 )
 
 FIRMWARE_VERSION_TYPE_DEV = 0  # MAVLink FIRMWARE_VERSION_TYPE_DEV

@@ -12,9 +12,10 @@ What is read (the contract, see docs/architecture.md "What the MAVLink interface
   app.commander.orbit_status (OrbitStatus or None): radius_m, lat_deg, lon_deg, alt_m
   app.battery (Battery): voltage_v, current_a, remaining, consumed_mah, energy_consumed_j,
       charge_state
-  app.commander.setpoint (Setpoint): pos_ned_m, vel_ned_m_s
-  app.core.outputs (ControlOutputs): vel_sp_ned_m_s, yaw_sp_rad, q_sp_ned_frd, rate_sp_frd_rad_s,
-      collective_thrust
+  app.commander.setpoint (Setpoint): pos_ned_m, yawspeed_rad_s, flies_attitude
+  app.core.outputs (ControlOutputs): mode, vel_sp_ned_m_s, accel_sp_ned_m_s2, yaw_sp_rad, q_sp_ned_frd,
+      rate_sp_frd_rad_s, collective_thrust
+  app.core.state.origin (LocalOrigin or None): the setpoint's lat/lon (POSITION_TARGET_GLOBAL_INT)
   app.actuator_controls: the 16 HIL_ACTUATOR_CONTROLS values last sent
   app.airframe.channels: index and kind ("motor" | "servo") of each used control
   app.mission_progress (MissionProgress): current_seq, total, state; app.plans (PlanStore):
@@ -85,6 +86,7 @@ class VehicleMessages:
             S.MAVLINK_MSG_ID_BATTERY_STATUS: self.battery_status,
             S.MAVLINK_MSG_ID_ALTITUDE: self.altitude,
             S.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: self.position_target_local_ned,
+            S.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: self.position_target_global_int,
             S.MAVLINK_MSG_ID_ATTITUDE_TARGET: self.attitude_target,
             S.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: self.servo_output_raw,
             S.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: self.orbit_execution_status,
@@ -102,7 +104,8 @@ class VehicleMessages:
     def heartbeat(self, t_us: int):
         st = self._app.commander.status
         base = base_mode_flags(st.main_mode, st.sub_mode, st.armed)
-        state = S.MAV_STATE_ACTIVE if st.armed else S.MAV_STATE_STANDBY
+        # PX4 streams/HEARTBEAT.hpp: armed, CRITICAL while a failsafe action runs, else ACTIVE
+        state = (S.MAV_STATE_CRITICAL if st.failsafe else S.MAV_STATE_ACTIVE) if st.armed else S.MAV_STATE_STANDBY
         return m.heartbeat(self._enc, self.mav_type, base, encode_custom_mode(st.main_mode, st.sub_mode), state)
 
     def sensor_bits(self) -> tuple[int, int, int]:
@@ -195,13 +198,39 @@ class VehicleMessages:
         return m.altitude(self._enc, t_us, amsl, -est.pos_ned_m[2], above_home)
 
     def position_target_local_ned(self, t_us: int):
-        """The commanded position (NaN on an axis under velocity control) with the velocity
-        setpoint the position loop made of it, and the yaw setpoint."""
-        out = self._app.core.outputs
-        if out.mode != "flying":
+        """The commanded position (NaN on an axis under velocity control) with the velocity and
+        acceleration setpoints the position and velocity loops made of it, the yaw setpoint and
+        the yaw-rate feed-forward; only while the position controller runs (PX4 sends it when
+        mc_pos_control publishes: not when idle, not with an attitude or rate setpoint)."""
+        out = self._position_controller_outputs()
+        if out is None:
             return None
-        return sm.position_target_local_ned(self._enc, t_us, self._app.commander.setpoint.pos_ned_m,
-                                            out.vel_sp_ned_m_s, out.yaw_sp_rad)
+        sp = self._app.commander.setpoint
+        return sm.position_target_local_ned(self._enc, t_us, sp.pos_ned_m, out.vel_sp_ned_m_s, out.yaw_sp_rad,
+                                            out.accel_sp_ned_m_s2, sp.yawspeed_rad_s)
+
+    def position_target_global_int(self, t_us: int):
+        """The horizontal position setpoint as lat/lon with its altitude AMSL (the estimate's when
+        the altitude is not position-controlled) and the controller's velocity, acceleration and
+        yaw: while the position controller holds a horizontal position, with a global position
+        (PX4: while position control is enabled and its current setpoint has a lat/lon)."""
+        out = self._position_controller_outputs()
+        est = self._app.core.state
+        sp = self._app.commander.setpoint
+        if out is None or est.origin is None or math.isnan(sp.pos_ned_m[0]):
+            return None
+        down_m = sp.pos_ned_m[2] if not math.isnan(sp.pos_ned_m[2]) else est.pos_ned_m[2]
+        lat, lon, alt = est.origin.to_geodetic((sp.pos_ned_m[0], sp.pos_ned_m[1], down_m))
+        return sm.position_target_global_int(self._enc, t_us, lat, lon, alt, out.vel_sp_ned_m_s,
+                                             out.accel_sp_ned_m_s2, out.yaw_sp_rad, sp.yawspeed_rad_s)
+
+    def _position_controller_outputs(self):
+        """The control outputs while the position controller runs (flying a position, velocity or
+        acceleration setpoint), else None."""
+        out = self._app.core.outputs
+        if out.mode != "flying" or self._app.commander.setpoint.flies_attitude:
+            return None
+        return out
 
     def attitude_target(self, t_us: int):
         out = self._app.core.outputs

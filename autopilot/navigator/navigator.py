@@ -9,6 +9,7 @@ Tasks, started by the commander on mode entry (one module each):
 - reposition  reposition.py: fly to a point, then hold it.
 - mission     mission.py: the uploaded mission, item by item (AUTO.MISSION).
 - orbit       orbit.py: fly a circle around a centre (POSCTL.ORBIT, MAV_CMD_DO_ORBIT).
+- offboard    offboard.py: the setpoints a companion computer streams (OFFBOARD), as PX4 flies them.
 
 The auto tasks' horizontal speed is `cruise_speed_m_s` (cruise_speed.py): MPC_XY_CRUISE unless
 DO_CHANGE_SPEED (`set_cruise_speed`) or a reposition's speed set another.
@@ -31,6 +32,7 @@ from autopilot.navigator.cruise_speed import is_default_request
 from autopilot.navigator.hold import HOLD, HoldTask
 from autopilot.navigator.land import LAND, LandTask
 from autopilot.navigator.mission import MISSION_LAND, MissionTask
+from autopilot.navigator.offboard import OffboardTask
 from autopilot.navigator.path_smoothing import PathLimits, PathSmoother
 from autopilot.navigator.orbit import OrbitShape, OrbitTask
 from autopilot.navigator.rally import NO_RALLY_POINTS, RallyPoints, ReturnDestination, return_destination
@@ -65,6 +67,7 @@ class Navigator:
         self._mission = MissionTask(self._track, self._out, self._takeoff, self._land,
                                     PathSmoother(PathLimits.from_config(self._cfg)))
         self._orbit = OrbitTask(self._track, self._out)
+        self._offboard = OffboardTask(self._track, self._out)
         self._task = None              # None: idle
         self._cruise_override_m_s = math.nan   # NaN: MPC_XY_CRUISE
         self._t_us = -1
@@ -224,6 +227,12 @@ class Navigator:
         self._orbit.apply(pos_ned_m, yaw_rad, centre_ned_m, shape, new, self._cfg.nav_mc_alt_rad)
         self._task = self._orbit
 
+    def start_offboard(self, signal, yaw_rad: float) -> None:
+        """Fly the latest setpoint of signal (commander/offboard_signal.OffboardSignal); yaw_rad is
+        held while a setpoint leaves the yaw free."""
+        self._offboard.start(signal, yaw_rad)
+        self._task = self._offboard
+
     # ------------------------------------------------------------------ update
     def update(self, t_us: int, armed: bool, pos_ned_m, vel_ned_m_s, yaw_rad: float,
                home_ned_m, landed: bool, ground_contact: bool, maybe_landed: bool) -> Setpoint:
@@ -233,6 +242,8 @@ class Navigator:
         task, cfg = self._task, self._cfg
         if not armed or task is None:
             return self._out.idle()
+        if task is self._offboard:     # the commander checks the estimate each kind of setpoint needs
+            return self._offboard.fly(pos_ned_m, landed)
         if not (math.isfinite(pos_ned_m[0]) and math.isfinite(pos_ned_m[2])):
             return self._no_position(landed)
         if task is self._hold:

@@ -25,6 +25,7 @@ class SetpointWriter:
         sp.yaw_rad = math.nan
         sp.yawspeed_rad_s = math.nan
         sp.max_climb_m_s = sp.max_descent_m_s = sp.max_speed_xy_m_s = math.nan
+        _clear_inner_loop(sp)
         self.vz_sp_down_m_s = math.nan
         return sp
 
@@ -41,6 +42,7 @@ class SetpointWriter:
         sp.yaw_rad = yaw_rad
         sp.yawspeed_rad_s = yawspeed_rad_s
         sp.max_climb_m_s, sp.max_descent_m_s, sp.max_speed_xy_m_s = max_climb, max_descent, max_xy
+        _clear_inner_loop(sp)
         # For the land detector: the commanded vertical speed (a velocity setpoint or the
         # feed-forward of a moving target; 0 when an altitude is held).
         self.vz_sp_down_m_s = vd
@@ -53,3 +55,21 @@ class SetpointWriter:
         return self.fill(p[0], p[1], p[2], v[0], v[1], v[2], yaw_rad, max_climb=limits.control_climb_m_s,
                          max_descent=limits.control_descent_m_s, acc_ned_m_s2=path_sp.acc_ned_m_s2,
                          yawspeed_rad_s=yawspeed_rad_s)
+
+    def fill_inner_loop(self, q_ned_frd, rate_frd_rad_s, thrust: float, yawspeed_rad_s: float = math.nan) -> Setpoint:
+        """An attitude (q [w, x, y, z], NaN: none) or body-rate setpoint (FRD rad/s, NaN: none) with a
+        collective thrust 0..1; yawspeed_rad_s is the attitude's yaw-rate feed-forward (NaN: none).
+        The outer loops' fields are cleared; no vertical speed is commanded (land detector)."""
+        sp = self.idle()
+        sp.idle = False
+        sp.q_ned_frd[:] = q_ned_frd
+        sp.rate_frd_rad_s[:] = rate_frd_rad_s
+        sp.thrust = thrust
+        sp.yawspeed_rad_s = yawspeed_rad_s
+        return sp
+
+
+def _clear_inner_loop(sp: Setpoint) -> None:
+    sp.q_ned_frd[:] = math.nan
+    sp.rate_frd_rad_s[:] = math.nan
+    sp.thrust = math.nan

@@ -66,6 +66,7 @@ class FakeOutputs:
     collective_thrust: float = 0.0
     mode: str = "disarmed"
     vel_sp_ned_m_s: tuple = (0.0, 0.0, 0.0)
+    accel_sp_ned_m_s2: tuple = (0.0, 0.0, 0.0)
     yaw_sp_rad: float = 0.0
     q_sp_ned_frd: tuple = (1.0, 0.0, 0.0, 0.0)
     rate_sp_frd_rad_s: tuple = (0.0, 0.0, 0.0)
@@ -121,6 +122,7 @@ class FakeCommander:
         self.calls: list[tuple] = []
         self.refuse: dict[str, str] = {}
         self.gcs_heartbeats: list[int] = []
+        self.offboard_setpoints: list = []   # every OffboardSetpoint handed over
         self.setpoint = Setpoint.on_ground_idle()
         self.orbit_status = None         # an OrbitStatus while "orbiting" (ORBIT_EXECUTION_STATUS)
         self.status = VehicleStatus(
@@ -185,6 +187,9 @@ class FakeCommander:
 
     def note_gcs_heartbeat(self, t_us):
         self.gcs_heartbeats.append(t_us)
+
+    def note_offboard_setpoint(self, setpoint):
+        self.offboard_setpoints.append(setpoint)
 
 
 class FakeApp:

@@ -30,7 +30,7 @@ def test_boots_in_hold():
 
 @pytest.mark.parametrize("main, sub, name", [
     (MAIN_MANUAL, 0, "MANUAL"), (MAIN_ALTCTL, 0, "ALTCTL"), (MAIN_ACRO, 0, "ACRO"),
-    (MAIN_OFFBOARD, 0, "OFFBOARD"), (MAIN_STABILIZED, 0, "STABILIZED"),
+    (MAIN_STABILIZED, 0, "STABILIZED"),
     (MAIN_AUTO, SUB_AUTO_READY, "AUTO.READY"),
 ])
 def test_unsupported_modes_refused_by_name(main, sub, name):

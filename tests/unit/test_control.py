@@ -31,6 +31,8 @@ def setpoint(pos_ned=(math.nan,) * 3, vel_ned=(math.nan,) * 3, yaw=math.nan, up=
     sp = np.zeros(pos.SP_SIZE)
     sp[0:3] = pos_ned
     sp[3:6] = vel_ned
+    sp[pos.SP_ACC:pos.SP_ACC + 3] = math.nan     # no acceleration feed-forward (as Setpoint's default)
+    sp[pos.SP_YAWSPEED] = math.nan
     sp[pos.SP_YAW], sp[pos.SP_MAX_UP], sp[pos.SP_MAX_DN], sp[pos.SP_MAX_XY] = yaw, up, dn, xy
     return sp
 
