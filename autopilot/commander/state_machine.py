@@ -9,7 +9,7 @@
     request_mission(first_seq) / request_change_speed(speed) /
     request_orbit(radius, speed, yaw_behaviour, lat, lon, alt) -> Result
     cmd.note_gcs_heartbeat(t_us); cmd.note_gps_fix(t_us, fix_type); cmd.status; cmd.orbit_status
-    cmd.note_offboard_setpoint(setpoint)   # each offboard setpoint (OFFBOARD: offboard_mode.py)
+    cmd.note_offboard_setpoint(setpoint, t_us)   # each offboard setpoint, its arrival (OFFBOARD: offboard_mode.py)
 
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
 time behaves exactly like one at 1x. Every mode change, refusal and failsafe goes to the
@@ -138,10 +138,11 @@ class Commander:
             self._status = None
             self._emit(ev.INFO, "GCS link regained", "failsafe")
 
-    def note_offboard_setpoint(self, setpoint) -> None:
-        """An offboard setpoint (commander/offboard_signal.OffboardSetpoint) from the MAVLink side,
-        stamped with the commander's own simulation time as the GCS heartbeats are."""
-        self._offboard.signal.note(setpoint, self._t_us)
+    def note_offboard_setpoint(self, setpoint, t_us: int) -> None:
+        """An offboard setpoint (commander/offboard_signal.OffboardSetpoint) from the MAVLink side
+        at the vehicle's time t_us (flight time: it stands still while the simulation does, so a
+        stream cannot time out during an outage)."""
+        self._offboard.signal.note(setpoint, int(t_us))
 
     def note_gps_fix(self, t_us: int, fix_type: int) -> None:
         """Fix type of each HIL_GPS (for the 'GPS fix' preflight check)."""

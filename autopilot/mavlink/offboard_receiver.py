@@ -42,7 +42,7 @@ class OffboardReceiver:
         if isinstance(result, Rejected):
             self._reject(result)
             return
-        self._app.commander.note_offboard_setpoint(result)
+        self._app.commander.note_offboard_setpoint(result, self._app.time_us())
         self.accepted += 1
 
     def stats(self) -> dict[str, object]:

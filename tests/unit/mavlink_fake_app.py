@@ -188,8 +188,8 @@ class FakeCommander:
     def note_gcs_heartbeat(self, t_us):
         self.gcs_heartbeats.append(t_us)
 
-    def note_offboard_setpoint(self, setpoint):
-        self.offboard_setpoints.append(setpoint)
+    def note_offboard_setpoint(self, setpoint, t_us):
+        self.offboard_setpoints.append((setpoint, t_us))
 
 
 class FakeApp:

@@ -186,6 +186,9 @@ def test_autopilot_version_by_request_message_and_capabilities_command(bench):
         mission_caps = (M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
                         | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
         assert caps & mission_caps == mission_caps, hex(caps)    # as PX4 (MAVSDK needs MISSION_INT)
+        offboard_caps = (M.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                         | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
+        assert caps & offboard_caps == offboard_caps, hex(caps)  # the offboard setpoint messages
         assert not caps & (M.MAV_PROTOCOL_CAPABILITY_FTP | M.MAV_PROTOCOL_CAPABILITY_TERRAIN), hex(caps)
         assert av[0].uid != 0 and av[0].flight_sw_version == (1 << 24) | (14 << 16), hex(av[0].flight_sw_version)
         assert av[0].middleware_sw_version == 1 << 16, hex(av[0].middleware_sw_version)    # mavsitl 0.1.0

@@ -1,0 +1,160 @@
+"""OFFBOARD in the commander (autopilot/commander/offboard_mode.py) on the kinematic vehicle: when the
+switch is accepted (PX4: armed only with a setpoint stream; disarmed always, arming then needs
+it), the loss of the stream after COM_OF_LOSS_T and each COM_OBL_RC_ACT response, the return to
+OFFBOARD when the stream comes back, and the user's mode change that ends the fallback."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from autopilot.commander.offboard_mode import NO_SIGNAL, SWITCH_REFUSED
+from autopilot.commander.offboard_signal import OffboardSetpoint
+from autopilot.commander.px4_modes import MAIN_AUTO, MAIN_OFFBOARD, SUB_AUTO_LOITER
+from autopilot.commander.state_machine import OFFBOARD_FAILSAFE, UPDATE_PERIOD_US
+from commander_fakes import Rig, healthy_flags
+
+STREAM_PERIOD_US = 50_000                    # a companion at 20 Hz (MAVSDK's offboard rate)
+ABOVE_5_M = OffboardSetpoint(pos_ned_m=(0.0, 0.0, -5.0), yaw_rad=0.0)
+COMMANDER_PERIOD_S = UPDATE_PERIOD_US * 1e-6
+
+
+def stream(rig: Rig, setpoint: OffboardSetpoint, seconds: float) -> None:
+    """Fly `seconds` of sim time with `setpoint` arriving every STREAM_PERIOD_US."""
+    for _ in range(int(round(seconds * 1e6 / 4000))):
+        if rig.t_us % STREAM_PERIOD_US == 0:
+            rig.cmd.note_offboard_setpoint(setpoint, rig.t_us)
+        rig.step()
+
+
+def in_offboard_at_5_m(overrides=None) -> Rig:
+    rig = Rig(overrides).ready()
+    stream(rig, ABOVE_5_M, 0.2)
+    assert rig.cmd.request_mode(MAIN_OFFBOARD).ok
+    assert rig.cmd.request_arm().ok, rig.recorder.texts()
+    stream(rig, ABOVE_5_M, 12.0)
+    assert abs(rig.altitude_m - 5.0) < 0.1, f"offboard position setpoint 5 m up: at {rig.altitude_m:.2f} m"
+    assert rig.cmd.mode_name == "OFFBOARD" and not rig.cmd.landed
+    return rig
+
+
+def loss_reaction_s(rig: Rig, mode_or_disarmed: str) -> float:
+    """Stop the stream; sim seconds from the last setpoint until the response shows."""
+    last_us = rig.t_us - rig.t_us % STREAM_PERIOD_US    # the last setpoint's arrival (stream() noted it then)
+    rig.run_until(lambda: (not rig.cmd.armed) if mode_or_disarmed == "disarmed" else rig.cmd.mode_name == mode_or_disarmed,
+                  5.0)
+    return (rig.t_us - last_us) * 1e-6
+
+
+def test_disarmed_the_switch_is_accepted_without_a_stream_and_arming_then_needs_one():
+    rig = Rig().ready()
+    result = rig.cmd.request_mode(MAIN_OFFBOARD)
+    assert result.ok and rig.cmd.mode_name == "OFFBOARD", result
+    result = rig.cmd.request_arm()
+    assert not result.ok and result.reason == f"Arming denied: {NO_SIGNAL}", result
+    assert result.reason in rig.recorder.texts("refusal")
+    stream(rig, ABOVE_5_M, 0.1)
+    assert rig.cmd.request_arm().ok, rig.recorder.texts()
+
+
+def test_armed_the_switch_needs_a_recent_stream_and_is_a_temporary_refusal():
+    rig = Rig().ready()
+    assert rig.cmd.request_arm().ok
+    result = rig.cmd.request_mode(MAIN_OFFBOARD)
+    assert not result.ok and result.temporary, result
+    assert result.reason == f"{SWITCH_REFUSED}: {NO_SIGNAL}" and result.reason in rig.recorder.texts("refusal")
+    assert rig.cmd.mode_name == "AUTO.LOITER"
+    stream(rig, ABOVE_5_M, 0.2)
+    rig.run_s(1.0 + 2 * COMMANDER_PERIOD_S)           # now older than COM_OF_LOSS_T (1 s)
+    assert not rig.cmd.request_mode(MAIN_OFFBOARD).ok, "a stale stream is no stream"
+    stream(rig, ABOVE_5_M, 0.2)
+    assert rig.cmd.request_mode(MAIN_OFFBOARD).ok and rig.cmd.mode_name == "OFFBOARD"
+
+
+def test_a_position_setpoint_needs_a_position_estimate_an_attitude_setpoint_does_not():
+    rig = Rig().ready()
+    assert rig.cmd.request_arm().ok
+    rig.core.flags = healthy_flags(position_ok=False)
+    stream(rig, ABOVE_5_M, 0.2)
+    assert not rig.cmd.request_mode(MAIN_OFFBOARD).ok
+    level = OffboardSetpoint(q_ned_frd=(1.0, 0.0, 0.0, 0.0), thrust=0.2)
+    stream(rig, level, 0.2)
+    assert rig.cmd.request_mode(MAIN_OFFBOARD).ok, rig.recorder.texts()[-3:]
+    rig.core.flags = healthy_flags(attitude_ok=False)
+    stream(rig, level, 0.1)
+    assert rig.cmd.mode_name != "OFFBOARD", "no attitude estimate: OFFBOARD cannot run (PX4 mode requirement)"
+
+
+@pytest.mark.parametrize("action, fallback", [
+    (0, "POSCTL"), (1, "AUTO.LOITER"), (2, "AUTO.LOITER"), (3, "AUTO.RTL"), (4, "AUTO.LAND"), (5, "AUTO.LOITER"),
+    (6, "disarmed"), (7, "disarmed"),
+])
+def test_stream_loss_runs_com_obl_rc_act_within_the_timeout_and_one_commander_period(action, fallback):
+    rig = in_offboard_at_5_m({"COM_OBL_RC_ACT": action})
+    reaction_s = loss_reaction_s(rig, fallback)
+    assert 1.0 <= reaction_s <= 1.0 + COMMANDER_PERIOD_S + 0.004, \
+        f"COM_OBL_RC_ACT {action} -> {fallback} {reaction_s:.3f} s after the last setpoint (COM_OF_LOSS_T 1 s)"
+    failsafe = [t for t in rig.recorder.texts("failsafe") if t.startswith("Failsafe: offboard signal lost, ")]
+    assert len(failsafe) == 1, rig.recorder.texts()
+    if fallback != "disarmed":
+        assert rig.cmd.status.failsafe == OFFBOARD_FAILSAFE and rig.cmd.armed
+
+
+def test_com_of_loss_t_sets_the_timeout():
+    rig = in_offboard_at_5_m({"COM_OF_LOSS_T": 3.0, "COM_OBL_RC_ACT": 5})
+    reaction_s = loss_reaction_s(rig, "AUTO.LOITER")
+    assert 3.0 <= reaction_s <= 3.0 + COMMANDER_PERIOD_S + 0.004, reaction_s
+
+
+def test_the_stream_coming_back_returns_to_offboard_and_clears_the_failsafe():
+    rig = in_offboard_at_5_m()
+    loss_reaction_s(rig, "POSCTL")
+    rig.run_s(1.0)
+    stream(rig, OffboardSetpoint(pos_ned_m=(3.0, 0.0, -5.0), yaw_rad=0.0), 0.1)
+    assert rig.cmd.mode_name == "OFFBOARD" and rig.cmd.status.failsafe is None, rig.recorder.texts()[-3:]
+    assert "Mode OFFBOARD (offboard signal regained)" in rig.recorder.texts("mode")
+    stream(rig, OffboardSetpoint(pos_ned_m=(3.0, 0.0, -5.0), yaw_rad=0.0), 8.0)
+    assert abs(rig.core.vehicle.pos_ned_m[0] - 3.0) < 0.1, rig.core.vehicle.pos_ned_m
+
+
+def test_a_mode_change_during_the_fallback_ends_it():
+    rig = in_offboard_at_5_m({"COM_OBL_RC_ACT": 0})
+    loss_reaction_s(rig, "POSCTL")
+    assert rig.cmd.request_mode(MAIN_AUTO, SUB_AUTO_LOITER).ok
+    rig.run_s(COMMANDER_PERIOD_S)                   # the next commander step sees the fallback ended
+    assert rig.cmd.status.failsafe is None
+    stream(rig, ABOVE_5_M, 0.5)
+    assert rig.cmd.mode_name == "AUTO.LOITER", "the user chose Hold: the stream does not take the vehicle back"
+
+
+def test_loss_on_the_ground_does_not_return_and_disarmed_nothing_happens():
+    rig = Rig({"COM_OBL_RC_ACT": 3}).ready()
+    on_ground = OffboardSetpoint(pos_ned_m=(0.0, 0.0, 0.0), yaw_rad=0.0)
+    stream(rig, on_ground, 0.2)
+    assert rig.cmd.request_mode(MAIN_OFFBOARD).ok and rig.cmd.request_arm().ok
+    stream(rig, on_ground, 1.0)
+    assert rig.cmd.setpoint.idle, "landed, a setpoint at ground level: motors at idle (PX4 offboard takeoff logic)"
+    loss_reaction_s(rig, "AUTO.LOITER")                 # PX4's RTL does not take off from the ground
+    assert rig.cmd.landed
+    idle = Rig().ready()
+    assert idle.cmd.request_mode(MAIN_OFFBOARD).ok
+    idle.run_s(3.0)
+    assert idle.cmd.mode_name == "OFFBOARD" and not idle.recorder.texts("failsafe")
+
+
+def test_velocity_stream_is_lost_when_the_velocity_estimate_is():
+    rig = in_offboard_at_5_m({"COM_OBL_RC_ACT": 4})
+    stop = OffboardSetpoint(vel_ned_m_s=(0.0, 0.0, 0.0), yaw_rad=0.0)
+    stream(rig, stop, 0.5)
+    rig.core.flags = healthy_flags(velocity_ok=False)
+    stream(rig, stop, 2 * COMMANDER_PERIOD_S)
+    assert rig.cmd.mode_name == "AUTO.LAND", (rig.cmd.mode_name, rig.recorder.texts()[-3:])
+
+
+def test_offboard_flies_velocity_and_stops_on_an_unpaired_setpoint():
+    rig = in_offboard_at_5_m()
+    stream(rig, OffboardSetpoint(vel_ned_m_s=(1.0, 0.0, 0.0), yaw_rad=0.0), 3.0)
+    assert rig.core.vehicle.vel_ned_m_s[0] == pytest.approx(1.0, abs=0.05), rig.core.vehicle.vel_ned_m_s
+    unpaired = OffboardSetpoint(pos_ned_m=(2.0, math.nan, -5.0))      # north without east: PX4 stops
+    stream(rig, unpaired, 2.0)
+    assert abs(rig.core.vehicle.vel_ned_m_s[0]) < 0.05 and rig.cmd.mode_name == "OFFBOARD", rig.core.vehicle.vel_ned_m_s

@@ -1,0 +1,117 @@
+"""The cascade's offboard paths (autopilot/control/cascade.py): an attitude setpoint enters at
+attitude control with its collective along its body -z axis, a body-rate setpoint at rate control
+(within MC_*RATE_MAX); an axis with only an acceleration flies it without velocity feedback; a NaN
+yaw with a yaw rate turns instead of holding; and what Setpoint refuses."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from autopilot.airframe import load_autopilot_airframe
+from autopilot.control.allocation import Allocator
+from autopilot.control.cascade import ControlCascade
+from autopilot.estimator.layout import N_NAV, NAV_Q_NED_FRD
+from autopilot.flight_core import resolve_params
+from autopilot.setpoint import Setpoint
+
+AIRFRAME = load_autopilot_airframe("quad_x")
+PARAMS = resolve_params(AIRFRAME, {})
+
+
+class State:
+    """What the cascade reads of the estimate: the nav array (estimator/layout.py NAV_*)."""
+
+    def __init__(self, yaw_rad: float = 0.0) -> None:
+        self.nav = np.zeros(N_NAV)
+        self.set_yaw(yaw_rad)
+
+    def set_yaw(self, yaw_rad: float) -> None:
+        self.nav[NAV_Q_NED_FRD:NAV_Q_NED_FRD + 4] = (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
+
+
+def run(setpoint: Setpoint, state: State | None = None, steps: int = 1, cascade: ControlCascade | None = None):
+    cascade = cascade or ControlCascade(AIRFRAME, Allocator(AIRFRAME), PARAMS)
+    state = state or State()
+    controls = np.zeros(16)
+    for k in range(steps):
+        cascade.run(4000 * (k + 1), state, setpoint, True, controls)
+    return cascade.snapshot(), cascade
+
+
+def test_an_attitude_setpoint_tilts_the_thrust_and_asks_the_rates_toward_it():
+    roll = math.radians(10.0)
+    q = np.array([math.cos(roll / 2), math.sin(roll / 2), 0.0, 0.0])
+    out, _ = run(Setpoint(q_ned_frd=q, thrust=0.6))
+    np.testing.assert_allclose(out.q_sp_ned_frd, q, atol=1e-12)
+    assert out.collective_thrust == pytest.approx(0.6), out.collective_thrust
+    # body -z of a 10 deg right roll, in NED: (0, sin 10 deg, -cos 10 deg) (east and up)
+    np.testing.assert_allclose(out.thrust_sp_ned, 0.6 * np.array([0.0, math.sin(roll), -math.cos(roll)]), atol=1e-12)
+    assert out.rate_sp_frd_rad_s[0] > 0.5 and abs(out.rate_sp_frd_rad_s[1]) < 1e-9, out.rate_sp_frd_rad_s
+    assert all(math.isnan(v) for v in (*out.vel_sp_ned_m_s, *out.accel_sp_ned_m_s2)), "no outer loops"
+    assert out.roll_sp_rad == pytest.approx(roll)
+
+
+def test_an_attitude_setpoints_yaw_rate_is_a_feed_forward():
+    level = np.array([1.0, 0.0, 0.0, 0.0])
+    out, _ = run(Setpoint(q_ned_frd=level, thrust=0.5, yawspeed_rad_s=0.4))
+    assert out.rate_sp_frd_rad_s[2] == pytest.approx(0.4), out.rate_sp_frd_rad_s
+
+
+def test_a_body_rate_setpoint_is_flown_within_the_rate_limits():
+    out, _ = run(Setpoint(rate_frd_rad_s=np.array([0.2, -0.1, 0.3]), thrust=0.45))
+    np.testing.assert_allclose(out.rate_sp_frd_rad_s, [0.2, -0.1, 0.3])
+    assert out.collective_thrust == pytest.approx(0.45) and out.q_sp_ned_frd[0] == pytest.approx(1.0)
+    out, _ = run(Setpoint(rate_frd_rad_s=np.array([50.0, 0.0, -50.0]), thrust=0.45))
+    assert out.rate_sp_frd_rad_s[0] == pytest.approx(math.radians(PARAMS["MC_ROLLRATE_MAX"]))
+    assert out.rate_sp_frd_rad_s[2] == pytest.approx(-math.radians(PARAMS["MC_YAWRATE_MAX"]))
+    assert out.torque_sp_frd_nm[0] > 0.0, "a positive roll rate error gives a positive roll torque"
+
+
+def test_thrust_is_the_collective_and_at_mpc_thr_min_flags_it():
+    out, _ = run(Setpoint(rate_frd_rad_s=np.zeros(3), thrust=0.05))
+    assert out.collective_thrust == pytest.approx(0.05) and out.thrust_at_min, "below MPC_THR_MIN 0.12"
+
+
+def test_an_acceleration_only_axis_has_no_velocity_feedback():
+    # moving north at 2 m/s, asked for 1 m/s^2 north and nothing else horizontally; z held by velocity 0
+    state = State()
+    state.nav[10] = 2.0                                    # NAV_VEL_NED_M_S north
+    sp = Setpoint(acc_ned_m_s2=np.array([1.0, 0.0, math.nan]), vel_ned_m_s=np.array([math.nan, math.nan, 0.0]))
+    out, _ = run(sp, state)
+    assert math.isnan(out.vel_sp_ned_m_s[0]) and math.isnan(out.vel_sp_ned_m_s[1]), out.vel_sp_ned_m_s
+    rotor_trim = 0.2          # the quad_x rotors' own in-plane force feed-forward is zero; margin for D on 0 accel
+    assert out.accel_sp_ned_m_s2[0] == pytest.approx(1.0, abs=rotor_trim), \
+        f"acceleration {out.accel_sp_ned_m_s2}: the velocity error must not brake the 2 m/s"
+    stop = Setpoint(vel_ned_m_s=np.zeros(3))
+    braked, _ = run(stop, state)
+    assert braked.accel_sp_ned_m_s2[0] < -3.0, "with a velocity setpoint the same state brakes"
+
+
+def test_a_nan_yaw_with_a_yaw_rate_turns_instead_of_holding():
+    state = State(0.0)
+    cascade = None
+    held = Setpoint(vel_ned_m_s=np.zeros(3))
+    out, cascade = run(held, state)
+    state.set_yaw(0.5)
+    out, _ = run(held, state, cascade=cascade)
+    assert out.yaw_sp_rad == pytest.approx(0.0), "NaN yaw alone: the yaw of the moment it became NaN is held"
+    turning = Setpoint(vel_ned_m_s=np.zeros(3), yawspeed_rad_s=0.3)
+    out, _ = run(turning, state, cascade=cascade)
+    assert out.yaw_sp_rad == pytest.approx(0.5) and out.rate_sp_frd_rad_s[2] == pytest.approx(0.3, abs=1e-9), \
+        (out.yaw_sp_rad, out.rate_sp_frd_rad_s)
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(q_ned_frd=np.array([1.0, 0.0, 0.0])), "q_ned_frd"),
+    (dict(q_ned_frd=np.array([1.0, math.nan, 0.0, 0.0]), thrust=0.5), "q_ned_frd"),
+    (dict(q_ned_frd=np.array([0.5, 0.0, 0.0, 0.0]), thrust=0.5), "unit quaternion"),
+    (dict(q_ned_frd=np.array([1.0, 0.0, 0.0, 0.0])), "thrust"),
+    (dict(rate_frd_rad_s=np.zeros(3), thrust=1.5), "thrust"),
+    (dict(rate_frd_rad_s=np.array([0.0, math.inf, 0.0]), thrust=0.5), "rate_frd_rad_s"),
+    (dict(thrust=math.inf), "thrust"),
+])
+def test_setpoint_refuses_broken_attitude_fields(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        Setpoint(**kwargs)
