@@ -1,0 +1,320 @@
+"""OFFBOARD from outside clients on one real stack at --speed 0, judged by the simulator's ground
+truth (sitl/0/truth over Zenoh): MAVSDK's offboard plugin (set_position_ned, set_position_global,
+set_velocity_ned, set_velocity_body, set_acceleration_ned, set_attitude, set_attitude_rate, start,
+stop) on the API link; a pymavlink raw SET_POSITION_TARGET_LOCAL_NED stream and its loss
+(COM_OBL_RC_ACT Land) on the API link; gcs_scripts/offboard_square.py on the GCS link.
+
+MAVSDK sends its setpoints at 20 Hz of wall time; at --speed 0 the simulation runs 10-30x faster,
+so a setpoint reaches the vehicle every 0.5-1.5 s of simulation time, around PX4's default
+COM_OF_LOSS_T of 1 s (which counts simulation time, as PX4 SITL in lockstep does). The MAVSDK
+flight therefore sets COM_OF_LOSS_T to 10 s first; the pymavlink stream, sent as fast as the
+test loops, keeps the default and measures the loss reaction against it.
+"""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pymavlink import mavutil
+
+import client_waits
+from contract import sitl_keys
+from contract.map_projection import reproject
+from fleet.stack import Stack
+from sitl.geo import DEFAULT_HOME
+from stack_support import fast_stack_config
+
+M = mavutil.mavlink
+REPO = Path(__file__).resolve().parents[2]
+CLIENT_WALL_S = 90.0              # wall bound on each waiting step at --speed 0
+ALT_M = 5.0
+REACH_M = 0.3                     # issue 10: each offboard position reached within 0.3 m ...
+REACH_WITHIN_S = 10.0             # ... within 10 s of simulation time
+STATUSTEXT_CHUNK_CHARS = 50      # MAVLink STATUSTEXT.text length
+ATTITUDE_TOLERANCE_DEG = 1.5      # the estimator's tilt error is up to ~1 deg before a turn (docs/flight_stack.md)
+MAVSDK_LOSS_T_S = 10.0            # COM_OF_LOSS_T for a wall-clock 20 Hz stream at --speed 0 (module docstring)
+POS_ONLY = (M.POSITION_TARGET_TYPEMASK_VX_IGNORE | M.POSITION_TARGET_TYPEMASK_VY_IGNORE
+            | M.POSITION_TARGET_TYPEMASK_VZ_IGNORE | M.POSITION_TARGET_TYPEMASK_AX_IGNORE
+            | M.POSITION_TARGET_TYPEMASK_AY_IGNORE | M.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+            | M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
+
+
+class TruthState:
+    """The simulator's ground truth (sitl/0/truth): time, position, velocity, attitude, body rates."""
+
+    def __init__(self, session, instance: int = 0) -> None:
+        self._lock = threading.Lock()
+        self.rows: list[tuple] = []
+        self._sub = session.declare_subscriber(sitl_keys.truth_key(instance), self._on_sample)
+
+    def _on_sample(self, sample) -> None:
+        truth = json.loads(sample.payload.to_bytes())
+        row = (truth["time_usec"] / 1e6, np.array(truth["pos_ned_m"]), np.array(truth["vel_ned_m_s"]),
+               np.array(truth["q_wxyz"]), np.array(truth["omega_frd_rad_s"]), bool(truth["on_ground"]))
+        with self._lock:
+            self.rows.append(row)
+
+    def latest(self):
+        with self._lock:
+            return self.rows[-1] if self.rows else None
+
+    @property
+    def t_s(self) -> float:
+        row = self.latest()
+        return math.nan if row is None else row[0]
+
+    @property
+    def pos(self) -> np.ndarray:
+        row = self.latest()
+        return np.full(3, math.nan) if row is None else row[1]
+
+    def since(self, t_s: float) -> list[tuple]:
+        with self._lock:
+            return [r for r in self.rows if r[0] >= t_s]
+
+    def close(self) -> None:
+        self._sub.undeclare()
+
+
+def roll_deg(q) -> float:
+    return math.degrees(math.atan2(2 * (q[0] * q[1] + q[2] * q[3]), 1 - 2 * (q[1] ** 2 + q[2] ** 2)))
+
+
+def wait_for(what: str, condition, status=lambda: ""):
+    return client_waits.wait_for(what, condition, CLIENT_WALL_S, status)
+
+
+def sleep_sim(truth: TruthState, seconds: float) -> None:
+    end = truth.t_s + seconds
+    wait_for(f"{seconds} s of simulation time", lambda: truth.t_s >= end)
+
+
+@pytest.fixture(scope="module")
+def stack(tmp_path_factory, slot_pool):
+    with slot_pool.lease() as slot, Stack(fast_stack_config(slot, tmp_path_factory.mktemp("offboard"), airframe="quad_x"),
+                                          progress=print) as running:
+        truth = TruthState(running.session)
+        try:
+            yield running, truth
+        finally:
+            truth.close()
+
+
+def reach(truth: TruthState, target_ned_m, what: str) -> float:
+    """Simulation seconds until the truth is within REACH_M of target (at most REACH_WITHIN_S)."""
+    t0 = truth.t_s
+    target = np.asarray(target_ned_m, dtype=float)
+    wait_for(f"{what} within {REACH_M} m", lambda: np.linalg.norm(truth.pos - target) <= REACH_M
+             or truth.t_s - t0 > REACH_WITHIN_S, lambda: f"at {truth.pos}, target {target}")
+    took_s = truth.t_s - t0
+    print(f"{what}: reached in {took_s:.2f} s, {np.linalg.norm(truth.pos - target):.3f} m off")
+    assert took_s <= REACH_WITHIN_S, f"{what} not within {REACH_M} m in {REACH_WITHIN_S} s: at {truth.pos}"
+    return took_s
+
+
+def mean_velocity(truth: TruthState, seconds: float) -> np.ndarray:
+    rows = truth.since(truth.t_s - seconds)
+    return np.mean([r[2] for r in rows], axis=0)
+
+
+def test_mavsdk_offboard_plugin_flies_every_setpoint_kind(stack):
+    import mavsdk
+    from mavsdk.plugins.action import Action
+    from mavsdk.plugins.offboard import (AccelerationNed, Attitude, AttitudeRate, Offboard, OffboardError,
+                                         OffboardResult, PositionGlobalYaw, PositionNedYaw, VelocityBodyYawspeed,
+                                         VelocityNedYaw)
+    from mavsdk.plugins.param import Param
+    from mavsdk.plugins.telemetry import FlightMode, Telemetry
+
+    running, truth = stack
+    sdk = mavsdk.Mavsdk(mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION))
+    try:
+        assert sdk.add_any_connection(f"udpin://127.0.0.1:{running.config.ports.api_base}") == \
+            mavsdk.ConnectionResult.SUCCESS
+        system = sdk.first_autopilot(30.0)
+        assert system is not None, "MAVSDK discovered no autopilot on the API port within 30 s"
+        telemetry, action, offboard, param = Telemetry(system), Action(system), Offboard(system), Param(system)
+        wait_for("MAVSDK health all ok", telemetry.health_all_ok, status=lambda: str(telemetry.health()))
+        param.set_param_float("COM_OF_LOSS_T", MAVSDK_LOSS_T_S)
+        hover = param.get_param_float("MPC_THR_HOVER")
+        with pytest.raises(OffboardError) as refused:
+            offboard.start()
+        assert refused.value.result == OffboardResult.NO_SETPOINT_SET, refused.value
+
+        offboard.set_position_ned(PositionNedYaw(0.0, 0.0, -ALT_M, 0.0))
+        offboard.start()                                     # disarmed: PX4 accepts OFFBOARD, arming needs the stream
+        action.arm()
+        wait_for("OFFBOARD in MAVSDK", lambda: telemetry.flight_mode() == FlightMode.OFFBOARD)
+        reach(truth, (0.0, 0.0, -ALT_M), "set_position_ned takeoff to 5 m")
+        offboard.set_position_ned(PositionNedYaw(5.0, 0.0, -ALT_M, 0.0))
+        reach(truth, (5.0, 0.0, -ALT_M), "set_position_ned 5 m north")
+        lat, lon = reproject(DEFAULT_HOME.lat_deg, DEFAULT_HOME.lon_deg, 5.0, 5.0)
+        offboard.set_position_global(PositionGlobalYaw(lat, lon, ALT_M, 0.0, PositionGlobalYaw.AltitudeType.REL_HOME))
+        reach(truth, (5.0, 5.0, -ALT_M), "set_position_global 5 m north, 5 m east, 5 m above home")
+
+        offboard.set_velocity_ned(VelocityNedYaw(0.0, -1.5, 0.0, 0.0))
+        sleep_sim(truth, 5.0)
+        v = mean_velocity(truth, 1.0)
+        print(f"set_velocity_ned (0, -1.5, 0): truth {v}")
+        assert np.linalg.norm(v - (0.0, -1.5, 0.0)) <= 0.2, v
+        offboard.set_velocity_body(VelocityBodyYawspeed(1.0, 0.0, 0.0, 0.0))      # nose north: forward is north
+        sleep_sim(truth, 5.0)
+        v = mean_velocity(truth, 1.0)
+        print(f"set_velocity_body forward 1 m/s: truth {v}")
+        assert np.linalg.norm(v - (1.0, 0.0, 0.0)) <= 0.2, v
+        before = truth.latest()[2][0]
+        offboard.set_acceleration_ned(AccelerationNed(-1.0, 0.0, 0.0))
+        sleep_sim(truth, 1.0)
+        after = truth.latest()[2][0]
+        print(f"set_acceleration_ned north -1 m/s^2 for 1 s: north velocity {before:.2f} -> {after:.2f} m/s")
+        # -1 m/s^2 with no velocity feedback: the rotor drag the velocity integrator had trimmed at 1 m/s
+        # falls away as the vehicle slows, and the tilt takes ~0.2 s: measured 0.66-0.72 m/s in 1 s
+        assert before - after >= 0.5, (before, after)
+        offboard.set_position_ned(PositionNedYaw(*truth.pos[:2], -ALT_M, 0.0))
+        sleep_sim(truth, 5.0)
+
+        offboard.set_attitude(Attitude(5.0, 0.0, 0.0, hover / math.cos(math.radians(5.0))))
+        sleep_sim(truth, 1.5)
+        rolls = [roll_deg(r[3]) for r in truth.since(truth.t_s - 0.5)]
+        print(f"set_attitude roll 5 deg: truth roll {np.mean(rolls):.2f} deg (min {min(rolls):.2f}, max {max(rolls):.2f})")
+        assert abs(np.mean(rolls) - 5.0) <= ATTITUDE_TOLERANCE_DEG, rolls
+        offboard.set_attitude_rate(AttitudeRate(0.0, 0.0, 30.0, hover))
+        sleep_sim(truth, 1.5)
+        rates = [math.degrees(r[4][2]) for r in truth.since(truth.t_s - 0.5)]
+        print(f"set_attitude_rate yaw 30 deg/s: truth yaw rate {np.mean(rates):.2f} deg/s")
+        assert abs(np.mean(rates) - 30.0) <= 3.0, rates
+        offboard.set_position_ned(PositionNedYaw(*truth.pos[:2], -ALT_M, 0.0))
+        sleep_sim(truth, 5.0)
+
+        offboard.stop()
+        wait_for("Hold after offboard.stop()", lambda: telemetry.flight_mode() == FlightMode.HOLD)
+        action.land()
+        wait_for("disarm after landing", lambda: not telemetry.armed(), status=lambda: f"at {truth.pos}")
+        param.set_param_float("COM_OF_LOSS_T", 1.0)
+    finally:
+        sdk.destroy()
+
+
+class RawLink:
+    """pymavlink on the API link, streaming a position setpoint on every pass of `until` (as fast as
+    the test loops); the latest HEARTBEAT and vehicle time, every STATUSTEXT with its vehicle time."""
+
+    LOOP_WALL_S = 0.002
+
+    def __init__(self, port: int) -> None:
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=245, source_component=191)
+        self.heartbeat = None
+        self.time_boot_ms = 0
+        self.statustexts: list[tuple[float, str]] = []
+        self.target_ned_m: np.ndarray | None = None     # None: not streaming
+        self._chunks: dict[int, list[str]] = {}
+        self.last_sent_ms = 0
+
+    def pump(self) -> None:
+        while (msg := self.conn.recv_match(blocking=False)) is not None:
+            kind = msg.get_type()
+            if kind == "HEARTBEAT" and msg.get_srcSystem() == 1 and msg.type != M.MAV_TYPE_GCS:
+                self.heartbeat = msg
+            elif kind in ("ATTITUDE", "SYSTEM_TIME", "GLOBAL_POSITION_INT"):
+                self.time_boot_ms = max(self.time_boot_ms, msg.time_boot_ms)
+            elif kind == "STATUSTEXT":
+                self._take_statustext(msg)
+        if self.target_ned_m is not None:
+            self.send_position(self.target_ned_m)
+            self.last_sent_ms = self.time_boot_ms
+
+    def _take_statustext(self, msg) -> None:
+        """MAVLink 2 sends a text over 50 characters as chunks of one id, the last one shorter."""
+        self._chunks.setdefault(msg.id, []).append(msg.text)
+        if msg.id == 0 or len(msg.text) < STATUSTEXT_CHUNK_CHARS:
+            self.statustexts.append((self.time_boot_ms / 1e3, "".join(self._chunks.pop(msg.id))))
+
+    def until(self, what: str, condition, status=lambda: ""):
+        def step():
+            self.pump()
+            time.sleep(self.LOOP_WALL_S)
+            return condition()
+        return wait_for(what, step, status)
+
+    def said(self, prefix: str) -> float | None:
+        """Vehicle time of the first STATUSTEXT starting with prefix."""
+        return next((t for t, text in self.statustexts if text.startswith(prefix)), None)
+
+    @property
+    def main_mode(self) -> int:
+        return -1 if self.heartbeat is None else (self.heartbeat.custom_mode >> 16) & 0xFF
+
+    def send_position(self, ned_m, frame=M.MAV_FRAME_LOCAL_NED) -> None:
+        self.conn.mav.set_position_target_local_ned_send(0, 1, 1, frame, POS_ONLY, *ned_m, 0, 0, 0, 0, 0, 0, 0, 0)
+
+    def command(self, command: int, *params: float) -> None:
+        self.conn.mav.command_long_send(1, 1, command, 0, *params, *([0.0] * (7 - len(params))))
+
+    def set_param(self, name: str, value: float, int_param: bool) -> None:
+        encoded = np.array([value], dtype=np.int32).view(np.float32)[0] if int_param else value   # PX4: bytewise
+        self.conn.mav.param_set_send(1, 1, name.encode(), float(encoded),
+                                     M.MAV_PARAM_TYPE_INT32 if int_param else M.MAV_PARAM_TYPE_REAL32)
+
+
+def test_pymavlink_raw_stream_and_its_loss_as_com_obl_rc_act(stack):
+    running, truth = stack
+    link = RawLink(running.config.ports.api_base)
+    try:
+        link.until("a heartbeat on the API link", lambda: link.heartbeat is not None and link.time_boot_ms > 0)
+        link.set_param("COM_OBL_RC_ACT", 4, int_param=True)           # Land
+        link.set_param("COM_OF_LOSS_T", 1.0, int_param=False)         # PX4's default
+        link.target_ned_m = np.array([0.0, 0.0, -3.0])
+        start_ms = link.time_boot_ms
+        link.until("0.5 s of streaming", lambda: link.time_boot_ms - start_ms >= 500)
+        link.command(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 6, 0)   # main mode 6: OFFBOARD
+        link.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        link.until("3 m in ground truth", lambda: np.linalg.norm(truth.pos - link.target_ned_m) < REACH_M,
+                   lambda: f"at {truth.pos}, main mode {link.main_mode}")
+        link.target_ned_m = np.array([0.0, 3.0, -3.0])
+        link.until("3 m east in ground truth", lambda: np.linalg.norm(truth.pos - link.target_ned_m) < REACH_M,
+                   lambda: f"at {truth.pos}")
+        link.send_position(link.target_ned_m, frame=M.MAV_FRAME_BODY_OFFSET_NED)
+        link.until("PX4's STATUSTEXT for an unsupported frame",
+                   lambda: link.said("SET_POSITION_TARGET_LOCAL_NED coordinate frame 9 unsupported") is not None)
+        link.target_ned_m = None
+        link.until("the offboard loss failsafe", lambda: link.said("Failsafe: offboard signal lost") is not None)
+        reaction_s = link.said("Failsafe: offboard signal lost") - link.last_sent_ms / 1e3
+        print(f"offboard loss: failsafe announced {reaction_s:.3f} s (vehicle time) after the last setpoint")
+        # COM_OF_LOSS_T + one commander period (20 ms), read at the granularity of the vehicle time this
+        # client sees (ATTITUDE at 15 Hz: 67 ms) on both sides
+        assert 1.0 - 0.1 <= reaction_s <= 1.0 + 0.02 + 0.15, reaction_s
+        land_mode = 4 << 16 | 6 << 24                                  # AUTO.LAND (px4_custom_mode.h)
+        link.until("AUTO.LAND with a CRITICAL heartbeat (failsafe)", lambda: link.heartbeat.custom_mode == land_mode
+                   and link.heartbeat.system_status == M.MAV_STATE_CRITICAL)
+        link.until("disarm after the landing", lambda: not link.heartbeat.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED,
+                   lambda: f"at {truth.pos}")
+        assert truth.pos[2] > -0.3 and np.hypot(*(truth.pos[:2] - (0.0, 3.0))) < 0.5, truth.pos
+    finally:
+        link.conn.close()
+
+
+def test_offboard_square_script(stack):
+    running, truth = stack
+    t0 = truth.t_s
+    done = subprocess.run([sys.executable, "-m", "gcs_scripts.offboard_square", "--url",
+                           f"udpin:127.0.0.1:{running.config.ports.gcs}", "--alt", "3", "--side", "5", "--hold", "0.5"],
+                          cwd=REPO, capture_output=True, text=True, timeout=CLIENT_WALL_S * 2)
+    print(done.stdout, done.stderr)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr
+    rows = truth.since(t0)
+    pos = np.array([r[1] for r in rows])
+    start = pos[0]
+    for north, east in ((5.0, 0.0), (5.0, 5.0), (0.0, 5.0), (0.0, 0.0)):
+        corner = start + (north, east, -3.0)
+        closest = float(np.min(np.linalg.norm(pos - corner, axis=1)))
+        print(f"corner ({north}, {east}) at 3 m: closest truth approach {closest:.3f} m")
+        assert closest <= 0.5, (corner, closest)
+    assert rows[-1][5], "on the ground at the end"
