@@ -17,6 +17,7 @@ from fleet.truth_recorder import TruthRecorder
 from mavproxy_console import MavproxyConsole
 from sitl.geo import DEFAULT_HOME
 import client_waits
+from mavsdk_client import mavsdk_system
 from stack_support import fast_stack_config
 
 CLIENT_WALL_S = 90.0          # wall bound on each waiting step at --speed 0
@@ -64,18 +65,9 @@ def stack(port_slot, tmp_path):
 
 @pytest.fixture
 def sdk_system(stack):
-    import mavsdk
-
     running, truth = stack
-    sdk = mavsdk.Mavsdk(mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION))
-    try:
-        assert sdk.add_any_connection(f"udpin://127.0.0.1:{running.config.ports.api_base}") == \
-            mavsdk.ConnectionResult.SUCCESS
-        system = sdk.first_autopilot(30.0)
-        assert system is not None, "MAVSDK discovered no autopilot on the API port within 30 s"
+    with mavsdk_system(running.config.ports.api_base) as system:
         yield system, truth
-    finally:
-        sdk.destroy()
 
 
 def test_mavsdk_mission_upload_fly_pause_resume_jump_download_clear(sdk_system):

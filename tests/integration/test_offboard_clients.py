@@ -25,6 +25,7 @@ import pytest
 from pymavlink import mavutil
 
 import client_waits
+from mavsdk_client import mavsdk_system
 from contract import sitl_keys
 from contract.map_projection import reproject
 from fleet.stack import Stack
@@ -125,7 +126,6 @@ def mean_velocity(truth: TruthState, seconds: float) -> np.ndarray:
 
 
 def test_mavsdk_offboard_plugin_flies_every_setpoint_kind(stack):
-    import mavsdk
     from mavsdk.plugins.action import Action
     from mavsdk.plugins.offboard import (AccelerationNed, Attitude, AttitudeRate, Offboard, OffboardError,
                                          OffboardResult, PositionGlobalYaw, PositionNedYaw, VelocityBodyYawspeed,
@@ -134,12 +134,7 @@ def test_mavsdk_offboard_plugin_flies_every_setpoint_kind(stack):
     from mavsdk.plugins.telemetry import FlightMode, Telemetry
 
     running, truth = stack
-    sdk = mavsdk.Mavsdk(mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION))
-    try:
-        assert sdk.add_any_connection(f"udpin://127.0.0.1:{running.config.ports.api_base}") == \
-            mavsdk.ConnectionResult.SUCCESS
-        system = sdk.first_autopilot(30.0)
-        assert system is not None, "MAVSDK discovered no autopilot on the API port within 30 s"
+    with mavsdk_system(running.config.ports.api_base) as system:
         telemetry, action, offboard, param = Telemetry(system), Action(system), Offboard(system), Param(system)
         wait_for("MAVSDK health all ok", telemetry.health_all_ok, status=lambda: str(telemetry.health()))
         param.set_param_float("COM_OF_LOSS_T", MAVSDK_LOSS_T_S)
@@ -198,8 +193,6 @@ def test_mavsdk_offboard_plugin_flies_every_setpoint_kind(stack):
         action.land()
         wait_for("disarm after landing", lambda: not telemetry.armed(), status=lambda: f"at {truth.pos}")
         param.set_param_float("COM_OF_LOSS_T", 1.0)
-    finally:
-        sdk.destroy()
 
 
 class RawLink:
