@@ -158,3 +158,22 @@ def test_offboard_flies_velocity_and_stops_on_an_unpaired_setpoint():
     unpaired = OffboardSetpoint(pos_ned_m=(2.0, math.nan, -5.0))      # north without east: PX4 stops
     stream(rig, unpaired, 2.0)
     assert abs(rig.core.vehicle.vel_ned_m_s[0]) < 0.05 and rig.cmd.mode_name == "OFFBOARD", rig.core.vehicle.vel_ned_m_s
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(pos_ned_m=(1.0, 2.0)), "pos_ned_m"),
+    (dict(vel_ned_m_s=(math.inf, 0.0, 0.0)), "vel_ned_m_s"),
+    (dict(q_ned_frd=(1.0, 0.0, 0.0, math.nan), thrust=0.5), "q_ned_frd"),
+    (dict(q_ned_frd=(0.5, 0.0, 0.0, 0.0), thrust=0.5), "unit quaternion"),
+    (dict(rate_frd_rad_s=(0.0, 0.0, 0.0)), "thrust"),
+    (dict(pos_ned_m=(0.0, 0.0, -1.0), yaw_rad=math.inf), "yaw_rad"),
+])
+def test_an_offboard_setpoint_refuses_what_the_flight_core_cannot_fly(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        OffboardSetpoint(**kwargs)
+
+
+def test_the_signal_takes_only_setpoints_that_set_something():
+    rig = Rig()
+    with pytest.raises(ValueError, match="must set"):
+        rig.cmd.note_offboard_setpoint(OffboardSetpoint(yaw_rad=1.0), 0)
