@@ -29,7 +29,8 @@ COMMANDER_PARAMS: tuple[ParamDef, ...] = (
              "Time-out for auto disarm if the vehicle does not take off after arming; zero or "
              "negative disables it (PX4 commander_params.c default 10 s)"),
     ParamDef("COM_DL_LOSS_T", 10, "s", 5, 300,
-             "GCS connection loss time threshold, in simulation time, counted only after a GCS "
+             "GCS connection loss time threshold, of silence in simulation time and in wall time "
+             "both (a live station is never lost at any --speed), counted only after a GCS "
              "heartbeat was once seen (PX4 commander_params.c default 10 s, range 5..300)",
              is_int=True),
     ParamDef("NAV_DLL_ACT", DLL_ACT_DISABLED, "enum", 0, 6,

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import logging
 import math
+import time
+from typing import Callable
 
 from autopilot import events as ev
 from autopilot.commander import failsafes
@@ -79,11 +81,12 @@ GEOFENCE_FAILSAFE = "Geofence breach"          # VehicleStatus.failsafe while a 
 
 class Commander:
     def __init__(self, core, params, navigator: Navigator, events: ev.EventBus, plans=None,
-                 mission_progress=None) -> None:
+                 mission_progress=None, wall_clock: Callable[[], float] = time.monotonic) -> None:
         """plans: the plan source (PlanStore: get(mission_type) -> plan, subscribe(callback)) the
         mission, the fence and the rally points come from; None: none of them (GF_MAX_HOR_DIST /
         GF_MAX_VER_DIST still apply, AUTO.MISSION is refused). mission_progress: the
-        MissionProgress shared with the MAVLink side (None: AUTO.MISSION is refused)."""
+        MissionProgress shared with the MAVLink side (None: AUTO.MISSION is refused).
+        wall_clock: monotonic seconds, for the GCS link watch only (failsafes.GcsLinkWatch)."""
         self._core = core
         self._params = params
         self._nav = navigator
@@ -106,7 +109,7 @@ class Commander:
         self._home: Home | None = None
         self._gps_fix_type = -1
         self._gps_fix_t_us = -1
-        self._gcs_link = failsafes.GcsLinkWatch()
+        self._gcs_link = failsafes.GcsLinkWatch(wall_clock)
         self._failsafe: str | None = None
         self._checks = preflight_checks(None, -1, -1, False)
         self._checks_t_us = -CHECKS_REFRESH_US
@@ -125,8 +128,9 @@ class Commander:
         """A heartbeat from a ground station or API client.
 
         Stamped with the commander's own time (the last update's simulation time), not t_us:
-        heartbeats also arrive while the simulation is paused, and the GCS-loss timeout counts
-        simulation time only. t_us is accepted for the interface contract and ignored.
+        heartbeats also arrive while the simulation is paused; and with the wall clock: the
+        GCS-loss timeout needs COM_DL_LOSS_T of silence on both (failsafes.GcsLinkWatch). t_us is
+        accepted for the interface contract and ignored.
         """
         if self._gcs_link.heartbeat(self._t_us):
             self._failsafe = None
@@ -153,6 +157,11 @@ class Commander:
 
     @property
     def config(self) -> CommanderConfig:
+        """The parameters in effect: a change the table has echoed applies to the very next
+        request (a MAVSDK set_takeoff_altitude, then arm and takeoff in the same poll), not
+        only from the next commander step."""
+        if self._config_dirty:
+            self.apply_params()
         return self._config
 
     @property
@@ -232,7 +241,7 @@ class Commander:
             if failing is not None:
                 return self._refuse(refusal_text(failing), ev.CRITICAL)
             if mode == MISSION_MODE:
-                refusal = self._mission.refusal(self._home, self._land.landed, self._config, self._inside_fence)
+                refusal = self._mission.refusal(self._home, self._land.landed, self.config, self._inside_fence)
                 if refusal is not None:
                     return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
         est = self._core.state
@@ -304,7 +313,7 @@ class Commander:
             return refusal
         est = self._core.state
         current_m = self._home.pos_ned_m[2] - est.pos_ned_m[2]
-        target = takeoff_target(height_m, self._config.mis_takeoff_alt, current_m)
+        target = takeoff_target(height_m, self.config.mis_takeoff_alt, current_m)
         for notice in target.notices:
             self._emit(notice.severity, notice.text, "info")
         target_m = target.height_m
@@ -379,7 +388,7 @@ class Commander:
         refusal = self._position_refusal("AUTO.MISSION", need_home=True)
         if refusal is not None:
             return refusal
-        reason = self._mission.refusal(self._home, self._land.landed, self._config, self._inside_fence)
+        reason = self._mission.refusal(self._home, self._land.landed, self.config, self._inside_fence)
         if reason is None:
             reason = self._mission.prepare_start(first_seq)
         if reason is not None:
@@ -405,7 +414,7 @@ class Commander:
     def request_change_speed(self, speed_m_s: float) -> Result:
         """MAV_CMD_DO_CHANGE_SPEED: the auto tasks' horizontal speed (m/s, up to MPC_XY_VEL_MAX);
         NaN, -1 or 0: MPC_XY_CRUISE again. It applies at once to a reposition or Return in progress."""
-        problem = cruise_speed_problem(speed_m_s, self._config.mpc_xy_vel_max)
+        problem = cruise_speed_problem(speed_m_s, self.config.mpc_xy_vel_max)
         if problem is not None:
             return self._refuse(f"Change speed denied: {problem}", ev.WARNING)
         self._nav.set_cruise_speed(speed_m_s)
@@ -432,7 +441,7 @@ class Commander:
                 math.isnan(lat) or (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90.0
                                     and abs(lon) <= 180.0)):
             return self._refuse(f"Orbit denied: centre {lat_deg}, {lon_deg}, {alt_m} m is not valid", ev.WARNING)
-        cfg = self._config
+        cfg = self.config
         resolved = resolve_orbit(self._nav.orbit_shape if self._in_orbit else None, radius_m, speed_m_s,
                                  yaw_behaviour, cfg.mc_orbit_rad_max, cfg.mc_orbit_yaw_mod)
         if resolved.shape is None:
@@ -600,7 +609,7 @@ class Commander:
     def _check_auto_disarm(self, t_us: int) -> None:
         if not self.armed or not self._land.landed:
             return
-        cfg = self._config
+        cfg = self.config
         if self._took_off:
             if self._landed_since_us < 0:
                 self._landed_since_us = t_us
@@ -613,10 +622,10 @@ class Commander:
             self._disarm("auto: no takeoff")
 
     def _check_gcs_link(self, t_us: int, est) -> None:
-        if not self._gcs_link.check_lost(t_us, self._config.com_dl_loss_t):
+        if not self._gcs_link.check_lost(t_us, self.config.com_dl_loss_t):
             return
         self._status = None
-        action = self._config.nav_dll_act
+        action = self.config.nav_dll_act
         if action == DLL_ACT_DISABLED:
             self._emit(ev.WARNING, "GCS link lost (NAV_DLL_ACT 0: no action)", "failsafe")
             return
@@ -715,7 +724,7 @@ class Commander:
         est = self._core.state
         # a fix noted after the last step (the commander steps at 50 Hz) counts as age 0
         age_us = max(0, self._t_us - self._gps_fix_t_us) if self._gps_fix_t_us >= 0 else -1
-        limits = AttitudeLimits(float(self._config.fd_fail_r), float(self._config.fd_fail_p))
+        limits = AttitudeLimits(float(self.config.fd_fail_r), float(self.config.fd_fail_p))
         self._checks = preflight_checks(est.flags, self._gps_fix_type, age_us, self._home is not None,
                                         est.roll_rad, est.pitch_rad, limits) \
             + (self._geofence.arming_check(est, self._home),)

@@ -14,8 +14,9 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.commander.px4_modes import decode_custom_mode, mode_name
 from autopilot_process import Processes, free_port
 
-# The simulator runs at 4x real time: a wall-clock ground station must look alive in sim time
-# (COM_DL_LOSS_T 5 s of sim time is 1.25 s wall), even when this process is descheduled briefly.
+# The simulator runs at 4x real time. The GCS-loss timeout needs COM_DL_LOSS_T of silence on the
+# wall clock and in sim time both (a live ground station is never lost at any --speed), so at 4x
+# the failsafe comes COM_DL_LOSS_T wall seconds after the station falls silent.
 SIM_SPEED = "4"
 HEARTBEAT_PERIOD_S = 0.1   # wall
 
@@ -155,16 +156,20 @@ def test_takeoff_hold_hil_outage_gcs_loss_failsafe_land_and_auto_disarm():
             assert gcs.armed and gcs.mode == "AUTO.LOITER", (gcs.armed, gcs.mode)
             assert abs(gcs.rel_alt_m - 5.0) < 0.6, f"after the outage holding at {gcs.rel_alt_m:.2f} m"
 
-            t_silent_ms = gcs.sys_time_ms
+            t_silent_ms, t_silent_wall_s = gcs.sys_time_ms, time.monotonic()
             gcs.send_heartbeats = False                       # the ground station goes quiet
             failsafe_text = "Failsafe: GCS link lost, landing"
             gcs.wait(lambda: failsafe_text in gcs.texts, 60.0, "GCS-loss failsafe")
+            wall_s = time.monotonic() - t_silent_wall_s
             elapsed_s = (gcs.text_times_ms[gcs.texts.index(failsafe_text)] - t_silent_ms) / 1000.0
-            # the last heartbeat left up to one period (0.1 s wall, 0.4 s of sim time at 4x) before
-            # the silence; ATTITUDE ticks at 15 Hz
-            earliest_s = 5.0 - HEARTBEAT_PERIOD_S * float(SIM_SPEED) - 0.1
-            assert earliest_s < elapsed_s < 5.5, (
-                f"failsafe after {elapsed_s:.2f} s sim time, COM_DL_LOSS_T 5 s (earliest {earliest_s:.2f} s)")
+            # the last heartbeat left up to one period (0.1 s wall) before the silence; the loss is
+            # seen at the first commander step with 5 s behind on both clocks, so whichever clock
+            # passed 5 s last did so just before (the text reaches this station within its polls)
+            late = 5.0 + 1.5
+            assert wall_s > 5.0 - HEARTBEAT_PERIOD_S and elapsed_s > 5.0 - HEARTBEAT_PERIOD_S * float(SIM_SPEED), (
+                f"failsafe {wall_s:.2f} s wall, {elapsed_s:.2f} s sim after the silence: before COM_DL_LOSS_T 5 s")
+            assert wall_s < late or elapsed_s < late, (
+                f"failsafe {wall_s:.2f} s wall, {elapsed_s:.2f} s sim after the silence: late on both clocks")
             gcs.wait(lambda: gcs.mode == "AUTO.LAND", 5.0, "Land mode in the HEARTBEAT")
 
             gcs.wait(lambda: not gcs.armed, 90.0, "auto-disarm after landing")

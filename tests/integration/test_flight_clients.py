@@ -69,10 +69,11 @@ def test_mavsdk_health_arm_takeoff_hold_land(stack):
         assert system is not None, "MAVSDK discovered no autopilot on the API port within 30 s"
         telemetry, action = Telemetry(system), Action(system)
         wait_for("MAVSDK health all ok", telemetry.health_all_ok, status=lambda: str(telemetry.health()))
+        # back to back, as a user script does: the echoed MIS_TAKEOFF_ALT applies to the takeoff
         action.set_takeoff_altitude(5.0)
         action.arm()
-        wait_for("armed", telemetry.armed)
         action.takeoff()
+        wait_for("armed", telemetry.armed)
         wait_for("4.7 m in ground truth", lambda: altitude_m(truth) > 4.7, status=lambda: f"alt {altitude_m(truth):.2f} m")
         sleep_sim(truth, 5.0)
         held_m = altitude_m(truth)

@@ -173,28 +173,34 @@ class Rig:
     source for fences and rally points, tests/plan_fakes.py)."""
 
     def __init__(self, overrides: dict[str, float] | None = None, flags: EstimatorFlags | None = None,
-                 gps_fix_type: int = 3, plans=None, events=None, mission_progress=None) -> None:
+                 gps_fix_type: int = 3, plans=None, events=None, mission_progress=None,
+                 params=None) -> None:
         """plans: the plan source the commander reads; events: the EventBus to use (a MAVLink
         test bench's, so its STATUSTEXT carry the commander's events); a new one by default;
-        mission_progress: the MissionProgress for AUTO.MISSION."""
+        mission_progress: the MissionProgress for AUTO.MISSION; params: the parameter table
+        (a ParamStore, whose changes the commander hears); DefaultParams(overrides) by default."""
         from autopilot.commander.state_machine import Commander
         from autopilot.commander.params import DefaultParams
         from autopilot.events import EventBus
         from autopilot.navigator.navigator import Navigator
 
-        self.params = DefaultParams(overrides)
+        self.params = params if params is not None else DefaultParams(overrides)
         self.core = FakeCore(flags)
         self.events = events if events is not None else EventBus()
         self.recorder = Recorder()
         self.events.subscribe(self.recorder)
         self.nav = Navigator()
-        self.cmd = Commander(self.core, self.params, self.nav, self.events, plans, mission_progress)
-        self.gps_fix_type = gps_fix_type
         self.t_us = 0
+        self.wall_s = 0.0            # the wall clock the commander reads: it keeps pace with sim time
+        self.wall_per_sim_s = 1.0    # unless a test runs the rig faster (< 1) or slower than real time
+        self.cmd = Commander(self.core, self.params, self.nav, self.events, plans, mission_progress,
+                             wall_clock=lambda: self.wall_s)
+        self.gps_fix_type = gps_fix_type
 
     def step(self, n: int = 1) -> None:
         for _ in range(n):
             self.t_us += DT_US
+            self.wall_s += DT_US / 1e6 * self.wall_per_sim_s
             if self.gps_fix_type >= 0 and self.t_us % 100_000 == 0:
                 self.cmd.note_gps_fix(self.t_us, self.gps_fix_type)
             self.cmd.update(self.t_us)

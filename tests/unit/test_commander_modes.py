@@ -12,6 +12,8 @@ from autopilot.commander.px4_modes import (
     MAIN_ACRO, MAIN_ALTCTL, MAIN_AUTO, MAIN_MANUAL, MAIN_OFFBOARD, MAIN_POSCTL, MAIN_STABILIZED,
     SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_MISSION, SUB_AUTO_READY, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF,
 )
+from autopilot.params.definitions import all_param_defs
+from autopilot.params.store import ParamStore
 from commander_fakes import Rig, healthy_flags
 
 
@@ -83,6 +85,20 @@ def test_takeoff_default_altitude_is_mis_takeoff_alt_and_bad_altitude_refused():
     rig.run_until(lambda: rig.cmd.mode_name == "AUTO.LOITER", 20.0)
     rig.run_s(3.0)
     assert abs(rig.altitude_m - 4.0) < 0.2, rig.altitude_m
+
+
+def test_a_takeoff_altitude_set_just_before_the_request_is_the_one_flown():
+    """MAVSDK's set_takeoff_altitude(5), arm(), takeoff() can all land in one poll of the MAVLink
+    side, before the commander's next step: the echoed MIS_TAKEOFF_ALT must already apply."""
+    store = ParamStore(all_param_defs())
+    rig = Rig(params=store).ready()
+    assert store.set("MIS_TAKEOFF_ALT", 5.0, persist=False).ok
+    assert rig.cmd.request_arm().ok and rig.cmd.request_takeoff().ok   # no commander step between
+    rig.run_until(lambda: rig.cmd.mode_name == "AUTO.LOITER", 20.0)
+    rig.run_s(3.0)
+    assert abs(rig.altitude_m - 5.0) < 0.2, f"took off to {rig.altitude_m:.2f} m, MIS_TAKEOFF_ALT 5 m"
+    assert store.set("MIS_TAKEOFF_ALT", 7.0, persist=False).ok
+    assert rig.cmd.config.mis_takeoff_alt == 7.0, rig.cmd.config.mis_takeoff_alt
 
 
 def test_land_descends_lands_disarms_and_returns_to_hold():
