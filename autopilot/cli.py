@@ -61,7 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write a .tlog of each MAVLink link (gcs, api, zenoh) per run into DIR "
                           "(autopilot<i>-<link>-<UTC time>.tlog; mavlogdump.py, MAVExplorer, `sitl plot` read it)")
     run.add_argument("--use-ground-truth", action="store_true",
-                     help="ask the simulator for HIL_STATE_QUATERNION and fly on it instead of the estimator")
+                     help="ask the simulator for HIL_STATE_QUATERNION and fly on it instead of the estimator "
+                          "(then no HIL_GPS, magnetometer or barometer is needed)")
     run.add_argument("--hil-timeout", type=_positive_seconds, default=1.0, metavar="S",
                      help="wall seconds without HIL_SENSOR after which the HIL link counts as lost")
     run.add_argument("--zenoh-connect", default=None, metavar="ENDPOINT",

@@ -86,6 +86,11 @@ class FlightCore:
         return self._airframe
 
     @property
+    def needs_gps(self) -> bool:
+        """Whether the estimate needs HIL_GPS fixes (False on ground truth)."""
+        return self._estimator.needs_gps
+
+    @property
     def params(self) -> Mapping[str, float]:
         """Effective parameter values (a copy)."""
         return dict(self._params)

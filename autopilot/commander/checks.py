@@ -34,13 +34,14 @@ NO_ATTITUDE_LIMITS = AttitudeLimits(0.0, 0.0)
 
 def preflight_checks(flags, gps_fix_type: int, gps_fix_age_us: int, home_set: bool,
                      roll_rad: float = math.nan, pitch_rad: float = math.nan,
-                     limits: AttitudeLimits = NO_ATTITUDE_LIMITS) -> tuple[Check, ...]:
+                     limits: AttitudeLimits = NO_ATTITUDE_LIMITS, gps_needed: bool = True) -> tuple[Check, ...]:
     """All preflight checks, in the order they are reported.
 
     flags: EstimatorFlags (or None before the estimator produced one); gps_fix_type: fix type
     of the last HIL_GPS (-1 if none); gps_fix_age_us: its age in simulation time; roll_rad /
     pitch_rad: the estimated ZYX Euler angles, checked against limits (PX4's failure detector:
-    a vehicle lying tilted or upside down must not arm).
+    a vehicle lying tilted or upside down must not arm); gps_needed: False when the estimate
+    does not come from GPS (ground truth): the GPS fix check then passes, the others stand.
     """
     def f(name: str) -> bool:
         return bool(getattr(flags, name)) if flags is not None else False
@@ -57,7 +58,7 @@ def preflight_checks(flags, gps_fix_type: int, gps_fix_age_us: int, home_set: bo
         Check("accel", f("accel_ok"), "" if f("accel_ok") else "no healthy data"),
         Check("mag", f("mag_ok"), "" if f("mag_ok") else "not fused or implausible"),
         Check("baro", f("baro_ok"), "" if f("baro_ok") else "not fused or implausible"),
-        _check("GPS fix", gps_fresh and gps_fix_type >= GPS_FIX_TYPE_3D, gps_msg),
+        _check("GPS fix", not gps_needed or (gps_fresh and gps_fix_type >= GPS_FIX_TYPE_3D), gps_msg),
         Check("GPS quality", f("gps_ok"), "" if f("gps_ok") else "accuracy or satellites below EKF2_REQ_*"),
         Check("attitude estimate", f("attitude_ok"), "" if f("attitude_ok") else "not aligned"),
         attitude_failure_check(roll_rad, pitch_rad, limits),

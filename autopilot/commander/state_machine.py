@@ -726,7 +726,7 @@ class Commander:
         age_us = max(0, self._t_us - self._gps_fix_t_us) if self._gps_fix_t_us >= 0 else -1
         limits = AttitudeLimits(float(self.config.fd_fail_r), float(self.config.fd_fail_p))
         self._checks = preflight_checks(est.flags, self._gps_fix_type, age_us, self._home is not None,
-                                        est.roll_rad, est.pitch_rad, limits) \
+                                        est.roll_rad, est.pitch_rad, limits, self._core.needs_gps) \
             + (self._geofence.arming_check(est, self._home),)
         self._checks_t_us = self._t_us
 

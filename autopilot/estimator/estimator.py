@@ -101,6 +101,8 @@ def read_imu(accel, gyro, sample: np.ndarray) -> bool:
 class Estimator:
     """See the module docstring; FlightCore owns one (or a GroundTruthEstimator)."""
 
+    needs_gps = True     # position fusion needs HIL_GPS fixes: the commander checks them before arming
+
     def __init__(self, params: Mapping[str, float]) -> None:
         self.att_state = np.zeros(N_ATT_STATE)
         self.att_state[ATT_Q_NED_FRD] = 1.0

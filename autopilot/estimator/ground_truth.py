@@ -28,6 +28,10 @@ NO_RATIOS = TestRatios(mag_heading=0.0, gps_vel=0.0, gps_pos=0.0, gps_hgt=0.0, b
 class GroundTruthEstimator:
     """See the module docstring; FlightCore(..., ground_truth=True) owns one."""
 
+    # HIL_STATE_QUATERNION carries the position: no HIL_GPS is needed to arm or fly (the PX4
+    # bridges of several Python simulators send accelerometer and gyro in HIL_SENSOR and no GPS)
+    needs_gps = False
+
     def __init__(self, params: Mapping[str, float]) -> None:
         self.nav = np.zeros(N_NAV)
         self.nav[NAV_Q_NED_FRD] = 1.0

@@ -3,64 +3,15 @@ stream, one HIL_ACTUATOR_CONTROLS per HIL_SENSOR, repeats answered without stepp
 truth request unless asked, bad input survived."""
 from __future__ import annotations
 
-import socket
 import time
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot_process import Processes, mavlink_port_args
+from scripted_sim import REPLY_TIMEOUT_S, ScriptedSim
 
 from contract.hil_timing import SENSOR_PERIOD_US  # noqa: E402
-REPLY_TIMEOUT_S = 5.0     # wall; the first replies may wait for numba compilation in the child
-
-
-class ScriptedSim:
-    """The simulator's side of the HIL link, one message at a time."""
-
-    def __init__(self) -> None:
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", 0))
-        self.port = self.sock.getsockname()[1]
-        self.peer = None
-        self.mav = mavlink.MAVLink(None, 1, 51)
-        self.parser = mavlink.MAVLink(None)
-        self.parser.robust_parsing = True
-
-    def recv(self, timeout_s: float):
-        """Messages of one datagram (or [] on timeout)."""
-        self.sock.settimeout(timeout_s)
-        try:
-            data, addr = self.sock.recvfrom(65536)
-        except socket.timeout:
-            return []
-        self.peer = addr
-        return self.parser.parse_buffer(data) or []
-
-    def wait_for(self, msg_type: str, timeout_s: float):
-        deadline = time.monotonic() + timeout_s
-        seen = []
-        while time.monotonic() < deadline:
-            for msg in self.recv(max(0.01, deadline - time.monotonic())):
-                seen.append(msg.get_type())
-                if msg.get_type() == msg_type:
-                    return msg
-        raise AssertionError(f"no {msg_type} within {timeout_s} s; saw {seen}")
-
-    def send(self, data: bytes) -> None:
-        self.sock.sendto(data, self.peer)
-
-    def sensor(self, t_us: int) -> bytes:
-        # at rest, level, heading north: accel -g on z (FRD), Zurich-like field, sea-level-ish pressure
-        return self.mav.hil_sensor_encode(t_us, 0.0, 0.0, -9.80665, 0.0, 0.0, 0.0, 0.21, 0.0, 0.42,
-                                          955.0, 0.0, 488.0, 20.0, 0x1FFF, 0).pack(self.mav)
-
-    def gps(self, t_us: int) -> bytes:
-        return self.mav.hil_gps_encode(t_us, 3, 473977420, 85455940, 488000, 50, 80, 0, 0, 0, 0,
-                                       65535, 12).pack(self.mav)
-
-    def close(self) -> None:
-        self.sock.close()
 
 
 @pytest.fixture

@@ -11,7 +11,8 @@ import zenoh
 
 from contract import autopilot_keys as keys
 from autopilot_process import Processes, free_port, mavlink_port_args
-from test_autopilot_lockstep import REPLY_TIMEOUT_S, SENSOR_PERIOD_US, ScriptedSim
+from contract.hil_timing import SENSOR_PERIOD_US
+from scripted_sim import REPLY_TIMEOUT_S, ScriptedSim
 from zenoh_waits import wait_for_remote_subscriber, wait_until
 
 STEPS = 1000            # 4 s of sim time

@@ -111,6 +111,7 @@ class FakeCore:
     """What the commander sees of FlightCore, driven by a PointMassVehicle."""
 
     def __init__(self, flags: EstimatorFlags | None = None) -> None:
+        self.needs_gps = True        # FlightCore.needs_gps: False when flying on ground truth
         self.vehicle = PointMassVehicle()
         self.flags = flags if flags is not None else healthy_flags()
         self.position_known = True

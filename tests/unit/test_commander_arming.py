@@ -42,6 +42,20 @@ def test_arming_refused_without_gps_fix_and_with_2d_fix():
     assert reason.startswith("Arming denied: GPS fix: last fix") and "s old" in reason, reason
 
 
+def test_on_ground_truth_no_gps_is_needed_to_arm_and_the_other_checks_stand():
+    rig = Rig(gps_fix_type=-1)            # no HIL_GPS at all, as several simulators' bridges send
+    rig.core.needs_gps = False            # FlightCore on ground truth (HIL_STATE_QUATERNION)
+    rig.run_s(1.0)
+    gps_check = next(c for c in rig.cmd.status.checks if c.name == "GPS fix")
+    assert gps_check.ok, gps_check
+    result = rig.cmd.request_arm()
+    assert result.ok and rig.cmd.armed and rig.cmd.home is not None, result
+    stale = Rig(gps_fix_type=-1, flags=healthy_flags(position_ok=False))   # the truth stopped arriving
+    stale.core.needs_gps = False
+    stale.run_s(1.0)
+    assert stale.cmd.request_arm().reason == "Arming denied: position estimate: not valid"
+
+
 def test_arming_passes_with_healthy_checks_and_sets_home():
     rig = Rig().ready()
     status = rig.cmd.status
