@@ -25,6 +25,8 @@ from autopilot.clock import Clocks
 from autopilot.commander.px4_modes import encode_custom_mode
 from autopilot.commander.state_machine import Commander
 from autopilot.events import EventBus
+from autopilot.faults.injection import FailureInjection
+from autopilot.faults.sensor_path import SensorFaults
 from autopilot.flight_core import FlightCore
 from autopilot.hil.core_steering import SendTimer
 from autopilot.hil.link import ID_HIL_GPS, ID_HIL_SENSOR, ID_HIL_STATE_QUATERNION, HilLink
@@ -49,7 +51,7 @@ BATTERY_PERIOD_US = 20_000        # battery model steps at 50 Hz of sim time (th
 
 class AutopilotApp:
     """What the MAVLink interface reads: .core, .commander, .params, .events, .airframe,
-    .battery, .gps, .plans, .mission_progress, .time_us()."""
+    .battery, .gps, .plans, .mission_progress, .faults, .time_us()."""
 
     def __init__(self, config: AppConfig, wall_clock: Callable[[], float] = time.monotonic,
                  should_stop: Callable[[], bool] = lambda: False) -> None:
@@ -73,6 +75,9 @@ class AutopilotApp:
                                    mission_progress=self.mission_progress)
         self.battery = wiring.make_battery(self.airframe, self.params)
         wiring.route_param_changes(self.params, self.core, self.battery)
+        self._motor_channels = tuple(index for index, _ in wiring.motor_channels(self.airframe))
+        self.faults = FailureInjection(len(self._motor_channels))   # MAV_CMD_INJECT_FAILURE (SYS_FAILURE_EN)
+        self._sensor_faults = SensorFaults(self.faults)
         self.gps = None
         start_unix_s = time.time()
         self.iface = MavlinkInterface(self, config.endpoints, system_id=self.system_id,
@@ -231,13 +236,19 @@ class AutopilotApp:
         t0 = time.perf_counter()
         t_us = self.clock.advance(sim_t)
         core, cmd = self.core, self.commander
-        core.on_sensor(t_us, frame.accel_frd, frame.gyro_frd, frame.mag_frd, frame.abs_pressure_hpa,
-                       frame.temperature_c, frame.fields_updated)
+        if self.faults.any_active:
+            self._on_faulted_sensor(t_us, frame)
+        else:
+            core.on_sensor(t_us, frame.accel_frd, frame.gyro_frd, frame.mag_frd, frame.abs_pressure_hpa,
+                           frame.temperature_c, frame.fields_updated)
         t1 = time.perf_counter()
         cmd.update(t_us)
         t2 = time.perf_counter()
         armed = cmd.armed
         core.control(t_us, cmd.setpoint, armed, self._controls)
+        if self.faults.any_active:
+            for motor in self.faults.stopped_motors():    # an injected motor failure: its output stops
+                self._controls[self._motor_channels[motor]] = 0.0
         t3 = time.perf_counter()
         reply = self.packer.actuator_controls(sim_t, self._controls, armed)
         self._last_reply = reply
@@ -256,12 +267,23 @@ class AutopilotApp:
         self.send_timer.note(t4 - t3)
         stats.mark(t_us)
 
+    def _on_faulted_sensor(self, t_us: int, frame) -> None:
+        """core.on_sensor with the injected sensor failures applied (faults/sensor_path.py)."""
+        f = self._sensor_faults
+        f.sample(frame.accel_frd, frame.gyro_frd, frame.mag_frd, frame.abs_pressure_hpa, frame.fields_updated)
+        self.core.on_sensor(t_us, f.accel_frd_m_s2, f.gyro_frd_rad_s, f.mag_frd_gauss, float(f.abs_pressure_hpa[0]),
+                            frame.temperature_c, f.fields_updated)
+
     def _on_hil_gps(self, msg) -> None:
         if self.iterations == 0:
             return                   # no time yet: the first HIL_SENSOR sets the clock
         t_us = self.clock.t_us
         fix = gps_fix_from_hil_gps(msg, t_us)
-        self.gps = fix
+        if self.faults.any_active:
+            fix = self._sensor_faults.fix(fix)
+        self.gps = fix               # None while an injected GPS failure drops it (GPS_RAW_INT: no GPS)
+        if fix is None:
+            return
         self.commander.note_gps_fix(t_us, fix.fix_type)
         self.core.on_gps(t_us, fix.lat_deg, fix.lon_deg, fix.alt_m, fix.vel_ned_m_s,
                          fix.eph_m, fix.epv_m, fix.fix_type, max(0, fix.satellites))

@@ -88,15 +88,17 @@ def make_mission_progress(plans: PlanStore) -> MissionProgress:
     return progress
 
 
+def motor_channels(airframe) -> tuple:
+    """The airframe's motor channels in motor order (motor 1 first): (index in controls[16],
+    rotor) pairs, as PX4 numbers motors for MAV_CMD_INJECT_FAILURE and the ESC reports."""
+    return tuple((ch.index, airframe.rotors[ch.target]) for ch in airframe.channels if ch.kind == "motor")
+
+
 def make_battery(airframe, params: ParamStore) -> Battery:
     """The battery model, drawn by the airframe's motor channels."""
-    channels, powers = [], []
-    for ch in airframe.channels:
-        if ch.kind == "motor":
-            rotor = airframe.rotors[ch.target]
-            channels.append(ch.index)
-            powers.append(motor_max_power_w(rotor.km_nm_s2, rotor.w_max_rad_s))
-    return Battery(params, channels, powers)
+    motors = motor_channels(airframe)
+    return Battery(params, [index for index, _ in motors],
+                   [motor_max_power_w(rotor.km_nm_s2, rotor.w_max_rad_s) for _, rotor in motors])
 
 
 def route_param_changes(params: ParamStore, core, battery: Battery) -> None:

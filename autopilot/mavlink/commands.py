@@ -95,6 +95,7 @@ class CommandDispatcher:
             mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_message_interval,
             mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._request_capabilities,
             mavlink.MAV_CMD_REQUEST_PROTOCOL_VERSION: self._request_protocol_version,
+            mavlink.MAV_CMD_INJECT_FAILURE: self._inject_failure,
         }
 
     def supports(self, command: int) -> bool:
@@ -147,6 +148,18 @@ class CommandDispatcher:
             )
         cmd = self._app.commander
         return self._commander_result(lambda: cmd.request_takeoff(alt_m=alt_amsl_m), "takeoff")
+
+    def _inject_failure(self, req, link, now_us):
+        """INJECT_FAILURE: param1 FAILURE_UNIT, param2 FAILURE_TYPE, param3 instance (0 all), gated
+        by SYS_FAILURE_EN (DENIED while 0) and answered as PX4's handlers answer (faults/injection.py);
+        an accepted failure is announced (WARNING), a refusal says why."""
+        app = self._app
+        enabled = app.params.get("SYS_FAILURE_EN") == 1
+        outcome = app.faults.request(enabled, req.params[0], req.params[1], req.params[2])
+        if outcome.result == ACCEPTED:
+            app.events.emit(WARNING, outcome.text, "info")
+            return CommandOutcome(ACCEPTED)
+        return self.refuse(outcome.text, outcome.result)
 
     def _land(self, req, link, now_us):
         cmd = self._app.commander

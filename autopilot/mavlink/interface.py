@@ -17,6 +17,7 @@ from typing import Callable, Sequence
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.events import ERROR, INFO, Event
+from autopilot.faults.injection import MAVLINK_SIGNAL, OFF
 from autopilot.mavlink import messages as m
 from autopilot.mavlink.commands import CommandDispatcher, CommandOutcome, CommandRequest
 from autopilot.mavlink.endpoints import EndpointConfig, UdpEndpoint
@@ -227,6 +228,9 @@ class MavlinkInterface:
         if msg.get_srcSystem() == self.system_id and msg.get_srcComponent() == self.component_id:
             self._ignore("own_echo")
             return
+        if self._app.faults.kind(MAVLINK_SIGNAL) == OFF and not _ends_signal_failure(msg):
+            self._ignore("mavlink_signal_failure")     # injected (faults/injection.py)
+            return
         handler = self._handlers.get(msg.get_type())
         if handler is None:
             self._ignore(f"unhandled:{msg.get_type()}")
@@ -327,3 +331,10 @@ class MavlinkInterface:
             for link in self.links:
                 for chunk in m.statustext_chunks(link.encoder, event.severity, event.text, self._statustext_id):
                     link.send(chunk)
+
+
+def _ends_signal_failure(msg) -> bool:
+    """An injected MAVLink signal failure drops every message except the INJECT_FAILURE command
+    that can end it (PX4 has no way back once its link is gone; a test needs one)."""
+    return msg.get_type() in ("COMMAND_LONG", "COMMAND_INT") and msg.command == mavlink.MAV_CMD_INJECT_FAILURE
+

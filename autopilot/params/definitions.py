@@ -23,6 +23,7 @@ PARAM_SOURCES: tuple[str, ...] = (
     "autopilot.geofence.params:PARAMS",              # geofence and its breach prediction
     "autopilot.battery:PARAMS",
     "autopilot.mavlink.link_params:PARAMS",
+    "autopilot.faults.params:PARAMS",                # failure injection (SYS_FAILURE_EN)
 )
 
 # INT32 parameters travel bytewise in PARAM_VALUE's float field (PX4's encoding). Int32 bit

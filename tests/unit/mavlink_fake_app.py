@@ -21,6 +21,8 @@ from autopilot.commander.checks import Check
 from autopilot.commander.status import LANDED_STATE_ON_GROUND, Home, Result, VehicleStatus
 from autopilot.estimator.estimate import Estimate, EstimatorFlags, TestRatios
 from autopilot.events import EventBus, WARNING
+from autopilot.faults.injection import FailureInjection
+from autopilot.faults.params import PARAMS as FAULT_PARAMS
 from autopilot.mavlink.endpoints import EndpointConfig
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link_params import PARAMS as LINK_PARAMS
@@ -190,7 +192,7 @@ class FakeCommander:
 class FakeApp:
     def __init__(self, param_path=None, plan_path=None) -> None:
         self.events = EventBus()
-        self.params = ParamStore(BATTERY_PARAMS + LINK_PARAMS + EXTRA_PARAMS, param_path)
+        self.params = ParamStore(BATTERY_PARAMS + LINK_PARAMS + FAULT_PARAMS + EXTRA_PARAMS, param_path)
         self.plans = PlanStore(plan_path, self.events)
         self.mission_progress = make_mission_progress(self.plans)   # as the app wires it
         self.core = FakeCore()
@@ -198,6 +200,7 @@ class FakeApp:
         self.airframe = FakeAirframe()
         self.battery = Battery(self.params, (0, 1, 2, 3), (60.0, 60.0, 60.0, 60.0))
         self.gps: GpsFix | None = GpsFix(0, 3, HOME_LAT_DEG, HOME_LON_DEG, HOME_ALT_M, (0.0, 0.0, 0.0), 0.8, 1.2, 10)
+        self.faults = FailureInjection(4)
         self.t_us = 0
         self.actuator_controls = [0.0] * 16
 
