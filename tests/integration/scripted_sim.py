@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import struct
 import time
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -46,6 +47,18 @@ class ScriptedSim:
     def send(self, data: bytes) -> None:
         self.sock.sendto(data, self.peer)
 
+    def step(self, t_us: int, *messages: bytes):
+        """Send one step's messages (the HIL_SENSOR of t_us first) and return the autopilot's
+        HIL_ACTUATOR_CONTROLS for it; AssertionError if none comes within REPLY_TIMEOUT_S."""
+        for data in messages:
+            self.send(data)
+        deadline = time.monotonic() + REPLY_TIMEOUT_S
+        while time.monotonic() < deadline:
+            for msg in self.recv(deadline - time.monotonic()):
+                if msg.get_type() == "HIL_ACTUATOR_CONTROLS" and msg.time_usec == t_us:
+                    return msg
+        raise AssertionError(f"no HIL_ACTUATOR_CONTROLS for the HIL_SENSOR of t={t_us} within {REPLY_TIMEOUT_S} s")
+
     def sensor(self, t_us: int) -> bytes:
         # at rest, level, heading north: accel -g on z (FRD), Zurich-like field, sea-level-ish pressure
         return self.mav.hil_sensor_encode(t_us, 0.0, 0.0, -9.80665, 0.0, 0.0, 0.0, 0.21, 0.0, 0.42,
@@ -70,3 +83,56 @@ class ScriptedSim:
             t_us, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 473977420, 85455940, int((488.0 + up_m) * 1000),
             0, 0, 0, 0, 0, 0, 0, -1000).pack(self.mav)
 
+
+class ScriptedGcs:
+    """A ground station on the autopilot's GCS remote port (pymavlink): service() takes what arrived,
+    command() sends a COMMAND_LONG, heartbeat() a GCS HEARTBEAT; the latest of each message type
+    is in latest."""
+
+    def __init__(self) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.setblocking(False)
+        self.port = self.sock.getsockname()[1]
+        self.mav = mavlink.MAVLink(None, 255, 190)
+        self.parser = mavlink.MAVLink(None)
+        self.parser.robust_parsing = True
+        self.peer = None
+        self.heartbeat = None
+        self.acks: dict[int, int] = {}
+        self.texts: list[str] = []
+        self.latest: dict[str, object] = {}
+
+    def service(self) -> None:
+        while True:
+            try:
+                data, self.peer = self.sock.recvfrom(65536)
+            except BlockingIOError:
+                return
+            for msg in self.parser.parse_buffer(data) or []:
+                kind = msg.get_type()
+                self.latest[kind] = msg
+                if kind == "HEARTBEAT":
+                    self.heartbeat = msg
+                elif kind == "COMMAND_ACK":
+                    self.acks[msg.command] = msg.result
+                elif kind == "STATUSTEXT":
+                    self.texts.append(msg.text)
+
+    def command(self, command: int, *params: float) -> None:
+        self.acks.pop(command, None)
+        p = list(params) + [0.0] * (7 - len(params))
+        self.sock.sendto(self.mav.command_long_encode(1, 1, command, 0, *p).pack(self.mav), self.peer)
+
+    def send_heartbeat(self) -> None:
+        self.sock.sendto(self.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID,
+                                                   0, 0, 0).pack(self.mav), self.peer)
+
+    def set_int_param(self, name: str, value: int) -> None:
+        """PARAM_SET of an INT32 parameter, its bits carried in the float field (PX4's encoding)."""
+        bits = struct.unpack("<f", struct.pack("<i", int(value)))[0]
+        self.sock.sendto(self.mav.param_set_encode(1, 1, name.encode(), bits,
+                                                   mavlink.MAV_PARAM_TYPE_INT32).pack(self.mav), self.peer)
+
+    def close(self) -> None:
+        self.sock.close()

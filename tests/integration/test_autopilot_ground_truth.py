@@ -8,15 +8,13 @@ and takes off."""
 from __future__ import annotations
 
 import math
-import socket
-import time
 
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot_process import Processes, free_port
 from contract.hil_timing import SENSOR_PERIOD_US
-from scripted_sim import REPLY_TIMEOUT_S, ScriptedSim
+from scripted_sim import ScriptedGcs, ScriptedSim
 
 from fleet.demo_flight import fly_measured
 from fleet.stack import Stack
@@ -67,48 +65,11 @@ def test_flight_on_ground_truth_follows_the_truth(tmp_path, port_slot):
           f"climb {climb:.2f} m")
 
 
-class _Gcs:
-    """A ground station on the autopilot's GCS remote port (pymavlink)."""
-
-    def __init__(self) -> None:
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", 0))
-        self.sock.setblocking(False)
-        self.port = self.sock.getsockname()[1]
-        self.mav = mavlink.MAVLink(None, 255, 190)
-        self.parser = mavlink.MAVLink(None)
-        self.parser.robust_parsing = True
-        self.peer = None
-        self.heartbeat = None
-        self.acks: dict[int, int] = {}
-        self.texts: list[str] = []
-
-    def service(self) -> None:
-        while True:
-            try:
-                data, self.peer = self.sock.recvfrom(65536)
-            except BlockingIOError:
-                return
-            for msg in self.parser.parse_buffer(data) or []:
-                kind = msg.get_type()
-                if kind == "HEARTBEAT":
-                    self.heartbeat = msg
-                elif kind == "COMMAND_ACK":
-                    self.acks[msg.command] = msg.result
-                elif kind == "STATUSTEXT":
-                    self.texts.append(msg.text)
-
-    def command(self, command: int, *params: float) -> None:
-        self.acks.pop(command, None)
-        p = list(params) + [0.0] * (7 - len(params))
-        self.sock.sendto(self.mav.command_long_encode(1, 1, command, 0, *p).pack(self.mav), self.peer)
-
-
 def test_arms_and_takes_off_on_imu_and_ground_truth_alone_without_gps():
     """A simulator bridge that sends HIL_SENSOR with accelerometer and gyro only and no HIL_GPS,
     plus HIL_STATE_QUATERNION: `--use-ground-truth` arms on it and spins the motors up for a
     takeoff (the scripted vehicle stays on the ground, so the climb command saturates)."""
-    sim, gcs = ScriptedSim(), _Gcs()
+    sim, gcs = ScriptedSim(), ScriptedGcs()
     try:
         with Processes() as procs:
             ap = procs.autopilot("--hil", f"udp:127.0.0.1:{sim.port}", "--no-zenoh", "--use-ground-truth",
@@ -119,21 +80,13 @@ def test_arms_and_takes_off_on_imu_and_ground_truth_alone_without_gps():
             motors = []
             for k in range(1, 2501):                      # 10 s of sim time
                 t_us = k * SENSOR_PERIOD_US
-                sim.send(sim.sensor_imu_only(t_us))
-                sim.send(sim.ground_truth(t_us))
-                reply = None
-                deadline = time.monotonic() + REPLY_TIMEOUT_S
-                while reply is None and time.monotonic() < deadline:
-                    reply = next((m for m in sim.recv(deadline - time.monotonic())
-                                  if m.get_type() == "HIL_ACTUATOR_CONTROLS"), None)
-                assert reply is not None, f"no reply to the HIL_SENSOR of t={t_us}:\n{ap.text()}"
+                reply = sim.step(t_us, sim.sensor_imu_only(t_us), sim.ground_truth(t_us))
                 if k % 25:
                     continue
                 gcs.service()
                 if gcs.peer is None:
                     continue
-                gcs.sock.sendto(gcs.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID,
-                                                         0, 0, 0).pack(gcs.mav), gcs.peer)
+                gcs.send_heartbeat()
                 if armed_at_k is None and k >= 500:
                     if gcs.acks.get(mavlink.MAV_CMD_COMPONENT_ARM_DISARM) == mavlink.MAV_RESULT_ACCEPTED:
                         armed_at_k = k
@@ -148,7 +101,7 @@ def test_arms_and_takes_off_on_imu_and_ground_truth_alone_without_gps():
             assert ap.stop() == 0, ap.text()
     finally:
         sim.close()
-        gcs.sock.close()
+        gcs.close()
     denials = [t for t in gcs.texts if "denied" in t.lower()]
     assert armed_at_k is not None, f"never armed; texts {gcs.texts[-10:]}"
     assert not any("GPS" in t for t in denials), denials
