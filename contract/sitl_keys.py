@@ -8,12 +8,14 @@ key by hand. Instance `i` is the same number as `sitl run --instance i` (HIL por
 | `sitl/{i}/truth`  | published at 50 Hz of sim time | ground truth, JSON (see docs/hil.md) |
 | `sitl/{i}/status` | published at 1 Hz of sim time  | link state and bad-input counters, JSON |
 | `sitl/{i}/reset`  | subscribed                     | any put: vehicle back to rest at home, HIL_SENSOR bit 31 |
+| `sitl/{i}/fault`  | queryable                      | a get with a fault spec as payload: queued for the next step, answered with a JSON ack (docs/faults.md) |
 """
 
 ROOT = "sitl"
 TRUTH = "truth"
 STATUS = "status"
 RESET = "reset"
+FAULT = "fault"
 
 
 def instance_prefix(instance: int) -> str:
@@ -34,6 +36,11 @@ def status_key(instance: int) -> str:
 def reset_key(instance: int) -> str:
     """Put anything here to reset one instance's vehicle, `sitl/{instance}/reset`."""
     return f"{instance_prefix(instance)}/{RESET}"
+
+
+def fault_key(instance: int) -> str:
+    """Query (get) here with a fault spec as payload to inject a fault, `sitl/{instance}/fault`."""
+    return f"{instance_prefix(instance)}/{FAULT}"
 
 
 ALL_TRUTH = f"{ROOT}/*/{TRUTH}"    # subscribe to the ground truth of every instance

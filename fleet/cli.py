@@ -1,7 +1,7 @@
 """`sitl`: the installed command line, the physics daemon's subcommands and the fleet tools.
 
 `run` and `airframes` are registered from the daemon's own modules (sitl/commands/), `up`,
-`demo`, `monitor`, `record`, `plot` and `bridge` from fleet/commands/; each module defines
+`demo`, `monitor`, `record`, `plot`, `bridge` and `fault` from fleet/commands/; each module defines
 `register(subparsers)`, which adds its parser and sets `handler=` to a function taking the
 parsed arguments and returning the exit status. COMMANDS lists them, in name order.
 `python -m fleet ...` is the same command.
@@ -17,11 +17,11 @@ import argparse
 import sys
 
 from contract.cli_support import run_main
-from fleet.commands import bridge, demo, monitor, plot, record, up
+from fleet.commands import bridge, demo, fault, monitor, plot, record, up
 from sitl.cli import DESCRIPTION
 from sitl.commands import airframes, run
 
-COMMANDS = (airframes, bridge, demo, monitor, plot, record, run, up)
+COMMANDS = (airframes, bridge, demo, fault, monitor, plot, record, run, up)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -4,7 +4,7 @@ Each subcommand is a module of `sitl.commands` defining `register(subparsers)`, 
 parser and sets `handler=` to a function taking the parsed arguments and returning the exit
 status; COMMANDS lists them. The installed `sitl` command is the fleet's command line
 (fleet/cli.py), which registers these two next to the fleet tools (`up`, `demo`, `monitor`,
-`record`, `plot`, `bridge`); the daemon cannot import the fleet, so `python -m sitl up` names
+`record`, `plot`, `bridge`, `fault`); the daemon cannot import the fleet, so `python -m sitl up` names
 the command to run instead.
 
 Exit status: 0 on success and on a clean stop (Ctrl-C, SIGTERM); 2 for a usage error or a bad
@@ -21,7 +21,7 @@ from contract.cli_support import EXIT_USAGE, run_main
 from sitl.commands import airframes, run
 
 COMMANDS = (airframes, run)
-FLEET_COMMANDS = ("up", "demo", "monitor", "record", "plot", "bridge")   # fleet/cli.py's own
+FLEET_COMMANDS = ("up", "demo", "monitor", "record", "plot", "bridge", "fault")   # fleet/cli.py's own
 DESCRIPTION = ("Multirotor physics daemon speaking PX4's simulator (HIL) MAVLink protocol "
                "in lockstep, with ground truth over Zenoh.")
 

@@ -3,7 +3,8 @@
 One iteration is one sensor period (4000 us of sim time, 250 Hz) at sim time `t_us`:
 
 1. drain the link (late or extra messages), apply the newest actuator message if any;
-2. reset the vehicle if asked (Zenoh `sitl/{i}/reset`); sample the sensors for `t_us` and send
+2. reset the vehicle if asked (Zenoh `sitl/{i}/reset`); move the faults to `t_us`
+   (sitl/faults/: scheduled ones and those asked for on `sitl/{i}/fault`); sample the sensors for `t_us` and send
    HIL_SENSOR (bit 31 of fields_updated on the first one after a reset), HIL_GPS when the GPS has a fix due, and
    HIL_STATE_QUATERNION at the interval the autopilot asked for (default 50 Hz);
 3. publish ground truth over Zenoh at 50 Hz of sim time;
@@ -21,8 +22,9 @@ Phases:
   every RESEND_PERIOD_S so a restarted autopilot picks it up; the reply resumes it (one line);
 - free running (--no-lockstep): real time (x speed), using the latest actuator values.
 
-The sequence of physics inputs depends only on the actuator messages received for each step,
-so the same seed and the same replies give bit-identical ground truth.
+The sequence of physics inputs depends only on the actuator messages received for each step
+and the fault schedule (in sim time), so the same seed, the same replies and the same schedule
+give bit-identical ground truth.
 """
 
 from __future__ import annotations
@@ -115,7 +117,7 @@ class Simulation:
 
     def __init__(self, config: LoopConfig, vehicle, actuator_map, sensors, wind, home,
                  link: HilLink, packer: HilPacker, telemetry=None,
-                 clock: Callable[[], float] = time.perf_counter):
+                 clock: Callable[[], float] = time.perf_counter, faults=None):
         self.config = config
         self._vehicle = vehicle
         self._actuators = actuator_map
@@ -125,6 +127,7 @@ class Simulation:
         self._link = link
         self._packer = packer
         self._telemetry = telemetry
+        self._faults = faults            # sitl.faults.injector.FaultInjector or None
         self._clock = clock
         self._limited = RateLimitedLog(log)
         self._substeps = substeps_per_sensor_step(config.physics_hz)
@@ -169,6 +172,8 @@ class Simulation:
                 self._drain_link()
                 if self._telemetry is not None and self._telemetry.take_reset_request():
                     self._reset_vehicle()
+                if self._faults is not None:
+                    self._faults.step(self.t_us)
                 self._send_step_messages()
                 self._publish()
                 if self.phase is Phase.LOCKSTEP:
@@ -343,7 +348,10 @@ class Simulation:
 
     def _integrate(self) -> None:
         t0 = self._clock()
-        self._wind_ned_m_s = self._wind.advance(_SENSOR_PERIOD_S)   # held over the substeps
+        wind = self._wind.advance(_SENSOR_PERIOD_S)   # held over the substeps
+        if self._faults is not None:
+            wind = self._faults.wind_ned_m_s(wind)       # plus a gust
+        self._wind_ned_m_s = wind
         self._vehicle.step_n(self._substeps, self._dt_s, self._w_cmd_rad_s, self._servo_cmd_rad,
                              self._wind_ned_m_s)
         self.times.physics += self._clock() - t0
@@ -398,7 +406,7 @@ class Simulation:
 
     # --- reports -------------------------------------------------------------------------------
     def status(self) -> dict:
-        return {
+        status = {
             "time_usec": self.t_us,
             "steps": self.steps,
             "resets": self.resets,
@@ -407,6 +415,9 @@ class Simulation:
             "armed": self._armed,
             "counters": self._link.counters.as_dict(),
         }
+        if self._faults is not None:
+            status.update(self._faults.status())
+        return status
 
     def summary(self) -> str:
         sim_s = (self.t_us - START_TIME_US) * 1e-6

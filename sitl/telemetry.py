@@ -21,7 +21,10 @@ never stall the loop. The truth (50 Hz) is encoded and put only while a subscrib
 (contract.zenoh_session.has_subscribers): nothing is packed for a key nobody listens to.
 
 Payloads are JSON objects (UTF-8); the fields are documented in docs/telemetry.md. The session also
-subscribes to `sitl/{i}/reset`: a put there raises a flag the loop reads between steps.
+subscribes to `sitl/{i}/reset`: a put there raises a flag the loop reads between steps; and, given
+a fault inbox (sitl/faults/inbox.py), serves the queryable `sitl/{i}/fault`: a get with one fault
+spec as its payload is checked and queued for the next step, and answered at once with the JSON
+acknowledgement or the error (docs/faults.md).
 """
 
 from __future__ import annotations
@@ -128,8 +131,9 @@ class ZenohTelemetry:
     """Publishes `sitl/{instance}/truth` and `sitl/{instance}/status` for one simulator."""
 
     def __init__(self, instance: int, connect_endpoint: str | None = None,
-                 listen_endpoint: str | None = None):
+                 listen_endpoint: str | None = None, fault_inbox=None):
         self.instance = instance
+        self._fault_inbox = fault_inbox   # sitl.faults.inbox.FaultInbox: serve sitl/{i}/fault
         self.connect_endpoint = connect_endpoint
         self.listen_endpoint = listen_endpoint or default_listen_endpoint(instance, connect_endpoint)
         self._session = None
@@ -138,6 +142,7 @@ class ZenohTelemetry:
         self._disabled = False
         self._lock = threading.Lock()
         self._reset_subscriber = None
+        self._fault_queryable = None
         self._reset_requested = threading.Event()
         self.published = 0
 
@@ -167,6 +172,10 @@ class ZenohTelemetry:
                                                    congestion_control=drop)
             reset_subscriber = session.declare_subscriber(keys.reset_key(self.instance),
                                                           self._on_reset)
+            fault_queryable = None
+            if self._fault_inbox is not None:
+                fault_queryable = session.declare_queryable(keys.fault_key(self.instance),
+                                                            self._on_fault_query)
         except Exception as exc:
             session.close()
             self._disable(f"cannot declare the Zenoh publishers: {exc}")
@@ -174,6 +183,7 @@ class ZenohTelemetry:
         with self._lock:
             self._session = session
             self._reset_subscriber = reset_subscriber
+            self._fault_queryable = fault_queryable
             self._status_pub = status_pub
             self._truth_pub = truth_pub
         where = (f"connecting to {self.connect_endpoint}" if self.connect_endpoint
@@ -185,6 +195,14 @@ class ZenohTelemetry:
 
     def _on_reset(self, _sample) -> None:     # on a Zenoh thread: only raise the flag
         self._reset_requested.set()
+
+    def _on_fault_query(self, query) -> None:     # on a Zenoh thread: parse, queue, answer
+        try:
+            payload = query.payload
+            reply = self._fault_inbox.submit(None if payload is None else payload.to_bytes())
+            query.reply(query.key_expr, json.dumps(reply, separators=(",", ":")).encode())
+        except Exception as exc:  # zenoh raises its own error types; never into zenoh's thread
+            log.debug("answering a query on %s: %s", keys.fault_key(self.instance), exc)
 
     def take_reset_request(self) -> bool:
         """True once per reset put received since the last call."""

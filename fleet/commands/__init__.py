@@ -1,5 +1,5 @@
 """The fleet's subcommands of the `sitl` command line (`up`, `demo`, `monitor`, `record`,
-`plot`, `bridge`), one module each; `run` and `airframes` are the daemon's (sitl/commands/).
+`plot`, `bridge`, `fault`), one module each; `run` and `airframes` are the daemon's (sitl/commands/).
 
 To add `sitl NAME`: create `fleet/commands/NAME.py` defining
 

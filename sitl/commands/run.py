@@ -70,6 +70,11 @@ def register(subparsers) -> None:
                              "standalone (subscribers connect there), an OS-chosen loopback "
                              "port with --zenoh-connect")
     parser.add_argument("--no-zenoh", action="store_true", help="publish nothing over Zenoh")
+    parser.add_argument("--fault", action="append", default=None, metavar="SPEC",
+                        help="inject a fault the autopilot is not told about (repeatable), e.g. "
+                             "motor:2@t=30, prop:0:0.3@t=20, gps-jam@t=40+15, gps-spoof:5,0,0@t=40, "
+                             "gust:8,0,0:rise=1@t=10+3, clear@t=60 (sim time, s; docs/faults.md); "
+                             "more at run time with `sitl fault` over Zenoh (sitl/INSTANCE/fault)")
     add_log_level_option(parser)
     parser.set_defaults(handler=run)
 
@@ -119,6 +124,8 @@ def build(args):
     from sitl.airframe import AirframeError, load_airframe
     from sitl.dynamics.vehicle import Vehicle
     from sitl.environment import Wind
+    from sitl.faults.inbox import FaultInbox
+    from sitl.faults.injector import FaultInjector
     from sitl.geo import DEFAULT_HOME, parse_home
     from sitl.hil_link import HilLink, LinkCounters, LinkError, open_transport
     from sitl.hil_messages import HilPacker
@@ -131,6 +138,7 @@ def build(args):
         airframe = load_airframe(args.airframe)
     except AirframeError as exc:
         raise CliError(f"--airframe {args.airframe}: {exc}") from None
+    fault_specs = parse_fault_options(args.fault or (), len(airframe.rotors))
     try:
         home = parse_home(args.home) if args.home is not None else DEFAULT_HOME
     except ValueError as exc:
@@ -159,9 +167,28 @@ def build(args):
         raise CliError(str(exc)) from None
     packer = HilPacker()
     link = HilLink(transport, counters, packer)
+    inbox = None if args.no_zenoh else FaultInbox(len(airframe.rotors))
+    faults = FaultInjector(vehicle, sensors.gps.interference, inbox)
+    for spec in fault_specs:
+        faults.add(spec, now_us=0)
     telemetry = None
     if not args.no_zenoh:
-        telemetry = ZenohTelemetry(args.instance, args.zenoh_connect, args.zenoh_listen)
+        telemetry = ZenohTelemetry(args.instance, args.zenoh_connect, args.zenoh_listen,
+                                   fault_inbox=inbox)
         telemetry.start()       # synchronous, a few ms; a failure only turns telemetry off
-    sim = Simulation(config, vehicle, actuators, sensors, wind, home, link, packer, telemetry)
+    sim = Simulation(config, vehicle, actuators, sensors, wind, home, link, packer, telemetry,
+                     faults=faults)
     return sim, link, telemetry, airframe.name
+
+
+def parse_fault_options(texts, n_rotors: int) -> list:
+    """The FaultSpecs of the --fault options; CliError (one line) for the first bad one."""
+    from sitl.faults.spec import FaultSpecError, parse_fault_spec
+
+    specs = []
+    for text in texts:
+        try:
+            specs.append(parse_fault_spec(text, n_rotors))
+        except FaultSpecError as exc:
+            raise CliError(f"--fault {exc}") from None
+    return specs

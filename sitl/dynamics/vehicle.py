@@ -5,6 +5,7 @@
     vehicle.step_n(4, 0.001, w_cmd_rad_s, servo_cmd_rad, wind_ned_m_s)
     truth = vehicle.truth()          # copies, to keep
     live = vehicle.truth_view()      # read-only views, refreshed in place (the loop's path)
+    vehicle.set_rotor_faults(thrust_scale, stopped)   # damaged props, stopped motors (faults)
 
 Commands are held over the step (n steps for step_n). Passing float64 numpy arrays (or None
 for no servos / no wind) keeps a step free of allocation; other sequences are converted.
@@ -123,6 +124,10 @@ class Vehicle:
         n_points = airframe.contact_points_frd_m.shape[0]
         self._body = _body_array(airframe, self.params)
         self._rotors = _rotor_table(airframe)
+        # the healthy rotors' kF, kM and w_max, which set_rotor_faults scales
+        self._healthy_kf = self._rotors[:, L.R_KF].copy()
+        self._healthy_km = self._rotors[:, L.R_KM].copy()
+        self._healthy_w_max = self._rotors[:, L.R_W_MAX].copy()
         self._servos = _servo_table(airframe)
         self._contacts = np.ascontiguousarray(airframe.contact_points_frd_m, dtype=np.float64)
         self._state = np.zeros(L.N_RIGID + self.n_rotors + self.n_servos)
@@ -165,7 +170,7 @@ class Vehicle:
                         "omega_frd_rad_s")
         rotor_w = _vector(np.zeros(self.n_rotors) if rotor_w_rad_s is None else rotor_w_rad_s,
                           self.n_rotors, "rotor_w_rad_s")
-        w_max = self._rotors[:, L.R_W_MAX]
+        w_max = self._healthy_w_max
         if np.any(rotor_w < 0.0) or np.any(rotor_w > w_max):
             raise VehicleError(f"rotor_w_rad_s must lie in [0, w_max], got {rotor_w.tolist()}")
         servo = _vector(np.zeros(self.n_servos) if servo_angle_rad is None else servo_angle_rad,
@@ -194,6 +199,44 @@ class Vehicle:
 
     def _lowest_point_z(self, pos: np.ndarray, rot: np.ndarray) -> float:
         return float(np.max(pos[2] + self._contacts @ rot[2]))
+
+    # ------------------------------------------------------------------ rotor faults
+    def set_rotor_faults(self, thrust_scale, stopped) -> None:
+        """Damaged propellers and stopped motors, until the next call (reset() keeps them).
+
+        thrust_scale: per rotor, 0..1, the fraction of its thrust kF w^2 left, applied to its
+        drag torque kM w^2 in the same proportion (1: healthy). stopped: per rotor, true if its
+        motor delivers no speed: the rotor spins down with its tau_down whatever the command,
+        then gives no thrust, torque or momentum. Only the rotor table changes (kF, kM, w_max
+        in place), so the step keeps its kernels and allocates nothing. VehicleError, nothing
+        changed, for a wrong size or a scale outside 0..1.
+        """
+        try:
+            scale = _vector(thrust_scale, self.n_rotors, "thrust_scale")
+        except (TypeError, ValueError) as exc:
+            raise VehicleError(f"thrust_scale must be {self.n_rotors} numbers: {exc}") from None
+        if np.any(scale < 0.0) or np.any(scale > 1.0):
+            raise VehicleError(f"thrust_scale must lie in [0, 1], got {scale.tolist()}")
+        try:
+            stop = np.asarray(stopped, dtype=bool)
+        except (TypeError, ValueError):
+            raise VehicleError(f"stopped must be {self.n_rotors} booleans, got {stopped!r}") from None
+        if stop.shape != (self.n_rotors,):
+            raise VehicleError(f"stopped must be {self.n_rotors} booleans, got {stopped!r}")
+        table = self._rotors
+        table[:, L.R_KF] = self._healthy_kf * scale
+        table[:, L.R_KM] = self._healthy_km * scale
+        table[:, L.R_W_MAX] = np.where(stop, 0.0, self._healthy_w_max)
+
+    @property
+    def rotor_thrust_scale(self) -> np.ndarray:
+        """Per rotor, the fraction of its healthy thrust left (copy; set_rotor_faults)."""
+        return self._rotors[:, L.R_KF] / self._healthy_kf
+
+    @property
+    def rotor_stopped(self) -> np.ndarray:
+        """Per rotor, true while its motor is stopped (copy; set_rotor_faults)."""
+        return self._rotors[:, L.R_W_MAX] == 0.0
 
     # ------------------------------------------------------------------ stepping
     def step(self, dt_s: float, w_cmd_rad_s, servo_cmd_rad=None, wind_ned_m_s=None) -> None:

@@ -7,6 +7,11 @@ linearly interpolated between the recorded steps around it, with errors added:
 - velocity, per NED axis: a Gauss-Markov error (white noise when its correlation time is 0).
 Ground speed and course over ground come from the noisy velocity. Reported accuracy (eph, epv),
 fix type and satellite count are constants from ``GpsParams``. Figures and sources there.
+
+``Gps.interference`` (a ``GpsInterference``) is what the world does to the signal (the fault
+injector, sitl/faults/, sets it): a jammed receiver reports no fix; a spoofed one reports a
+position and velocity moved by the spoofer's offsets. The errors above advance at every fix
+either way, so the noise after an interference is the noise a clean run has at that time.
 """
 
 from __future__ import annotations
@@ -22,6 +27,31 @@ from sitl.sensors.params import GpsParams
 from sitl.sensors.samples import GpsSample
 
 _TWO_PI = 2.0 * math.pi
+GPS_FIX_TYPE_NO_FIX = 1   # MAVLink GPS_FIX_TYPE: "no position information, GPS is connected"
+# m: eph / epv without a fix; PX4 SensorGpsSim.cpp reports 100 m for both when it has no fix
+NO_FIX_ACCURACY_M = 100.0
+
+
+class GpsInterference:
+    """What jamming and spoofing do to the receiver's fixes (sitl/faults/ writes it).
+
+    jammed: no fix (HIL_GPS fix type NO_FIX, no satellites, eph/epv NO_FIX_ACCURACY_M, the last
+    reported position held, velocity unknown). offset_ned_m / vel_offset_ned_m_s: added to the
+    position (m NED, before the geodetic conversion, so lat, lon and alt move together) and to
+    the velocity (m/s NED) of every fix while not jammed.
+    """
+
+    __slots__ = ("jammed", "offset_ned_m", "vel_offset_ned_m_s")
+
+    def __init__(self) -> None:
+        self.jammed = False
+        self.offset_ned_m = [0.0, 0.0, 0.0]
+        self.vel_offset_ned_m_s = [0.0, 0.0, 0.0]
+
+    def clear(self) -> None:
+        self.jammed = False
+        self.offset_ned_m[:] = (0.0, 0.0, 0.0)
+        self.vel_offset_ned_m_s[:] = (0.0, 0.0, 0.0)
 
 
 class Gps:
@@ -43,6 +73,8 @@ class Gps:
         "_step_v_m",
         "_vel_phi",
         "_vel_step_ned_m_s",
+        "_last_geodetic",
+        "interference",
     )
 
     def __init__(self, params: GpsParams, home: GeoPoint, stream: NormalStream | None) -> None:
@@ -57,6 +89,8 @@ class Gps:
         self._step_v_m = 0.0
         self._vel_phi = 0.0
         self._vel_step_ned_m_s = (0.0, 0.0, 0.0)
+        self._last_geodetic = (home.lat_deg, home.lon_deg, home.alt_m)   # the last fix reported
+        self.interference = GpsInterference()
         self.reset()
 
     def reset(self) -> None:
@@ -148,10 +182,19 @@ class Gps:
         measured_us, truth = self._delayed_truth(target_us)
         pos_err, vel_err = self._step_errors(t_us)
         self._last_fix_us = t_us
+        interference = self.interference
+        if interference.jammed:
+            return self._no_fix(t_us, measured_us)
+        offset = interference.offset_ned_m
+        vel_offset = interference.vel_offset_ned_m_s
         lat_deg, lon_deg, alt_m = ned_to_geodetic(
-            self._home, (truth[0] + pos_err[0], truth[1] + pos_err[1], truth[2] + pos_err[2])
+            self._home, (truth[0] + pos_err[0] + offset[0], truth[1] + pos_err[1] + offset[1],
+                         truth[2] + pos_err[2] + offset[2])
         )
-        vn, ve, vd = truth[3] + vel_err[0], truth[4] + vel_err[1], truth[5] + vel_err[2]
+        self._last_geodetic = (lat_deg, lon_deg, alt_m)
+        vn = truth[3] + vel_err[0] + vel_offset[0]
+        ve = truth[4] + vel_err[1] + vel_offset[1]
+        vd = truth[5] + vel_err[2] + vel_offset[2]
         cog_rad = math.atan2(ve, vn) % _TWO_PI
         if cog_rad >= _TWO_PI:  # a tiny negative angle rounds up to 2 pi
             cog_rad = 0.0
@@ -168,5 +211,23 @@ class Gps:
             epv_m=p.epv_m,
             fix_type=p.fix_type,
             satellites_visible=p.satellites_visible,
+            measurement_time_usec=measured_us,
+        )
+
+    def _no_fix(self, t_us: int, measured_us: int) -> GpsSample:
+        """A jammed receiver's report: no fix, the last position held, velocity unknown."""
+        lat_deg, lon_deg, alt_m = self._last_geodetic
+        return GpsSample(
+            time_usec=t_us,
+            lat_deg=lat_deg,
+            lon_deg=lon_deg,
+            alt_m=alt_m,
+            vel_ned_m_s=np.zeros(3),
+            ground_speed_m_s=math.nan,   # HIL_GPS vel 65535: unknown
+            cog_rad=math.nan,            # HIL_GPS cog 65535: unknown
+            eph_m=NO_FIX_ACCURACY_M,
+            epv_m=NO_FIX_ACCURACY_M,
+            fix_type=GPS_FIX_TYPE_NO_FIX,
+            satellites_visible=0,
             measurement_time_usec=measured_us,
         )

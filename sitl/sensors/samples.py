@@ -103,8 +103,8 @@ class GpsSample(NamedTuple):
     lon_deg: float  # deg, WGS84 longitude
     alt_m: float  # m, altitude above mean sea level
     vel_ned_m_s: np.ndarray  # (3,) m/s, velocity north, east, down
-    ground_speed_m_s: float  # m/s, horizontal speed
-    cog_rad: float  # rad in [0, 2 pi), course over ground (direction of motion), clockwise from north
+    ground_speed_m_s: float  # m/s, horizontal speed; NaN: unknown (no fix)
+    cog_rad: float  # rad in [0, 2 pi), course over ground (direction of motion), clockwise from north; NaN: unknown
     eph_m: float  # m, reported horizontal position accuracy (1 sigma)
     epv_m: float  # m, reported vertical position accuracy (1 sigma)
     fix_type: int  # GPS_FIX_TYPE (3 = 3D fix)

@@ -13,7 +13,7 @@ from fleet import cli as fleet_cli
 from sitl import cli as sitl_cli
 
 REPO = Path(__file__).resolve().parents[2]
-ALL_COMMANDS = {"run", "airframes", "up", "demo", "monitor", "record", "plot", "bridge"}
+ALL_COMMANDS = {"run", "airframes", "up", "demo", "monitor", "record", "plot", "bridge", "fault"}
 
 
 def subcommands(parser) -> set[str]:
