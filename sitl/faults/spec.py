@@ -248,27 +248,26 @@ def _rotor(text: str, n_rotors: int | None) -> int:
     return index
 
 
-def _positional(fields: list[str], count: int, usage: str) -> tuple[list[str], dict[str, str]]:
-    """(the first `count` fields, the name=value options after them); FaultSpecError naming
-    `usage` when the counts or the forms do not match."""
+def _fields(fields: list[str], count: int, allowed: tuple[str, ...],
+            usage: str) -> tuple[list[str], dict[str, str]]:
+    """(the first `count` fields, the name=value options after them, each one of `allowed`);
+    FaultSpecError naming `usage` when the counts, the forms or the names do not match."""
     if len(fields) < count or any("=" in f for f in fields[:count]):
         raise FaultSpecError(f"expected {usage}")
+    if len(fields) > count and not allowed:
+        raise FaultSpecError(f"too many fields: expected {usage}")
     options: dict[str, str] = {}
     for option in fields[count:]:
         name, eq, value = option.partition("=")
         if not eq or not name or not value:
-            raise FaultSpecError(f"expected name=value after the first {count} field(s) "
-                                 f"of {usage}, got {option!r}")
+            raise FaultSpecError(f"expected name=value options after the first {count} "
+                                 f"field(s) of {usage}, got {option!r}")
+        if name not in allowed:
+            raise FaultSpecError(f"unknown option {name!r}: expected {usage}")
         if name in options:
             raise FaultSpecError(f"option {name!r} given twice")
         options[name] = value
     return fields[:count], options
-
-
-def _check_options(options: dict[str, str], allowed: tuple[str, ...], usage: str) -> None:
-    unknown = sorted(set(options) - set(allowed))
-    if unknown:
-        raise FaultSpecError(f"unknown option(s) {', '.join(unknown)}: expected {usage}")
 
 
 def _duration_option(options: dict[str, str], name: str) -> float:
@@ -281,14 +280,12 @@ def _duration_option(options: dict[str, str], name: str) -> float:
 
 
 def _parse_motor(fields, n_rotors) -> MotorStop:
-    (index,), options = _positional(fields, 1, "motor:I")
-    _check_options(options, (), "motor:I")
+    (index,), _ = _fields(fields, 1, (), "motor:I")
     return MotorStop(_rotor(index, n_rotors))
 
 
 def _parse_prop(fields, n_rotors) -> PropDamage:
-    (index, loss), options = _positional(fields, 2, "prop:I:F (F, the thrust lost, 0 < F <= 1)")
-    _check_options(options, (), "prop:I:F")
+    (index, loss), _ = _fields(fields, 2, (), "prop:I:F (F, the thrust lost, 0 < F <= 1)")
     rotor = _rotor(index, n_rotors)
     fraction = _number(loss, "thrust lost")
     if not 0.0 < fraction <= 1.0:
@@ -304,16 +301,14 @@ def _parse_gps_jam(fields, _n_rotors) -> GpsJam:
 
 def _parse_gps_spoof(fields, _n_rotors) -> GpsSpoof:
     usage = "gps-spoof:N,E,D[:vel=VN,VE,VD][:ramp=S]"
-    (offset,), options = _positional(fields, 1, usage)
-    _check_options(options, ("vel", "ramp"), usage)
+    (offset,), options = _fields(fields, 1, ("vel", "ramp"), usage)
     vel = _vector(options["vel"], "vel (m/s)", MAX_WIND_M_S) if "vel" in options else (0.0, 0.0, 0.0)
     return GpsSpoof(_vector(offset, "offset (m)", MAX_OFFSET_M), vel, _duration_option(options, "ramp"))
 
 
 def _parse_gust(fields, _n_rotors) -> Gust:
     usage = "gust:N,E,D[:rise=S]"
-    (wind,), options = _positional(fields, 1, usage)
-    _check_options(options, ("rise",), usage)
+    (wind,), options = _fields(fields, 1, ("rise",), usage)
     return Gust(_vector(wind, "gust (m/s)", MAX_WIND_M_S), _duration_option(options, "rise"))
 
 
