@@ -89,11 +89,11 @@ class FaultInbox:
             raise FaultSpecError(f"{held} faults scheduled or active, at most {MAX_FAULTS}: "
                                  f"send `clear` first")
 
-    def take(self) -> list[FaultSpec]:
+    def take(self) -> tuple[FaultSpec, ...]:
         """The specs queued since the last call, in arrival order (the loop's thread)."""
         if not self._pending:
-            return []
+            return ()
         with self._lock:
-            specs = list(self._pending)
+            specs = tuple(self._pending)
             self._pending.clear()
         return specs

@@ -38,8 +38,8 @@ class FaultInjector:
         self._gps = gps_interference
         self.inbox = inbox
         self.schedule = FaultSchedule(vehicle.n_rotors)
-        self._applied_scale = np.ones(vehicle.n_rotors)
-        self._applied_stopped = np.zeros(vehicle.n_rotors, dtype=bool)
+        self._applied_scale = [1.0] * vehicle.n_rotors      # what the rotor table holds now
+        self._applied_stopped = [False] * vehicle.n_rotors
         self._wind = np.zeros(3)        # the wind with the gust, returned by wind_ned_m_s
         self._gusting = False
         self.report: tuple[dict, ...] = ()
@@ -61,14 +61,15 @@ class FaultInjector:
         schedule = self.schedule
         if not schedule.due(t_us):
             return
-        for what, entry in schedule.advance(t_us):
+        transitions = schedule.advance(t_us)
+        for what, entry in transitions:
             log.info("fault %s %s at sim t=%.6f s", entry.spec.text, _VERBS[what], t_us / 1e6)
         self._apply(schedule.effects)
-        self._report()
+        if transitions:
+            self._report()
 
     def _apply(self, fx) -> None:
-        if not (np.array_equal(fx.thrust_scale, self._applied_scale)
-                and np.array_equal(fx.stopped, self._applied_stopped)):
+        if fx.thrust_scale != self._applied_scale or fx.stopped != self._applied_stopped:
             self._vehicle.set_rotor_faults(fx.thrust_scale, fx.stopped)
             self._applied_scale[:] = fx.thrust_scale
             self._applied_stopped[:] = fx.stopped
@@ -76,7 +77,7 @@ class FaultInjector:
         gps.jammed = fx.gps_jammed
         gps.offset_ned_m[:] = fx.gps_offset_ned_m
         gps.vel_offset_ned_m_s[:] = fx.gps_vel_offset_ned_m_s
-        self._gusting = bool(np.any(fx.gust_ned_m_s))
+        self._gusting = fx.gusting
 
     def wind_ned_m_s(self, wind_ned_m_s: np.ndarray) -> np.ndarray:
         """The wind the physics see: wind_ned_m_s (NED m/s) plus the active gusts. Without a

@@ -40,26 +40,34 @@ class ScheduledFault:
 
 
 class FaultEffects:
-    """What the active faults do at one time (arrays reused by every update)."""
+    """What the active faults do at one time (containers reused by every update; plain lists
+    where the loop compares or copies them, a few items each)."""
 
     __slots__ = ("thrust_scale", "stopped", "gps_jammed", "gps_offset_ned_m",
-                 "gps_vel_offset_ned_m_s", "gust_ned_m_s")
+                 "gps_vel_offset_ned_m_s", "gust_ned_m_s", "gusting", "_healthy", "_running")
 
     def __init__(self, n_rotors: int) -> None:
-        self.thrust_scale = np.ones(n_rotors)       # per rotor, fraction of thrust and torque left
-        self.stopped = np.zeros(n_rotors, dtype=bool)   # per rotor, motor stopped
+        self._healthy = (1.0,) * n_rotors
+        self._running = (False,) * n_rotors
+        self.thrust_scale = list(self._healthy)   # per rotor, fraction of thrust and torque left
+        self.stopped = list(self._running)        # per rotor, motor stopped
         self.gps_jammed = False
         self.gps_offset_ned_m = [0.0, 0.0, 0.0]          # m NED, spoofed position offset
         self.gps_vel_offset_ned_m_s = [0.0, 0.0, 0.0]    # m/s NED, spoofed velocity offset
         self.gust_ned_m_s = np.zeros(3)                  # m/s NED, added to the mean wind
+        self.gusting = False                             # gust_ned_m_s is not zero
 
     def reset(self) -> None:
-        self.thrust_scale[:] = 1.0
-        self.stopped[:] = False
+        self.thrust_scale[:] = self._healthy
+        self.stopped[:] = self._running
         self.gps_jammed = False
-        self.gps_offset_ned_m[:] = (0.0, 0.0, 0.0)
-        self.gps_vel_offset_ned_m_s[:] = (0.0, 0.0, 0.0)
+        self.gps_offset_ned_m[:] = _ZERO3
+        self.gps_vel_offset_ned_m_s[:] = _ZERO3
         self.gust_ned_m_s[:] = 0.0
+        self.gusting = False
+
+
+_ZERO3 = (0.0, 0.0, 0.0)
 
 
 class FaultSchedule:
@@ -106,10 +114,10 @@ class FaultSchedule:
                 transitions.append(("started", entry))
             kept.append(entry)
         self.entries = kept
-        self._compute_effects(t_us)
         self._next_change_us = min(
             (e.end_us if e.active else e.start_us for e in kept
              if not (e.active and e.end_us is None)), default=math.inf)
+        self._compute_effects(t_us)       # may bring _next_change_us forward (a gust's fall)
         return transitions
 
     def _apply_clears(self, t_us: int) -> list[tuple[str, ScheduledFault]]:
@@ -128,6 +136,7 @@ class FaultSchedule:
         fx = self.effects
         fx.reset()
         varying = False
+        gust = fx.gust_ned_m_s
         for entry in self.entries:
             if not entry.active:
                 continue
@@ -144,11 +153,19 @@ class FaultSchedule:
             elif isinstance(effect, Gust):
                 until_s = math.inf if entry.end_us is None else (entry.end_us - t_us) / US_PER_S
                 factor = gust_factor(since_s, until_s, effect.rise_s)
-                for axis in range(3):
-                    fx.gust_ned_m_s[axis] += factor * effect.wind_ned_m_s[axis]
-                varying |= effect.rise_s > 0.0
+                north, east, down = effect.wind_ned_m_s
+                gust[0] += factor * north
+                gust[1] += factor * east
+                gust[2] += factor * down
+                fx.gusting |= factor != 0.0 and (north != 0.0 or east != 0.0 or down != 0.0)
+                varying |= factor < 1.0          # on its rise: it changes every step
+                if entry.end_us is not None and effect.rise_s > 0.0:
+                    fall_us = entry.end_us - round(effect.rise_s * US_PER_S)
+                    if fall_us > t_us:           # the fall is ahead: recompute from its start
+                        self._next_change_us = min(self._next_change_us, fall_us)
+                    else:                        # on its fall
+                        varying = True
         self._varying = varying
-
 
 def _add_spoof(fx: FaultEffects, spoof: GpsSpoof, since_s: float) -> bool:
     """Add one spoof's offsets at since_s after its start; True while its ramp runs."""

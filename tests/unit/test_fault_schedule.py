@@ -58,7 +58,7 @@ def test_a_clear_removes_every_fault_before_it_and_none_after():
                     2 * S: ["cleared motor:1@t=1", "cleared gps-jam@t=5", "applied clear@t=2"],
                     3 * S: ["started gust:1,0,0@t=3"]}, seen
     assert [e.spec.text for e in schedule.entries] == ["gust:1,0,0@t=3"]
-    assert not schedule.effects.stopped.any() and not schedule.effects.gps_jammed
+    assert not any(schedule.effects.stopped) and not schedule.effects.gps_jammed
 
 
 def test_a_start_in_the_past_is_now_and_a_passed_end_never_acts():
@@ -78,8 +78,8 @@ def test_rotor_faults_combine_per_rotor():
     schedule = schedule_of("prop:1:0.3", "prop:1:0.5", "prop:2:0.2", "motor:2", "motor:3@t=9")
     schedule.advance(0)
     fx = schedule.effects
-    assert fx.thrust_scale.tolist() == pytest.approx([1.0, 0.35, 0.8, 1.0], abs=1e-15), fx.thrust_scale
-    assert fx.stopped.tolist() == [False, False, True, False], fx.stopped
+    assert fx.thrust_scale == pytest.approx([1.0, 0.35, 0.8, 1.0], abs=1e-15), fx.thrust_scale
+    assert fx.stopped == [False, False, True, False], fx.stopped
 
 
 def test_spoofs_and_gusts_add_up():

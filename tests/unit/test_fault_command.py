@@ -1,0 +1,111 @@
+"""The fault command lines: `sitl run --fault SPEC` refuses a bad spec with one line and exit 2
+before opening anything; `sitl fault` checks its specs, asks a simulator's queryable (here an
+in-process one serving a real FaultInbox) and prints its acknowledgement or one error line."""
+
+from __future__ import annotations
+
+import json
+import logging
+
+import pytest
+
+from contract.cli_support import StopRequest
+from contract.rate_limited_log import RateLimitedLog
+from contract.sitl_keys import fault_key
+from fleet import cli as fleet_cli
+from fleet.zenoh_router import free_tcp_endpoint
+from sitl.faults.inbox import FaultInbox
+
+
+def one_error_line(capsys, *needles: str) -> str:
+    out, err = capsys.readouterr()
+    assert err.count("\n") == 1 and all(n in err for n in needles), (out, err)
+    return err
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("motor:4", "rotor 4 does not exist: this airframe has rotors 0..3"),
+    ("gust:1,2@t=5", "expected N,E,D"),
+    ("explode@t=1", "unknown fault 'explode'"),
+])
+def test_sitl_run_refuses_a_bad_fault_with_one_line(spec, message, capsys, monkeypatch):
+    monkeypatch.setattr(StopRequest, "install", lambda self: None)   # keep pytest's own handlers
+    status = fleet_cli.main(["run", "--no-zenoh", "--fault", "motor:1@t=3", "--fault", spec])
+    assert status == 2
+    one_error_line(capsys, "sitl run: error: --fault", message)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["fault"], "give a fault SPEC"),
+    (["fault", "motor"], "expected motor:I"),
+    (["fault", "motor:1", "prop:1:2"], "0 < F <= 1"),
+    (["fault", "--zenoh-connect", "udp/1.2.3.4:5", "motor:1"], "udp/1.2.3.4:5"),
+])
+def test_sitl_fault_refuses_a_bad_request_before_sending(argv, message, capsys):
+    assert fleet_cli.main(argv) == 2
+    one_error_line(capsys, "sitl fault: error:", message)
+
+
+def test_sitl_fault_without_a_router_is_one_error_line(capsys):
+    endpoint = free_tcp_endpoint()            # nothing listens there
+    assert fleet_cli.main(["fault", "--zenoh-connect", endpoint, "--timeout", "0.3", "gps-jam"]) == 2
+    one_error_line(capsys, "sitl fault: error:", endpoint)
+
+
+@pytest.fixture
+def simulator_queryable():
+    """A peer listening on a free loopback endpoint, serving sitl/3/fault with a FaultInbox."""
+    import zenoh
+
+    from contract.zenoh_session import session_config
+
+    endpoint = free_tcp_endpoint()
+    session = zenoh.open(session_config("peer", listen=[endpoint]))
+    quiet = logging.getLogger("test.fault_command.simulator")   # the simulator's own log lines
+    quiet.setLevel(logging.ERROR)                               # are not the command's output
+    inbox = FaultInbox(4, RateLimitedLog(quiet))
+    inbox.now_us = 7_004_000
+
+    def answer(query):
+        payload = query.payload
+        reply = inbox.submit(None if payload is None else payload.to_bytes())
+        query.reply(query.key_expr, json.dumps(reply).encode())
+
+    queryable = session.declare_queryable(fault_key(3), answer)
+    yield endpoint, inbox
+    queryable.undeclare()
+    session.close()
+
+
+def test_sitl_fault_prints_what_the_simulator_acknowledged(simulator_queryable, capsys):
+    endpoint, inbox = simulator_queryable
+    argv = ["fault", "--zenoh-connect", endpoint, "--instance", "3", "--clear", "motor:2@t=30+5", "gps-jam"]
+    assert fleet_cli.main(argv) == 0
+    out, err = capsys.readouterr()
+    lines = out.splitlines()
+    assert len(lines) == 3 and err == "", (out, err)
+    assert "instance 3 at sim t=7.004 s accepted clear at the next step" in lines[0], lines[0]
+    assert "accepted motor:2@t=30+5 from sim t=30.000 s to 35.000 s" in lines[1], lines[1]
+    assert "accepted gps-jam from the next step until cleared" in lines[2], lines[2]
+    assert [s.text for s in inbox.take()] == ["clear", "motor:2@t=30+5", "gps-jam"]
+
+
+def test_sitl_fault_reports_a_rejection_as_one_error_line(simulator_queryable, capsys):
+    endpoint, inbox = simulator_queryable
+    assert fleet_cli.main(["fault", "--zenoh-connect", endpoint, "--instance", "3", "motor:9"]) == 2
+    one_error_line(capsys, "instance 3 rejected it", "rotor 9 does not exist")
+    assert inbox.rejected == 1 and inbox.take() == ()
+
+
+def test_sitl_fault_json_prints_the_answer(simulator_queryable, capsys):
+    endpoint, _ = simulator_queryable
+    assert fleet_cli.main(["fault", "--zenoh-connect", endpoint, "--instance", "3", "--json", "gust:5,0,0@+2"]) == 0
+    answer = json.loads(capsys.readouterr().out)
+    assert answer["ok"] and answer["spec"] == "gust:5,0,0@+2" and answer["end_usec"] == 9_004_000, answer
+
+
+def test_sitl_fault_says_when_no_simulator_answers(simulator_queryable, capsys):
+    endpoint, _ = simulator_queryable
+    assert fleet_cli.main(["fault", "--zenoh-connect", endpoint, "--instance", "4", "--timeout", "0.5",
+                           "gps-jam"]) == 2
+    one_error_line(capsys, "no simulator answered on sitl/4/fault within 0.5 s")
