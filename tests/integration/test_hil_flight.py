@@ -61,13 +61,18 @@ def slow_start(ap: ScriptedAutopilot, t_us: int) -> None:
         time.sleep(SLOW_REPLY_S)
 
 
+# a fault schedule of every kind (docs/faults.md): sim-time driven, so still bit-identical
+FAULTS = ("--fault", "gps-jam@t=1+0.5", "--fault", "gps-spoof:2,0,-1:ramp=1@t=2",
+          "--fault", "gust:2,1,0:rise=0.5@t=1+1.5", "--fault", "prop:1:0.1@t=2.5")
+
+
 def test_same_seed_same_inputs_bit_identical(sitl_process, free_udp_port):
-    args = ("--seed", "7", "--wind", "2,-1,0", "--turbulence", "0.8")
+    args = ("--seed", "7", "--wind", "2,-1,0", "--turbulence", "0.8", *FAULTS)
     flights = [fly(sitl_process, free_udp_port(), wobble_script(), 3_000_000, *args,
                    before_reply=hook) for hook in (None, slow_start)]
     runs = [recorded(ap) for _, ap in flights]
     _, other = fly(sitl_process, free_udp_port(), wobble_script(), 3_000_000,
-                   "--seed", "8", "--wind", "2,-1,0", "--turbulence", "0.8")
+                   "--seed", "8", "--wind", "2,-1,0", "--turbulence", "0.8", *FAULTS)
     other_seed = recorded(other)
     slow_sim = flights[1][0]
     entered = slow_sim.find_line("first actuator message at sim t=")
@@ -81,6 +86,9 @@ def test_same_seed_same_inputs_bit_identical(sitl_process, free_udp_port):
     # the comparison can fail: another seed changes the sensor noise and the turbulence
     differ = sum(x != y for x, y in zip(runs[0]["HIL_SENSOR"], other_seed["HIL_SENSOR"]))
     assert differ > 0.9 * len(other_seed["HIL_SENSOR"]), f"seed 8 differs in only {differ} sensors"
+    # the schedule acted: no fix during the jam
+    no_fix = [m.time_usec for m in flights[0][1].messages["HIL_GPS"] if m.fix_type < 3]
+    assert no_fix == [1_000_000 + k * 100_000 for k in range(5)], no_fix
     # and the compared trajectory is a flight, not a vehicle resting on the ground
     states = flights[0][1].messages["HIL_STATE_QUATERNION"]
     climb = max(altitude_m(s) for s in states) - HOME_ALT_M
