@@ -103,6 +103,9 @@ class FaultSchedule:
         """Apply the clears, starts and ends due at t_us and recompute `effects`; returns the
         transitions in order: ("cleared" | "applied" | "started" | "ended" | "expired", entry);
         "expired": ended without ever acting."""
+        if t_us < self._next_change_us:       # nothing starts or ends: only a ramp or an edge moves
+            self._compute_effects(t_us)
+            return []
         transitions = self._apply_clears(t_us)
         kept = []
         for entry in self.entries:
