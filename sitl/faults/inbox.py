@@ -20,7 +20,8 @@ import threading
 from collections import deque
 
 from contract.rate_limited_log import RateLimitedLog
-from sitl.faults.spec import FaultSpec, FaultSpecError, Clear, parse_fault_spec, seconds_text
+from sitl.faults.spec import (MAX_SPEC_CHARS, Clear, FaultSpec, FaultSpecError, parse_fault_spec,
+                              seconds_text)
 
 log = logging.getLogger("sitl.faults")
 
@@ -54,8 +55,8 @@ class FaultInbox:
         except FaultSpecError as exc:
             with self._lock:
                 self.rejected += 1
-            self._limited.warning("fault_rejected", "fault request rejected at sim t=%.6f s: %s",
-                                  now_us / 1e6, exc)
+                self._limited.warning("fault_rejected", "fault request rejected at sim t=%.6f s: "
+                                      "%s", now_us / 1e6, exc)
             return {"ok": False, "error": str(exc), "sim_time_usec": now_us}
         end_us = None
         if spec.duration_us is not None:
@@ -66,6 +67,9 @@ class FaultInbox:
     def _parse(self, payload, now_us: int) -> FaultSpec:
         if payload is None or len(payload) == 0:
             raise FaultSpecError("empty payload: send one fault spec (docs/faults.md)")
+        if len(payload) > 4 * MAX_SPEC_CHARS:     # UTF-8: at most 4 bytes a character
+            raise FaultSpecError(f"payload of {len(payload)} bytes; a fault spec has at most "
+                                 f"{MAX_SPEC_CHARS} characters")
         try:
             text = bytes(payload).decode("utf-8")
         except UnicodeDecodeError:

@@ -79,7 +79,7 @@ class FaultSchedule:
         self.effects = FaultEffects(n_rotors)
         self._next_seq = 0
         self._next_change_us = math.inf   # the earliest start, end or clear still ahead
-        self._varying = False             # an active ramp or gust with a rise: effects change each step
+        self._varying = False             # a spoof on its ramp or a gust on an edge: effects change each step
 
     def add(self, spec: FaultSpec, now_us: int) -> ScheduledFault:
         """Schedule `spec` given at sim time now_us: a start before now (or none) is now; the

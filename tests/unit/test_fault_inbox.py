@@ -56,7 +56,8 @@ BAD_PAYLOADS = [
     (b"gps-jam@t=1+2", "would end at 3 s; sim time is 10 s"),
     (b'{"spec":"motor:1"}', "unknown fault"),
     (b"motor:1\nmotor:2", "no spaces or control characters"),
-    (b"x" * 5000, "at most 200"),
+    (b"x" * 5000, "payload of 5000 bytes; a fault spec has at most 200 characters"),
+    (b"x" * 300, "fault spec of 300 characters, at most 200"),
 ]
 
 
