@@ -28,7 +28,7 @@ _TOP_KEYS = {"name", "description", "mav_type", "body", "rotor_defaults", "rotor
              "channels", "params"}
 _BODY_KEYS = {"mass_kg", "inertia_frd_kg_m2"}
 _ROTOR_KEYS = {"name", "position_frd_m", "axis_frd", "spin", "kf_n_s2", "km_nm_s2", "w_max_rad_s",
-               "servo"}
+               "radius_m", "servo"}
 _SERVO_KEYS = {"name", "tilt_axis_frd", "min_rad", "max_rad", "rate_rad_s"}
 _CHANNEL_KEYS = {"index", "kind", "target"}
 
@@ -46,6 +46,7 @@ class RotorGeometry:
     kf_n_s2: float              # N/(rad/s)^2, thrust = kf w^2
     km_nm_s2: float             # N m/(rad/s)^2, drag torque = km w^2 against the spin
     w_max_rad_s: float          # rad/s at motor command 1
+    radius_m: float             # m, propeller radius: disc area pi r^2 of the rotor power model (rotor_power.py)
     servo: int | None           # index into servos of the servo tilting this rotor, or None
 
     @property
@@ -175,7 +176,8 @@ def _rotors(check: "_Checker", data: Mapping, n_servos: int) -> tuple[RotorGeome
             axis_frd=check.unit_vector(row, "axis_frd", ctx), spin=spin,
             kf_n_s2=check.number(row, "kf_n_s2", ctx, positive=True),
             km_nm_s2=check.number(row, "km_nm_s2", ctx, non_negative=True),
-            w_max_rad_s=check.number(row, "w_max_rad_s", ctx, positive=True), servo=servo))
+            w_max_rad_s=check.number(row, "w_max_rad_s", ctx, positive=True),
+            radius_m=check.number(row, "radius_m", ctx, positive=True), servo=servo))
     return tuple(rotors)
 
 

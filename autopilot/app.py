@@ -43,8 +43,6 @@ HEARTBEAT_PERIOD_S = 1.0          # wall, while no sensors flow (PX4 sends one; 
 SILENT_POLL_PERIOD_S = 0.02       # wall, GCS endpoint polling while the HIL link is silent
 RECEIVE_WAIT_S = 0.05             # longest block in one receive (keeps wall-time duties on time)
 GROUND_TRUTH_INTERVAL_US = SENSOR_PERIOD_US   # HIL_STATE_QUATERNION once per HIL_SENSOR (PX4 asks 5000 us)
-BATTERY_PERIOD_US = 20_000        # battery model steps at 50 Hz of sim time (the charge integrates the
-                                  # current held over the step; PX4's battery_status runs at ~100 Hz)
 
 
 class AutopilotApp:
@@ -69,9 +67,9 @@ class AutopilotApp:
             wiring.publish_events(self.events, self.telemetry, self.time_us)
         self.plans = wiring.open_plans(config, self.events)     # mission, geofence, rally points (a bad file:
         self.mission_progress = wiring.make_mission_progress(self.plans)   # an ERROR event, on Zenoh too)
-        self.commander = Commander(self.core, self.params, self.navigator, self.events, plans=self.plans,
-                                   mission_progress=self.mission_progress)
         self.battery = wiring.make_battery(self.airframe, self.params)
+        self.commander = Commander(self.core, self.params, self.navigator, self.events, plans=self.plans,
+                                   mission_progress=self.mission_progress, battery=self.battery)
         wiring.route_param_changes(self.params, self.core, self.battery)
         self.gps = None
         start_unix_s = time.time()
@@ -85,8 +83,6 @@ class AutopilotApp:
         self.send_timer = SendTimer()     # keeps the process off the simulator's core (hil/core_steering.py)
         # arrays handed to the core each iteration (no per-iteration allocation)
         self._controls = np.zeros(16)
-        self._next_battery_us = 0
-        self._battery_t_us = 0
         self._last_reply = None           # the last HIL_ACTUATOR_CONTROLS (a view, valid until the next)
         self.clock = Clocks(silent_since_wall=wall_clock())   # silent (wall schedule) until sensors flow
         # link state (wall time)
@@ -243,10 +239,7 @@ class AutopilotApp:
         self._last_reply = reply
         self.hil.send(reply)
         t4 = time.perf_counter()
-        if t_us >= self._next_battery_us or t_us < self._battery_t_us:
-            self._battery_t_us = t_us
-            self._next_battery_us = t_us + BATTERY_PERIOD_US
-            self.battery.update(t_us, self._controls, armed)
+        self.battery.maybe_update(t_us, self._controls, armed, core.state.alt_m)
         self.iface.poll(t_us, self.clock.schedule_of(t_us))
         if self.telemetry is not None:
             self.telemetry.maybe_publish(t_us, cmd, core, self._controls, self.battery)

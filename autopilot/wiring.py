@@ -11,7 +11,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.battery import Battery, motor_max_power_w
+from autopilot.battery import Battery
 from autopilot.events import EventBus
 from autopilot.flight_core import FLIGHT_CORE_PARAMS
 from autopilot.hil.link import HilAddress
@@ -24,6 +24,7 @@ from autopilot.mission.plans import PlanStore
 from autopilot.mission.progress import MissionProgress
 from autopilot.params.definitions import all_param_defs
 from autopilot.params.store import ParamStore
+from autopilot.rotor_power import RotorPower
 from autopilot.telemetry import AutopilotTelemetry
 
 log = logging.getLogger("autopilot")   # the app's logger: these lines have always carried its name
@@ -89,14 +90,8 @@ def make_mission_progress(plans: PlanStore) -> MissionProgress:
 
 
 def make_battery(airframe, params: ParamStore) -> Battery:
-    """The battery model, drawn by the airframe's motor channels."""
-    channels, powers = [], []
-    for ch in airframe.channels:
-        if ch.kind == "motor":
-            rotor = airframe.rotors[ch.target]
-            channels.append(ch.index)
-            powers.append(motor_max_power_w(rotor.km_nm_s2, rotor.w_max_rad_s))
-    return Battery(params, channels, powers)
+    """The battery model, drawn by the airframe's rotors (momentum-theory power, rotor_power.py)."""
+    return Battery(params, RotorPower.from_airframe(airframe))
 
 
 def route_param_changes(params: ParamStore, core, battery: Battery) -> None:

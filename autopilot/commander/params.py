@@ -21,6 +21,12 @@ DLL_ACT_LAND = 3
 DLL_ACT_TERMINATE = 5
 DLL_ACT_DISARM = 6
 
+# Battery failsafe actions, COM_LOW_BAT_ACT values (PX4 commander_params.yaml; failsafe.h LowBatteryAction)
+LOW_BAT_ACT_WARNING = 0
+LOW_BAT_ACT_RETURN = 1          # deprecated in PX4 (no longer offered), still honoured by its failsafe.cpp
+LOW_BAT_ACT_LAND = 2
+LOW_BAT_ACT_RETURN_OR_LAND = 3  # Return at the critical level, Land at the emergency level
+
 COMMANDER_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("COM_DISARM_LAND", 2.0, "s", -1.0, 20.0,
              "Time-out for auto disarm after landing; zero or negative disables it "
@@ -36,6 +42,13 @@ COMMANDER_PARAMS: tuple[ParamDef, ...] = (
              "GCS connection loss failsafe action: 0 disabled, 1 Hold, 2 Return, 3 Land, "
              "5 Terminate (motors off), 6 Disarm (PX4 commander_params.c default 0)",
              is_int=True),
+    ParamDef("COM_LOW_BAT_ACT", LOW_BAT_ACT_WARNING, "enum", 0, 3,
+             "Battery failsafe action: 0 warning, 2 Land mode at the critical level, 3 Return at the "
+             "critical level and Land at the emergency level; 1 (Return at both, deprecated) still acts "
+             "(PX4 commander_params.yaml default 0, failsafe.cpp fromBatteryWarningActParam)", is_int=True),
+    ParamDef("COM_ARM_BAT_MIN", -1.0, "norm", -1.0, 0.9,
+             "Minimum remaining battery fraction for arming; negative: BAT_CRIT_THR is the threshold "
+             "(PX4 commander_params.yaml default -1; batteryCheck.cpp)"),
 )
 
 NAVIGATOR_PARAMS: tuple[ParamDef, ...] = (
@@ -169,6 +182,8 @@ class CommanderConfig:
     com_disarm_prflt: float
     com_dl_loss_t: int
     nav_dll_act: int
+    com_low_bat_act: int
+    com_arm_bat_min: float
     mis_takeoff_alt: float
     nav_mc_alt_rad: float
     nav_acc_rad: float

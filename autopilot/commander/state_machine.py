@@ -1,6 +1,7 @@
 """Commander: arming, PX4 flight modes, landed state, auto-disarm and failsafes (decided in failsafes.py).
 
-    cmd = Commander(core, params, navigator, events, plans=None)   # plans: the fence / rally plan source
+    cmd = Commander(core, params, navigator, events, plans=None, mission_progress=None, battery=None)
+                                  # plans: the fence / rally plan source; battery: the Battery model
     cmd.update(t_us)              # once per HIL_SENSOR, after core.on_sensor
     cmd.setpoint                  # what core.control flies this iteration
     cmd.request_arm(force) / request_disarm(force) / request_mode(main, sub) /
@@ -13,8 +14,8 @@
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
 time behaves exactly like one at 1x. Every mode change, refusal and failsafe goes to the
 EventBus (the MAVLink side turns events into STATUSTEXT). Behaviour follows PX4 where PX4 has
-one (see docs/commander.md). The geofence failsafe decides in geofence_failsafe.py; Return goes
-to the closest rally point when it is nearer than home (autopilot/navigator/rally.py).
+one (see docs/commander.md). The geofence failsafe decides in geofence_failsafe.py, the battery
+failsafe and arming check in battery_failsafe.py; Return goes to the closest rally point when it is nearer than home (autopilot/navigator/rally.py).
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ import math
 
 from autopilot import events as ev
 from autopilot.commander import failsafes
+from autopilot.commander.battery_failsafe import FAILSAFE_TEXTS as BATTERY_FAILSAFES, BatteryFailsafe
 from autopilot.commander.checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
 from autopilot.commander.geofence_failsafe import WARN, GeofenceFailsafe, GeofenceResponse
 from autopilot.commander.plan_follower import PlanFollower
@@ -79,11 +81,12 @@ GEOFENCE_FAILSAFE = "Geofence breach"          # VehicleStatus.failsafe while a 
 
 class Commander:
     def __init__(self, core, params, navigator: Navigator, events: ev.EventBus, plans=None,
-                 mission_progress=None) -> None:
+                 mission_progress=None, battery=None) -> None:
         """plans: the plan source (PlanStore: get(mission_type) -> plan, subscribe(callback)) the
         mission, the fence and the rally points come from; None: none of them (GF_MAX_HOR_DIST /
         GF_MAX_VER_DIST still apply, AUTO.MISSION is refused). mission_progress: the
-        MissionProgress shared with the MAVLink side (None: AUTO.MISSION is refused)."""
+        MissionProgress shared with the MAVLink side (None: AUTO.MISSION is refused). battery: the
+        Battery model the battery failsafe and arming check read (None: no battery)."""
         self._core = core
         self._params = params
         self._nav = navigator
@@ -112,6 +115,7 @@ class Commander:
         self._checks_t_us = -CHECKS_REFRESH_US
         self._status: VehicleStatus | None = None
         self._geofence = GeofenceFailsafe(params, plans, self._emit, UPDATE_PERIOD_US / 1e6)
+        self._battery = BatteryFailsafe(battery)
         self._rally_plan = PlanFollower(plans, MISSION_TYPE_RALLY)
         self._nav.start_hold((math.nan,) * 3, (0.0,) * 3, math.nan)
         self._mission = MissionMode(plans, mission_progress)
@@ -187,7 +191,8 @@ class Commander:
                 sub_mode=self.sub_mode, mode_name=self.mode_name, landed_state=self.landed_state,
                 ground_contact=self._land.ground_contact, maybe_landed=self._land.maybe_landed,
                 landed=self._land.landed, checks=self._checks, home=self._home,
-                failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_link.lost)
+                failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_link.lost,
+                battery_warning=self._battery.level)
         return self._status
 
     # ------------------------------------------------------------------ the iteration
@@ -211,6 +216,7 @@ class Commander:
         self._check_gcs_link(t_us, est)
         self._refresh_rally_points(est)
         self._check_geofence(est)
+        self._check_battery()
         if self._nav.phase == "takeoff" and self._nav.takeoff_done:
             self._finish_takeoff(est)
         self._nav.update(t_us, self.armed, est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, self._home_ned(),
@@ -668,6 +674,21 @@ class Commander:
         self._status = None
         self._respond(response.action, "geofence", response.hold_ned_m)
 
+    def _check_battery(self) -> None:
+        """The battery failsafe (battery_failsafe.py) at this step's level; its action carried out."""
+        response = self._battery.update(self.armed, not self._land.landed, (self.main_mode, self.sub_mode),
+                                        self._home is not None, self._config.com_low_bat_act)
+        if self._failsafe in BATTERY_FAILSAFES and not self._battery.acting:
+            self._failsafe = None
+            self._status = None
+        if response is None:
+            return
+        self._status = None
+        self._emit(response.severity, response.text, "failsafe")
+        if response.action is not None:
+            self._failsafe = response.failsafe
+            self._respond(response.action, "battery")
+
     def _refresh_rally_points(self, est) -> None:
         items = self._rally_plan.items_if_due(est.origin)
         if items is None:
@@ -718,7 +739,8 @@ class Commander:
         limits = AttitudeLimits(float(self._config.fd_fail_r), float(self._config.fd_fail_p))
         self._checks = preflight_checks(est.flags, self._gps_fix_type, age_us, self._home is not None,
                                         est.roll_rad, est.pitch_rad, limits) \
-            + (self._geofence.arming_check(est, self._home),)
+            + (self._geofence.arming_check(est, self._home),
+               self._battery.arming_check(self._config.com_arm_bat_min))
         self._checks_t_us = self._t_us
 
     def _refuse(self, text: str, severity: int) -> Result:

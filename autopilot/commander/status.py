@@ -61,6 +61,8 @@ class VehicleStatus:
     failsafe: str | None            # active failsafe in words, None when none
     nav_phase: str                  # navigator task/phase ("idle", "hold", "takeoff", "rtl_return", ...)
     gcs_link_lost: bool             # True after COM_DL_LOSS_T without a GCS heartbeat (once one was seen)
+    battery_warning: int = 0        # MAV_BATTERY_CHARGE_STATE the commander holds (rises only while armed;
+                                    # 0: no battery), commander/battery_failsafe.py
 
     @property
     def landed_state_name(self) -> str:

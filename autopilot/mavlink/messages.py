@@ -16,8 +16,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from contract.mavlink_framing import CRC_EXTRA_BYTES, ID_PROTOCOL_VERSION, pack_frame
 
 from autopilot.mavlink.units import (
-    UINT16_MAX, ca_i16, cdeg_heading, cm_s_i16, cm_s_u16, deg_e7, heading_deg_i16, mm, mm_u32, ms_u32,
-    mv_u16,
+    INT16_MAX, UINT16_MAX, ca_i16, cdeg_heading, cm_s_i16, cm_s_u16, deg_e7, heading_deg_i16, hj_i32, mah_i32, mm,
+    mm_u32, ms_u32, mv_u16, percent_i8, s_i32_remaining,
 )
 
 STATUSTEXT_CHUNK = 50   # characters per STATUSTEXT.text
@@ -35,11 +35,12 @@ def heartbeat(enc, mav_type: int, base_mode: int, custom_mode: int, system_statu
 
 
 def sys_status(enc, present: int, enabled: int, health: int, load_permille: int, voltage_v: float,
-               current_a: float, remaining_pct: int, errors_comm: int):
+               current_a: float, remaining_frac: float, errors_comm: int):
+    """SYS_STATUS; NaN battery figures are sent as MAVLink's unknowns (UINT16_MAX mV, -1 cA, -1 %)."""
     return enc.sys_status_encode(
         present & 0xFFFFFFFF, enabled & 0xFFFFFFFF, health & 0xFFFFFFFF,
         max(0, min(1000, load_permille)), mv_u16(voltage_v), ca_i16(current_a),
-        max(-1, min(100, remaining_pct)), 0, min(errors_comm, UINT16_MAX), 0, 0, 0, 0,
+        percent_i8(remaining_frac), 0, min(errors_comm, UINT16_MAX), 0, 0, 0, 0,
     )
 
 
@@ -119,16 +120,23 @@ def system_time(enc, unix_time_us: int, t_us: int):
     return enc.system_time_encode(unix_time_us, ms_u32(t_us))
 
 
-def battery_status(enc, voltage_v: float, current_a: float, consumed_mah: float, energy_consumed_j: float,
-                   remaining_frac: float, charge_state: int):
-    """BATTERY_STATUS; cells are not measured one by one, so the pack voltage goes in cell 0."""
-    voltages = [UINT16_MAX] * 10
-    voltages[0] = mv_u16(voltage_v)   # mV; saturates below UINT16_MAX (packs above 65.5 V need voltages_ext)
-    remaining_pct = -1 if remaining_frac != remaining_frac else int(math.ceil(100.0 * remaining_frac - 1e-9))
+BATTERY_CELL_SLOTS = 10        # BATTERY_STATUS.voltages[10]
+BATTERY_EXT_CELL_SLOTS = 4     # BATTERY_STATUS.voltages_ext[4]: cells 11..14
+
+
+def battery_status(enc, cell_voltage_v: float, cell_count: int, current_a: float, consumed_mah: float,
+                   energy_consumed_j: float, remaining_frac: float, time_remaining_s: float, charge_state: int):
+    """BATTERY_STATUS as PX4 streams it (mavlink/streams/BATTERY_STATUS.hpp): each of the cell_count
+    cells at cell_voltage_v (mV; UINT16_MAX for absent cells in voltages, 0 for unused ones in
+    voltages_ext), temperature unknown (INT16_MAX), battery function ALL, type LIPO; energy in hJ,
+    time remaining in s (0 unknown)."""
+    cell_mv = mv_u16(cell_voltage_v)
+    voltages = [cell_mv if i < cell_count else UINT16_MAX for i in range(BATTERY_CELL_SLOTS)]
+    voltages_ext = [cell_mv if BATTERY_CELL_SLOTS + i < cell_count else 0 for i in range(BATTERY_EXT_CELL_SLOTS)]
     return enc.battery_status_encode(
-        0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 32767, voltages,
-        ca_i16(current_a), int(round(consumed_mah)), int(round(energy_consumed_j / 100.0)),  # J -> hJ
-        max(0, min(100, remaining_pct)), 0, charge_state, [0, 0, 0, 0], 0, 0,
+        0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, INT16_MAX, voltages,
+        ca_i16(current_a), mah_i32(consumed_mah), hj_i32(energy_consumed_j), percent_i8(remaining_frac),
+        s_i32_remaining(time_remaining_s), charge_state, voltages_ext, mavlink.MAV_BATTERY_MODE_UNKNOWN, 0,
     )
 
 

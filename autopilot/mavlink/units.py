@@ -74,6 +74,29 @@ def ca_i16(current_a: float) -> int:
     return _scaled(current_a, 100.0, -1, INT16_MAX, -1)
 
 
+def percent_i8(fraction: float) -> int:
+    """Fraction 0..1 -> int8 percent 0..100, rounded (PX4 BATTERY_STATUS.hpp roundf), -1 if unknown."""
+    return _scaled(fraction, 100.0, 0, 100, -1)
+
+
+def mah_i32(charge_mah: float) -> int:
+    """mAh -> int32 mAh (BATTERY_STATUS.current_consumed), -1 if unknown."""
+    return _scaled(charge_mah, 1.0, -1, INT32_MAX, -1)
+
+
+def hj_i32(energy_j: float) -> int:
+    """Joules -> int32 hectojoules (BATTERY_STATUS.energy_consumed), -1 if unknown."""
+    return _scaled(energy_j, 0.01, -1, INT32_MAX, -1)
+
+
+def s_i32_remaining(time_s: float) -> int:
+    """Seconds -> int32 seconds, at least 1 (BATTERY_STATUS.time_remaining: 0 means unknown, as PX4
+    sends it for NaN: BATTERY_STATUS.hpp max(time, 1))."""
+    if not math.isfinite(time_s):
+        return 0
+    return max(1, min(INT32_MAX, int(time_s)))
+
+
 def ms_u32(time_us: int) -> int:
     """Microseconds -> uint32 milliseconds since boot (wraps like a PX4 time_boot_ms)."""
     return (time_us // 1000) & 0xFFFFFFFF

@@ -8,10 +8,11 @@ What is read (the contract, see docs/architecture.md "What the MAVLink interface
   app.core.collective_thrust (0..1)
   app.gps: the last HIL_GPS fix or None, with time_us, fix_type, lat_deg, lon_deg, alt_m,
       vel_ned_m_s, eph_m, epv_m, satellites
-  app.commander.status (VehicleStatus): armed, main_mode, sub_mode, landed_state, checks, home
+  app.commander.status (VehicleStatus): armed, main_mode, sub_mode, landed_state, checks, home, failsafe,
+      battery_warning
   app.commander.orbit_status (OrbitStatus or None): radius_m, lat_deg, lon_deg, alt_m
-  app.battery (Battery): voltage_v, current_a, remaining, consumed_mah, energy_consumed_j,
-      charge_state
+  app.battery (Battery): connected, voltage_v, cell_voltage_v, cell_count, current_a, remaining,
+      consumed_mah, energy_consumed_j, time_remaining_s, charge_state
   app.commander.setpoint (Setpoint): pos_ned_m, vel_ned_m_s
   app.core.outputs (ControlOutputs): vel_sp_ned_m_s, yaw_sp_rad, q_sp_ned_frd, rate_sp_frd_rad_s,
       collective_thrust
@@ -52,8 +53,22 @@ CHECK_SENSOR_BITS = {
     "GPS fix": S.MAV_SYS_STATUS_SENSOR_GPS,
     "GPS quality": S.MAV_SYS_STATUS_SENSOR_GPS,
     "attitude estimate": S.MAV_SYS_STATUS_AHRS,
+    "battery": S.MAV_SYS_STATUS_SENSOR_BATTERY,
 }
 GPS_FIX_3D = 3   # GPS_FIX_TYPE_3D_FIX
+
+
+def system_status(status) -> int:
+    """HEARTBEAT.system_status (MAV_STATE) of a VehicleStatus: STANDBY disarmed, ACTIVE armed, CRITICAL
+    armed with a failsafe active (PX4 mavlink/streams/HEARTBEAT.hpp), and EMERGENCY while that failsafe
+    stands on an emergency battery level (PX4 keeps CRITICAL there: this stack tells the two apart)."""
+    if not status.armed:
+        return S.MAV_STATE_STANDBY
+    if status.failsafe is None:
+        return S.MAV_STATE_ACTIVE
+    if status.battery_warning == S.MAV_BATTERY_CHARGE_STATE_EMERGENCY:
+        return S.MAV_STATE_EMERGENCY
+    return S.MAV_STATE_CRITICAL
 
 
 def _global_valid(est) -> bool:
@@ -102,16 +117,17 @@ class VehicleMessages:
     def heartbeat(self, t_us: int):
         st = self._app.commander.status
         base = base_mode_flags(st.main_mode, st.sub_mode, st.armed)
-        state = S.MAV_STATE_ACTIVE if st.armed else S.MAV_STATE_STANDBY
-        return m.heartbeat(self._enc, self.mav_type, base, encode_custom_mode(st.main_mode, st.sub_mode), state)
+        return m.heartbeat(self._enc, self.mav_type, base, encode_custom_mode(st.main_mode, st.sub_mode),
+                           system_status(st))
 
     def sensor_bits(self) -> tuple[int, int, int]:
         """SYS_STATUS (present, enabled, health)."""
         app = self._app
         st = app.commander.status
         est = app.core.state
-        present = SENSORS | CONTROLS | PREARM
-        enabled = SENSORS | PREARM | (CONTROLS if st.armed else 0)
+        sensors = SENSORS if app.battery.connected else SENSORS & ~S.MAV_SYS_STATUS_SENSOR_BATTERY
+        present = sensors | CONTROLS | PREARM
+        enabled = sensors | PREARM | (CONTROLS if st.armed else 0)
         health = present
         all_ok = True
         for check in st.checks:
@@ -130,9 +146,12 @@ class VehicleMessages:
     def sys_status(self, t_us: int):
         present, enabled, health = self.sensor_bits()
         bat = self._app.battery
-        remaining_pct = int(math.ceil(100.0 * bat.remaining - 1e-9))
-        return m.sys_status(self._enc, present, enabled, health, self._cpu_load_permille(), bat.voltage_v,
-                            bat.current_a, remaining_pct, self._errors_comm())
+        if bat.connected:
+            voltage_v, current_a, remaining = bat.voltage_v, bat.current_a, bat.remaining
+        else:
+            voltage_v = current_a = remaining = math.nan     # no battery: MAVLink's unknowns
+        return m.sys_status(self._enc, present, enabled, health, self._cpu_load_permille(), voltage_v,
+                            current_a, remaining, self._errors_comm())
 
     def extended_sys_state(self, t_us: int):
         return m.extended_sys_state(self._enc, self._app.commander.status.landed_state)
@@ -183,9 +202,12 @@ class VehicleMessages:
         return m.system_time(self._enc, self._unix_time_us(), t_us)
 
     def battery_status(self, t_us: int):
+        """Only with a battery simulated (SIM_BAT_ENABLE 1): PX4 streams one per battery it has."""
         b = self._app.battery
-        return m.battery_status(self._enc, b.voltage_v, b.current_a, b.consumed_mah, b.energy_consumed_j,
-                                b.remaining, b.charge_state)
+        if not b.connected:
+            return None
+        return m.battery_status(self._enc, b.cell_voltage_v, b.cell_count, b.current_a, b.consumed_mah,
+                                b.energy_consumed_j, b.remaining, b.time_remaining_s, b.charge_state)
 
     def altitude(self, t_us: int):
         est = self._app.core.state

@@ -1,12 +1,14 @@
 """The commander + navigator flying the real flight core on the simulator's physics and sensors
 in process (closed_loop_harness, no sockets), as the app runs them: commander.update, then the
-core's sensor step and control, then physics. Times are simulation time; `log` keeps every
+core's sensor step and control, then physics, then the battery model (drawn by the motor commands
+just flown, at 50 Hz, as autopilot/app.py). Times are simulation time; `log` keeps every
 event as (t_s, text); `plans` is an optional plan source (tests/plan_fakes.py, or a PlanStore
 made on the `events` bus handed in), `mission_progress` the MissionProgress AUTO.MISSION reports
 to (a mission needs both)."""
 from __future__ import annotations
 
 from autopilot.airframe import load_autopilot_airframe
+from autopilot.wiring import make_battery
 from autopilot.commander.state_machine import Commander
 from autopilot.events import EventBus
 from autopilot.params.definitions import all_param_defs
@@ -28,7 +30,10 @@ class Flight:
         self.events = EventBus() if events is None else events
         self.log: list[tuple[float, str]] = []
         self.events.subscribe(lambda e: self.log.append((self.t_s, e.text)))
-        self.cmd = Commander(self.loop.core, self.params, Navigator(), self.events, plans, mission_progress)
+        self.battery = make_battery(airframe, self.params)
+        self.params.subscribe(lambda name, value: self.battery.apply_params(self.params))
+        self.cmd = Commander(self.loop.core, self.params, Navigator(), self.events, plans, mission_progress,
+                             battery=self.battery)
 
     @property
     def t_s(self) -> float:
@@ -46,7 +51,9 @@ class Flight:
         if loop.t_us % 100_000 == 0:
             cmd.note_gps_fix(loop.t_us, 3)
         loop.armed = cmd.armed
+        t_us = loop.t_us
         loop.step(cmd.setpoint if setpoint is None else setpoint)
+        self.battery.maybe_update(t_us, loop.controls, cmd.armed, loop.core.state.alt_m)
 
     def until(self, predicate, max_s: float, what: str) -> float:
         t0 = self.t_s

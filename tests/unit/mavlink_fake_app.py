@@ -17,6 +17,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.battery import PARAMS as BATTERY_PARAMS, Battery
+from autopilot.rotor_power import RotorPower
 from autopilot.commander.checks import Check
 from autopilot.commander.status import LANDED_STATE_ON_GROUND, Home, Result, VehicleStatus
 from autopilot.estimator.estimate import Estimate, EstimatorFlags, TestRatios
@@ -196,7 +197,9 @@ class FakeApp:
         self.core = FakeCore()
         self.commander = FakeCommander(self.events)
         self.airframe = FakeAirframe()
-        self.battery = Battery(self.params, (0, 1, 2, 3), (60.0, 60.0, 60.0, 60.0))
+        # four iris rotors: 7.07 N at full command, 10 in propellers, 3.76 N each in hover (quad_x.toml)
+        self.battery = Battery(self.params, RotorPower.from_rotors((0, 1, 2, 3), (7.066,) * 4, (0.127,) * 4,
+                                                                   (3.763,) * 4))
         self.gps: GpsFix | None = GpsFix(0, 3, HOME_LAT_DEG, HOME_LON_DEG, HOME_ALT_M, (0.0, 0.0, 0.0), 0.8, 1.2, 10)
         self.t_us = 0
         self.actuator_controls = [0.0] * 16

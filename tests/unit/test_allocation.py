@@ -148,7 +148,8 @@ def test_airframe_without_yaw_authority_is_refused():
     data = {
         "name": "flat", "description": "four rotors all spinning the same way", "mav_type": "QUADROTOR",
         "body": {"mass_kg": 1.0, "inertia_frd_kg_m2": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.02]]},
-        "rotor_defaults": {"axis_frd": [0.0, 0.0, -1.0], "kf_n_s2": 5.84e-6, "km_nm_s2": 0.0, "w_max_rad_s": 1100.0},
+        "rotor_defaults": {"axis_frd": [0.0, 0.0, -1.0], "kf_n_s2": 5.84e-6, "km_nm_s2": 0.0, "w_max_rad_s": 1100.0,
+                           "radius_m": 0.127},
         "rotors": [{"name": f"r{i}", "position_frd_m": p, "spin": 1}
                    for i, p in enumerate(([0.2, 0.2, 0], [-0.2, -0.2, 0], [0.2, -0.2, 0], [-0.2, 0.2, 0]))],
         "channels": [{"index": i, "kind": "motor", "target": i} for i in range(4)],

@@ -140,7 +140,7 @@ def _minimal() -> dict:
     return {"name": "m", "description": "d", "mav_type": "QUADROTOR",
             "body": {"mass_kg": 1.0, "inertia_frd_kg_m2": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.02]]},
             "rotors": [{"name": "r", "position_frd_m": [0.1, 0.0, 0.0], "axis_frd": [0.0, 0.0, -1.0], "spin": 1,
-                        "kf_n_s2": 1e-5, "km_nm_s2": 1e-7, "w_max_rad_s": 1000.0}],
+                        "kf_n_s2": 1e-5, "km_nm_s2": 1e-7, "w_max_rad_s": 1000.0, "radius_m": 0.1}],
             "channels": [{"index": 0, "kind": "motor", "target": 0}]}
 
 
@@ -148,6 +148,9 @@ def _minimal() -> dict:
     (lambda d: d["rotors"][0].update(spin=2), "rotors[0].spin"),
     (lambda d: d["rotors"][0].update(axis_frd=[0.0, 0.0, -2.0]), "rotors[0].axis_frd"),
     (lambda d: d["body"].pop("mass_kg"), "body.mass_kg"),
+    (lambda d: d["rotors"][0].pop("radius_m"), "rotors[0].radius_m"),          # the rotor power model needs it
+    (lambda d: d["rotors"][0].update(radius_m=0.0), "rotors[0].radius_m"),
+    (lambda d: d["rotors"][0].update(radius_m=float("nan")), "rotors[0].radius_m"),
     (lambda d: d["channels"].append({"index": 0, "kind": "motor", "target": 0}), "channels[1].index"),
     (lambda d: d.update(extra=1), "extra"),
     (lambda d: d.update(params={"MPC_XY_P": "x"}), "params.MPC_XY_P"),

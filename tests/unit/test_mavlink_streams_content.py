@@ -79,7 +79,8 @@ def test_gps_home_battery_system_time(bench):
     home = of_type(msgs, "HOME_POSITION")[-1]
     assert home.latitude == round(HOME_LAT_DEG * 1e7) and home.altitude == round(HOME_ALT_M * 1000)
     bat = of_type(msgs, "BATTERY_STATUS")[-1]
-    assert bat.voltages[0] == round(bench.app.battery.voltage_v * 1000) and bat.voltages[1] == 65535
+    cell_mv = round(bench.app.battery.voltage_v / 3 * 1000)      # 3S: three cells alike
+    assert bat.voltages[:4] == [cell_mv] * 3 + [65535], bat.voltages
     assert bat.battery_remaining == 100 and bat.charge_state == mavlink.MAV_BATTERY_CHARGE_STATE_OK
     st = of_type(msgs, "SYSTEM_TIME")[-1]
     assert st.time_unix_usec == 1_700_000_000_000_000 and st.time_boot_ms > 0
@@ -149,9 +150,10 @@ def test_sequence_numbers_increase_per_link(bench):
 
 
 def test_sensor_bit_map_names_real_commander_checks():
+    from autopilot.commander.battery_failsafe import CHECK_NAME as BATTERY_CHECK
     from autopilot.commander.checks import preflight_checks
     from autopilot.mavlink.vehicle_messages import CHECK_SENSOR_BITS
-    names = {c.name for c in preflight_checks(None, -1, -1, False)}
+    names = {c.name for c in preflight_checks(None, -1, -1, False)} | {BATTERY_CHECK}
     assert set(CHECK_SENSOR_BITS) <= names, set(CHECK_SENSOR_BITS) - names
 
 
