@@ -51,9 +51,10 @@ def encode_status(seq: int, status, battery=None) -> bytes:
         "home": None if home is None else {
             "lat_deg": home.lat_deg, "lon_deg": home.lon_deg, "alt_m": home.alt_m,
             "pos_ned_m": list(home.pos_ned_m)},
-        "battery": None if battery is None else {
+        "battery": None if battery is None or not battery.connected else {
             "voltage_v": _float_or_none(battery.voltage_v), "current_a": _float_or_none(battery.current_a),
-            "remaining": _float_or_none(battery.remaining), "consumed_mah": _float_or_none(battery.consumed_mah)},
+            "remaining": _float_or_none(battery.remaining), "consumed_mah": _float_or_none(battery.consumed_mah),
+            "charge_state": int(battery.charge_state), "time_remaining_s": _float_or_none(battery.time_remaining_s)},
     }
     return _compact(payload)
 

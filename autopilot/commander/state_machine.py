@@ -115,7 +115,7 @@ class Commander:
         self._checks_t_us = -CHECKS_REFRESH_US
         self._status: VehicleStatus | None = None
         self._geofence = GeofenceFailsafe(params, plans, self._emit, UPDATE_PERIOD_US / 1e6)
-        self._battery = BatteryFailsafe(battery)
+        self._battery_failsafe = BatteryFailsafe(battery)
         self._rally_plan = PlanFollower(plans, MISSION_TYPE_RALLY)
         self._nav.start_hold((math.nan,) * 3, (0.0,) * 3, math.nan)
         self._mission = MissionMode(plans, mission_progress)
@@ -192,7 +192,7 @@ class Commander:
                 ground_contact=self._land.ground_contact, maybe_landed=self._land.maybe_landed,
                 landed=self._land.landed, checks=self._checks, home=self._home,
                 failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_link.lost,
-                battery_warning=self._battery.level)
+                battery_warning=self._battery_failsafe.level)
         return self._status
 
     # ------------------------------------------------------------------ the iteration
@@ -676,9 +676,9 @@ class Commander:
 
     def _check_battery(self) -> None:
         """The battery failsafe (battery_failsafe.py) at this step's level; its action carried out."""
-        response = self._battery.update(self.armed, not self._land.landed, (self.main_mode, self.sub_mode),
-                                        self._home is not None, self._config.com_low_bat_act)
-        if self._failsafe in BATTERY_FAILSAFES and not self._battery.acting:
+        response = self._battery_failsafe.update(self.armed, not self._land.landed, (self.main_mode, self.sub_mode),
+                                                 self._home is not None, self._config.com_low_bat_act)
+        if self._failsafe in BATTERY_FAILSAFES and not self._battery_failsafe.acting:
             self._failsafe = None
             self._status = None
         if response is None:
@@ -740,7 +740,7 @@ class Commander:
         self._checks = preflight_checks(est.flags, self._gps_fix_type, age_us, self._home is not None,
                                         est.roll_rad, est.pitch_rad, limits) \
             + (self._geofence.arming_check(est, self._home),
-               self._battery.arming_check(self._config.com_arm_bat_min))
+               self._battery_failsafe.arming_check(self._config.com_arm_bat_min))
         self._checks_t_us = self._t_us
 
     def _refuse(self, text: str, severity: int) -> Result:

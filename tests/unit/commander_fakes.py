@@ -151,6 +151,18 @@ class FakeCore:
         self.outputs.collective_thrust = self.vehicle.thrust
 
 
+class FakePack:
+    """A battery whose level a test sets: remaining fraction and the MAV_BATTERY_CHARGE_STATE of it."""
+
+    def __init__(self, remaining: float = 1.0, charge_state: int = 1, connected: bool = True) -> None:
+        self.remaining = remaining
+        self.charge_state = charge_state
+        self.connected = connected
+
+    def set(self, remaining: float, charge_state: int) -> None:
+        self.remaining, self.charge_state = remaining, charge_state
+
+
 class Recorder:
     """EventBus subscriber keeping every event."""
 
@@ -173,10 +185,11 @@ class Rig:
     source for fences and rally points, tests/plan_fakes.py)."""
 
     def __init__(self, overrides: dict[str, float] | None = None, flags: EstimatorFlags | None = None,
-                 gps_fix_type: int = 3, plans=None, events=None, mission_progress=None) -> None:
+                 gps_fix_type: int = 3, plans=None, events=None, mission_progress=None, battery=None) -> None:
         """plans: the plan source the commander reads; events: the EventBus to use (a MAVLink
         test bench's, so its STATUSTEXT carry the commander's events); a new one by default;
-        mission_progress: the MissionProgress for AUTO.MISSION."""
+        mission_progress: the MissionProgress for AUTO.MISSION; battery: what the battery failsafe
+        reads (.connected, .charge_state, .remaining; FakePack), None: no battery."""
         from autopilot.commander.state_machine import Commander
         from autopilot.commander.params import DefaultParams
         from autopilot.events import EventBus
@@ -188,7 +201,7 @@ class Rig:
         self.recorder = Recorder()
         self.events.subscribe(self.recorder)
         self.nav = Navigator()
-        self.cmd = Commander(self.core, self.params, self.nav, self.events, plans, mission_progress)
+        self.cmd = Commander(self.core, self.params, self.nav, self.events, plans, mission_progress, battery)
         self.gps_fix_type = gps_fix_type
         self.t_us = 0
 

@@ -87,7 +87,7 @@ def test_upside_down_on_the_ground_refuses_arming_with_the_attitude_check():
     assert any(text == result.reason for _, text in f.log), f.log[-5:]
 
     app = SimpleNamespace(airframe=f.loop.core.airframe, commander=f.cmd, core=f.loop.core, gps=None,
-                          battery=None)
+                          battery=f.battery)
     _, _, health = VehicleMessages(app, encoder=None).sensor_bits()
     assert not health & mavlink.MAV_SYS_STATUS_PREARM_CHECK, f"SYS_STATUS health {health:#x} keeps PREARM_CHECK"
     assert health & mavlink.MAV_SYS_STATUS_AHRS, f"the attitude estimate itself is healthy: {health:#x}"
