@@ -89,6 +89,12 @@ def make_mission_progress(plans: PlanStore) -> MissionProgress:
     return progress
 
 
+def motor_channels(airframe) -> tuple:
+    """The airframe's motor channels in motor order (motor 1 first): (index in controls[16],
+    rotor) pairs, as PX4 numbers motors for MAV_CMD_INJECT_FAILURE and the ESC reports."""
+    return tuple((ch.index, airframe.rotors[ch.target]) for ch in airframe.channels if ch.kind == "motor")
+
+
 def make_battery(airframe, params: ParamStore) -> Battery:
     """The battery model, drawn by the airframe's rotors (momentum-theory power, rotor_power.py)."""
     return Battery(params, RotorPower.from_airframe(airframe))
