@@ -152,6 +152,18 @@ class FakeCore:
         self.outputs.collective_thrust = self.vehicle.thrust
 
 
+class FakePack:
+    """A battery whose level a test sets: remaining fraction and the MAV_BATTERY_CHARGE_STATE of it."""
+
+    def __init__(self, remaining: float = 1.0, charge_state: int = 1, connected: bool = True) -> None:
+        self.remaining = remaining
+        self.charge_state = charge_state
+        self.connected = connected
+
+    def set(self, remaining: float, charge_state: int) -> None:
+        self.remaining, self.charge_state = remaining, charge_state
+
+
 class Recorder:
     """EventBus subscriber keeping every event."""
 
@@ -175,11 +187,13 @@ class Rig:
 
     def __init__(self, overrides: dict[str, float] | None = None, flags: EstimatorFlags | None = None,
                  gps_fix_type: int = 3, plans=None, events=None, mission_progress=None,
-                 params=None) -> None:
+                 params=None, battery=None) -> None:
         """plans: the plan source the commander reads; events: the EventBus to use (a MAVLink
         test bench's, so its STATUSTEXT carry the commander's events); a new one by default;
         mission_progress: the MissionProgress for AUTO.MISSION; params: the parameter table
-        (a ParamStore, whose changes the commander hears); DefaultParams(overrides) by default."""
+        (a ParamStore, whose changes the commander hears); DefaultParams(overrides) by default;
+        battery: what the battery failsafe reads (.connected, .charge_state, .remaining; FakePack),
+        None: no battery."""
         from autopilot.commander.state_machine import Commander
         from autopilot.commander.params import DefaultParams
         from autopilot.events import EventBus
@@ -195,7 +209,7 @@ class Rig:
         self.wall_s = 0.0            # the wall clock the commander reads: it keeps pace with sim time
         self.wall_per_sim_s = 1.0    # unless a test runs the rig faster (< 1) or slower than real time
         self.cmd = Commander(self.core, self.params, self.nav, self.events, plans, mission_progress,
-                             wall_clock=lambda: self.wall_s)
+                             wall_clock=lambda: self.wall_s, battery=battery)
         self.gps_fix_type = gps_fix_type
 
     def step(self, n: int = 1) -> None:
