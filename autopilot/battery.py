@@ -103,6 +103,7 @@ class Battery:
         self._next_update_us = 0
         self._density_kg_m3 = air_density_kg_m3(math.nan)
         self.consumed_mah = 0.0
+        self.forced_empty = False      # an injected battery failure (PX4 battery_simulator: reads empty)
         self.energy_consumed_j = 0.0
         self.current_a = 0.0
         self.apply_params(params)
@@ -129,7 +130,9 @@ class Battery:
     # ------------------------------------------------------------------ state
     @property
     def remaining(self) -> float:
-        """State of charge, 0..1."""
+        """State of charge, 0..1 (0 while forced_empty)."""
+        if self.forced_empty:
+            return 0.0
         return min(1.0, max(0.0, 1.0 - self.consumed_mah / self.capacity_mah))
 
     @property

@@ -168,6 +168,22 @@ def test_sim_bat_min_pct_is_a_floor_and_raising_it_refills():
     assert b.remaining == 1.0 and b.charge_state == CHARGE_STATE_OK
 
 
+def test_an_injected_battery_failure_reads_empty_until_cleared():
+    """MAV_CMD_INJECT_FAILURE battery OFF (PX4 battery_simulator: 'battery empty'): the pack reads
+    empty at the empty cell voltage, the emergency level; cleared, the real charge is back."""
+    params, b = make()
+    t = run(b, 10.0, hover_u())
+    charge = b.remaining
+    b.forced_empty = True
+    t = run(b, 1.0, 0.0, t_us=t, armed=False)
+    assert b.remaining == 0.0 and b.charge_state == CHARGE_STATE_EMERGENCY, (b.remaining, b.charge_state)
+    empty_v = 3 * params.get("BAT1_V_EMPTY")
+    assert b.voltage_v <= empty_v + 1e-6, f"{b.voltage_v:.3f} V while forced empty, empty pack {empty_v:.3f} V"
+    b.forced_empty = False
+    run(b, 1.0, 0.0, t_us=t, armed=False)
+    assert b.remaining == pytest.approx(charge, abs=1e-3), (b.remaining, charge)
+
+
 def test_sim_bat_enable_0_drains_nothing():
     _, b = make(SIM_BAT_ENABLE=0)
     run(b, 10.0, 0.8)
