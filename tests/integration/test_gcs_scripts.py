@@ -77,6 +77,23 @@ def test_param_errors_are_clear(stack):
         assert "Traceback" not in result.stderr
 
 
+def test_inject_failure_denied_until_enabled_then_accepted_and_cleared(stack):
+    url = gcs_url(stack)
+    denied = run_script("inject_failure", "--url", url, "baro", "stuck")
+    assert denied.returncode == 1 and "DENIED" in denied.stderr, (denied.stdout, denied.stderr)
+    assert "SYS_FAILURE_EN" in denied.stdout + denied.stderr, "the vehicle's reason is not shown"
+    stuck = run_script("inject_failure", "--url", url, "--enable", "baro", "stuck")
+    assert stuck.returncode == 0 and "baro stuck: ACCEPTED" in stuck.stdout, (stuck.stdout, stuck.stderr)
+    unsupported = run_script("inject_failure", "--url", url, "baro", "garbage")
+    assert unsupported.returncode == 1 and "UNSUPPORTED" in unsupported.stderr, unsupported.stderr
+    cleared = run_script("inject_failure", "--url", url, "baro", "ok")
+    assert cleared.returncode == 0, cleared.stderr
+    off = run_script("param", "--url", url, "set", "SYS_FAILURE_EN", "0")
+    assert off.returncode == 0, off.stderr
+    for result in (denied, stuck, unsupported, cleared):
+        assert "Traceback" not in result.stderr
+
+
 def test_set_mode_posctl_then_hold(stack):
     url = gcs_url(stack)
     for mode in ("POSCTL", "HOLD"):
