@@ -31,6 +31,12 @@ OBL_ACT_HOLD = 5
 OBL_ACT_TERMINATE = 6
 OBL_ACT_DISARM = 7
 
+# Battery failsafe actions, COM_LOW_BAT_ACT values (PX4 commander_params.yaml; failsafe.h LowBatteryAction)
+LOW_BAT_ACT_WARNING = 0
+LOW_BAT_ACT_RETURN = 1          # deprecated in PX4 (no longer offered), still honoured by its failsafe.cpp
+LOW_BAT_ACT_LAND = 2
+LOW_BAT_ACT_RETURN_OR_LAND = 3  # Return at the critical level, Land at the emergency level
+
 COMMANDER_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("COM_DISARM_LAND", 2.0, "s", -1.0, 20.0,
              "Time-out for auto disarm after landing; zero or negative disables it "
@@ -39,7 +45,8 @@ COMMANDER_PARAMS: tuple[ParamDef, ...] = (
              "Time-out for auto disarm if the vehicle does not take off after arming; zero or "
              "negative disables it (PX4 commander_params.c default 10 s)"),
     ParamDef("COM_DL_LOSS_T", 10, "s", 5, 300,
-             "GCS connection loss time threshold, in simulation time, counted only after a GCS "
+             "GCS connection loss time threshold, of silence in simulation time and in wall time "
+             "both (a live station is never lost at any --speed), counted only after a GCS "
              "heartbeat was once seen (PX4 commander_params.c default 10 s, range 5..300)",
              is_int=True),
     ParamDef("NAV_DLL_ACT", DLL_ACT_DISABLED, "enum", 0, 6,
@@ -55,6 +62,13 @@ COMMANDER_PARAMS: tuple[ParamDef, ...] = (
              "6 Terminate (motors off), 7 Disarm; Altitude and Manual (modes this stack does not fly) "
              "continue PX4's fallback chain to Hold (PX4 commander_params.c default 0, failsafe/framework.cpp)",
              is_int=True),
+    ParamDef("COM_LOW_BAT_ACT", LOW_BAT_ACT_WARNING, "enum", 0, 3,
+             "Battery failsafe action: 0 warning, 2 Land mode at the critical level, 3 Return at the "
+             "critical level and Land at the emergency level; 1 (Return at both, deprecated) still acts "
+             "(PX4 commander_params.yaml default 0, failsafe.cpp fromBatteryWarningActParam)", is_int=True),
+    ParamDef("COM_ARM_BAT_MIN", -1.0, "norm", -1.0, 0.9,
+             "Minimum remaining battery fraction for arming; negative: BAT_CRIT_THR is the threshold "
+             "(PX4 commander_params.yaml default -1; batteryCheck.cpp)"),
 )
 
 NAVIGATOR_PARAMS: tuple[ParamDef, ...] = (
@@ -190,6 +204,8 @@ class CommanderConfig:
     nav_dll_act: int
     com_of_loss_t: float
     com_obl_rc_act: int
+    com_low_bat_act: int
+    com_arm_bat_min: float
     mis_takeoff_alt: float
     nav_mc_alt_rad: float
     nav_acc_rad: float

@@ -1,6 +1,7 @@
 """Commander: arming, PX4 flight modes, landed state, auto-disarm and failsafes (decided in failsafes.py).
 
-    cmd = Commander(core, params, navigator, events, plans=None)   # plans: the fence / rally plan source
+    cmd = Commander(core, params, navigator, events, plans=None, mission_progress=None, battery=None)
+                                  # plans: the fence / rally plan source; battery: the Battery model
     cmd.update(t_us)              # once per HIL_SENSOR, after core.on_sensor
     cmd.setpoint                  # what core.control flies this iteration
     cmd.request_arm(force) / request_disarm(force) / request_mode(main, sub) /
@@ -14,16 +15,20 @@
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
 time behaves exactly like one at 1x. Every mode change, refusal and failsafe goes to the
 EventBus (the MAVLink side turns events into STATUSTEXT). Behaviour follows PX4 where PX4 has
-one (see docs/commander.md). The geofence failsafe decides in geofence_failsafe.py; Return goes
-to the closest rally point when it is nearer than home (autopilot/navigator/rally.py).
+one (see docs/commander.md). The geofence failsafe decides in geofence_failsafe.py, the battery
+failsafe and arming check in battery_failsafe.py; Return goes to the closest rally point when it
+is nearer than home (autopilot/navigator/rally.py).
 """
 from __future__ import annotations
 
 import logging
 import math
+import time
+from typing import Callable
 
 from autopilot import events as ev
 from autopilot.commander import failsafes
+from autopilot.commander.battery_failsafe import FAILSAFE_TEXTS as BATTERY_FAILSAFES, BatteryFailsafe
 from autopilot.commander.checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
 from autopilot.commander.geofence_failsafe import WARN, GeofenceFailsafe, GeofenceResponse
 from autopilot.commander.plan_follower import PlanFollower
@@ -83,11 +88,14 @@ OFFBOARD_FAILSAFE = "Offboard signal lost"     # ... while the offboard-loss fal
 
 class Commander:
     def __init__(self, core, params, navigator: Navigator, events: ev.EventBus, plans=None,
-                 mission_progress=None) -> None:
+                 mission_progress=None, wall_clock: Callable[[], float] = time.monotonic,
+                 battery=None) -> None:
         """plans: the plan source (PlanStore: get(mission_type) -> plan, subscribe(callback)) the
         mission, the fence and the rally points come from; None: none of them (GF_MAX_HOR_DIST /
         GF_MAX_VER_DIST still apply, AUTO.MISSION is refused). mission_progress: the
-        MissionProgress shared with the MAVLink side (None: AUTO.MISSION is refused)."""
+        MissionProgress shared with the MAVLink side (None: AUTO.MISSION is refused).
+        wall_clock: monotonic seconds, for the GCS link watch only (failsafes.GcsLinkWatch).
+        battery: the Battery model the battery failsafe and arming check read (None: no battery)."""
         self._core = core
         self._params = params
         self._nav = navigator
@@ -110,12 +118,13 @@ class Commander:
         self._home: Home | None = None
         self._gps_fix_type = -1
         self._gps_fix_t_us = -1
-        self._gcs_link = failsafes.GcsLinkWatch()
+        self._gcs_link = failsafes.GcsLinkWatch(wall_clock)
         self._failsafe: str | None = None
         self._checks = preflight_checks(None, -1, -1, False)
         self._checks_t_us = -CHECKS_REFRESH_US
         self._status: VehicleStatus | None = None
         self._geofence = GeofenceFailsafe(params, plans, self._emit, UPDATE_PERIOD_US / 1e6)
+        self._battery_failsafe = BatteryFailsafe(battery)
         self._rally_plan = PlanFollower(plans, MISSION_TYPE_RALLY)
         self._nav.start_hold((math.nan,) * 3, (0.0,) * 3, math.nan)
         self._mission = MissionMode(plans, mission_progress)
@@ -130,8 +139,9 @@ class Commander:
         """A heartbeat from a ground station or API client.
 
         Stamped with the commander's own time (the last update's simulation time), not t_us:
-        heartbeats also arrive while the simulation is paused, and the GCS-loss timeout counts
-        simulation time only. t_us is accepted for the interface contract and ignored.
+        heartbeats also arrive while the simulation is paused; and with the wall clock: the
+        GCS-loss timeout needs COM_DL_LOSS_T of silence on both (failsafes.GcsLinkWatch). t_us is
+        accepted for the interface contract and ignored.
         """
         if self._gcs_link.heartbeat(self._t_us):
             self._failsafe = None
@@ -164,6 +174,11 @@ class Commander:
 
     @property
     def config(self) -> CommanderConfig:
+        """The parameters in effect: a change the table has echoed applies to the very next
+        request (a MAVSDK set_takeoff_altitude, then arm and takeoff in the same poll), not
+        only from the next commander step."""
+        if self._config_dirty:
+            self.apply_params()
         return self._config
 
     @property
@@ -198,7 +213,8 @@ class Commander:
                 sub_mode=self.sub_mode, mode_name=self.mode_name, landed_state=self.landed_state,
                 ground_contact=self._land.ground_contact, maybe_landed=self._land.maybe_landed,
                 landed=self._land.landed, checks=self._checks, home=self._home,
-                failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_link.lost)
+                failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_link.lost,
+                battery_warning=self._battery_failsafe.level)
         return self._status
 
     # ------------------------------------------------------------------ the iteration
@@ -223,6 +239,7 @@ class Commander:
         self._check_offboard(t_us, est)
         self._refresh_rally_points(est)
         self._check_geofence(est)
+        self._check_battery()
         if self._nav.phase == "takeoff" and self._nav.takeoff_done:
             self._finish_takeoff(est)
         self._nav.update(t_us, self.armed, est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, self._home_ned(),
@@ -244,7 +261,7 @@ class Commander:
             if failing is not None:
                 return self._refuse(refusal_text(failing), ev.CRITICAL)
             if mode == MISSION_MODE:
-                refusal = self._mission.refusal(self._home, self._land.landed, self._config, self._inside_fence)
+                refusal = self._mission.refusal(self._home, self._land.landed, self.config, self._inside_fence)
                 if refusal is not None:
                     return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
             if mode == OFFBOARD_MODE:
@@ -337,7 +354,7 @@ class Commander:
             return refusal
         est = self._core.state
         current_m = self._home.pos_ned_m[2] - est.pos_ned_m[2]
-        target = takeoff_target(height_m, self._config.mis_takeoff_alt, current_m)
+        target = takeoff_target(height_m, self.config.mis_takeoff_alt, current_m)
         for notice in target.notices:
             self._emit(notice.severity, notice.text, "info")
         target_m = target.height_m
@@ -412,7 +429,7 @@ class Commander:
         refusal = self._position_refusal("AUTO.MISSION", need_home=True)
         if refusal is not None:
             return refusal
-        reason = self._mission.refusal(self._home, self._land.landed, self._config, self._inside_fence)
+        reason = self._mission.refusal(self._home, self._land.landed, self.config, self._inside_fence)
         if reason is None:
             reason = self._mission.prepare_start(first_seq)
         if reason is not None:
@@ -438,7 +455,7 @@ class Commander:
     def request_change_speed(self, speed_m_s: float) -> Result:
         """MAV_CMD_DO_CHANGE_SPEED: the auto tasks' horizontal speed (m/s, up to MPC_XY_VEL_MAX);
         NaN, -1 or 0: MPC_XY_CRUISE again. It applies at once to a reposition or Return in progress."""
-        problem = cruise_speed_problem(speed_m_s, self._config.mpc_xy_vel_max)
+        problem = cruise_speed_problem(speed_m_s, self.config.mpc_xy_vel_max)
         if problem is not None:
             return self._refuse(f"Change speed denied: {problem}", ev.WARNING)
         self._nav.set_cruise_speed(speed_m_s)
@@ -465,7 +482,7 @@ class Commander:
                 math.isnan(lat) or (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90.0
                                     and abs(lon) <= 180.0)):
             return self._refuse(f"Orbit denied: centre {lat_deg}, {lon_deg}, {alt_m} m is not valid", ev.WARNING)
-        cfg = self._config
+        cfg = self.config
         resolved = resolve_orbit(self._nav.orbit_shape if self._in_orbit else None, radius_m, speed_m_s,
                                  yaw_behaviour, cfg.mc_orbit_rad_max, cfg.mc_orbit_yaw_mod)
         if resolved.shape is None:
@@ -633,7 +650,7 @@ class Commander:
     def _check_auto_disarm(self, t_us: int) -> None:
         if not self.armed or not self._land.landed:
             return
-        cfg = self._config
+        cfg = self.config
         if self._took_off:
             if self._landed_since_us < 0:
                 self._landed_since_us = t_us
@@ -646,10 +663,10 @@ class Commander:
             self._disarm("auto: no takeoff")
 
     def _check_gcs_link(self, t_us: int, est) -> None:
-        if not self._gcs_link.check_lost(t_us, self._config.com_dl_loss_t):
+        if not self._gcs_link.check_lost(t_us, self.config.com_dl_loss_t):
             return
         self._status = None
-        action = self._config.nav_dll_act
+        action = self.config.nav_dll_act
         if action == DLL_ACT_DISABLED:
             self._emit(ev.WARNING, "GCS link lost (NAV_DLL_ACT 0: no action)", "failsafe")
             return
@@ -675,7 +692,8 @@ class Commander:
             if self.armed and (self.main_mode, self.sub_mode) != OFFBOARD_MODE:
                 self._offboard.fallback_mode = (self.main_mode, self.sub_mode)
         elif change == REGAINED:
-            self._failsafe = None
+            if self._failsafe == OFFBOARD_FAILSAFE:
+                self._failsafe = None
             self._nav.start_offboard(self._offboard.signal, est.yaw_rad)
             self._set_mode(*OFFBOARD_MODE, " (offboard signal regained)")
         if self._failsafe == OFFBOARD_FAILSAFE and self._offboard.fallback_mode is None:
@@ -726,6 +744,21 @@ class Commander:
         self._status = None
         self._respond(response.action, "geofence", response.hold_ned_m)
 
+    def _check_battery(self) -> None:
+        """The battery failsafe (battery_failsafe.py) at this step's level; its action carried out."""
+        response = self._battery_failsafe.update(self.armed, not self._land.landed, (self.main_mode, self.sub_mode),
+                                                 self._home is not None, self.config.com_low_bat_act)
+        if self._failsafe in BATTERY_FAILSAFES and not self._battery_failsafe.acting:
+            self._failsafe = None
+            self._status = None
+        if response is None:
+            return
+        self._status = None
+        self._emit(response.severity, response.text, "failsafe")
+        if response.action is not None:
+            self._failsafe = response.failsafe
+            self._respond(response.action, "battery")
+
     def _refresh_rally_points(self, est) -> None:
         items = self._rally_plan.items_if_due(est.origin)
         if items is None:
@@ -773,10 +806,11 @@ class Commander:
         est = self._core.state
         # a fix noted after the last step (the commander steps at 50 Hz) counts as age 0
         age_us = max(0, self._t_us - self._gps_fix_t_us) if self._gps_fix_t_us >= 0 else -1
-        limits = AttitudeLimits(float(self._config.fd_fail_r), float(self._config.fd_fail_p))
+        limits = AttitudeLimits(float(self.config.fd_fail_r), float(self.config.fd_fail_p))
         self._checks = preflight_checks(est.flags, self._gps_fix_type, age_us, self._home is not None,
-                                        est.roll_rad, est.pitch_rad, limits) \
-            + (self._geofence.arming_check(est, self._home),)
+                                        est.roll_rad, est.pitch_rad, limits, self._core.needs_gps) \
+            + (self._geofence.arming_check(est, self._home),
+               self._battery_failsafe.arming_check(self.config.com_arm_bat_min))
         self._checks_t_us = self._t_us
 
     def _refuse(self, text: str, severity: int) -> Result:
