@@ -25,7 +25,7 @@ from autopilot.clock import Clocks
 from autopilot.commander.px4_modes import encode_custom_mode
 from autopilot.commander.state_machine import Commander
 from autopilot.events import EventBus
-from autopilot.faults.injection import BATTERY, OFF, FailureInjection
+from autopilot.faults.injection import FailureInjection
 from autopilot.faults.sensor_path import SensorFaults
 from autopilot.flight_core import FlightCore
 from autopilot.hil.core_steering import SendTimer
@@ -73,10 +73,10 @@ class AutopilotApp:
         self.commander = Commander(self.core, self.params, self.navigator, self.events, plans=self.plans,
                                    mission_progress=self.mission_progress, battery=self.battery)
         wiring.route_param_changes(self.params, self.core, self.battery)
-        self._motor_channels = tuple(index for index, _ in wiring.motor_channels(self.airframe))
+        self._motor_channels = wiring.motor_channels(self.airframe)
         self.faults = FailureInjection(len(self._motor_channels))   # MAV_CMD_INJECT_FAILURE (SYS_FAILURE_EN)
         self._sensor_faults = SensorFaults(self.faults)
-        self._fault_revision = 0          # the FailureInjection revision the battery last saw
+        wiring.route_fault_changes(self.faults, self.battery)
         self.gps = None
         start_unix_s = time.time()
         self.iface = MavlinkInterface(self, config.endpoints, system_id=self.system_id,
@@ -251,9 +251,6 @@ class AutopilotApp:
         self._last_reply = reply
         self.hil.send(reply)
         t4 = time.perf_counter()
-        if self.faults.revision != self._fault_revision:
-            self._fault_revision = self.faults.revision
-            self.battery.forced_empty = self.faults.kind(BATTERY) == OFF
         self.battery.maybe_update(t_us, self._controls, armed, core.state.alt_m)
         self.iface.poll(t_us, self.clock.schedule_of(t_us))
         if self.telemetry is not None:

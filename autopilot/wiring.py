@@ -13,6 +13,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.battery import Battery
 from autopilot.events import EventBus
+from autopilot.faults.injection import BATTERY, OFF, FailureInjection
 from autopilot.flight_core import FLIGHT_CORE_PARAMS
 from autopilot.hil.link import HilAddress
 from autopilot.hil.messages import HilPacker
@@ -89,10 +90,10 @@ def make_mission_progress(plans: PlanStore) -> MissionProgress:
     return progress
 
 
-def motor_channels(airframe) -> tuple:
-    """The airframe's motor channels in motor order (motor 1 first): (index in controls[16],
-    rotor) pairs, as PX4 numbers motors for MAV_CMD_INJECT_FAILURE and the ESC reports."""
-    return tuple((ch.index, airframe.rotors[ch.target]) for ch in airframe.channels if ch.kind == "motor")
+def motor_channels(airframe) -> tuple[int, ...]:
+    """The index in controls[16] of each motor, in motor order (motor 1 first), as PX4 numbers
+    motors for MAV_CMD_INJECT_FAILURE and the ESC reports."""
+    return tuple(ch.index for ch in airframe.channels if ch.kind == "motor")
 
 
 def make_battery(airframe, params: ParamStore) -> Battery:
@@ -113,6 +114,11 @@ def route_param_changes(params: ParamStore, core, battery: Battery) -> None:
         if name.startswith(("BAT", "SIM_BAT")):
             battery.apply_params(params)
     params.subscribe(on_param_change)
+
+
+def route_fault_changes(faults: FailureInjection, battery: Battery) -> None:
+    """An injected battery failure makes the pack read empty until it is cleared."""
+    faults.subscribe(lambda: setattr(battery, "forced_empty", faults.kind(BATTERY) == OFF))
 
 
 def make_telemetry(config: AppConfig) -> AutopilotTelemetry | None:

@@ -82,6 +82,7 @@ CHECKS_REFRESH_US = 100_000                    # status checks recomputed at mos
 # (LAND_DETECTOR_UPDATE_RATE 50 Hz); between steps the setpoint stays what the last step set.
 UPDATE_PERIOD_US = 20_000
 _LANDED_SINCE_NONE = -1
+GCS_LINK_FAILSAFE = "GCS link lost"            # VehicleStatus.failsafe while the link is lost (armed, flying)
 GEOFENCE_FAILSAFE = "Geofence breach"          # VehicleStatus.failsafe while a geofence action runs
 OFFBOARD_FAILSAFE = "Offboard signal lost"     # ... while the offboard-loss fallback flies
 
@@ -144,7 +145,7 @@ class Commander:
         accepted for the interface contract and ignored.
         """
         if self._gcs_link.heartbeat(self._t_us):
-            self._failsafe = None
+            self._end_failsafe((GCS_LINK_FAILSAFE,), True)
             self._status = None
             self._emit(ev.INFO, "GCS link regained", "failsafe")
 
@@ -265,7 +266,7 @@ class Commander:
                 if refusal is not None:
                     return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
             if mode == OFFBOARD_MODE:
-                refusal = self._offboard.unavailable_reason(self._t_us, self._config.com_of_loss_t,
+                refusal = self._offboard.unavailable_reason(self._t_us, self.config.com_of_loss_t,
                                                             self._core.state.flags)
                 if refusal is not None:
                     return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
@@ -321,7 +322,7 @@ class Commander:
         the refusal is PX4's, a temporary one (COMMAND_ACK TEMPORARILY_REJECTED)."""
         est = self._core.state
         if self.armed:
-            reason = self._offboard.unavailable_reason(self._t_us, self._config.com_of_loss_t, est.flags)
+            reason = self._offboard.unavailable_reason(self._t_us, self.config.com_of_loss_t, est.flags)
             if reason is not None:
                 text = f"{SWITCH_REFUSED}: {reason}"
                 self._emit(ev.CRITICAL, text, "refusal")
@@ -670,42 +671,52 @@ class Commander:
         if action == DLL_ACT_DISABLED:
             self._emit(ev.WARNING, "GCS link lost (NAV_DLL_ACT 0: no action)", "failsafe")
             return
-        self._failsafe = "GCS link lost"
+        self._failsafe = GCS_LINK_FAILSAFE
         if not self.armed or self._land.landed:
             self._emit(ev.WARNING, "GCS link lost (on the ground: no action)", "failsafe")
             return
-        self._run_failsafe_action(action, "GCS link lost")
+        self._run_failsafe_action(action, GCS_LINK_FAILSAFE)
 
     def _check_offboard(self, t_us: int, est) -> None:
         """OFFBOARD's setpoint stream: COM_OBL_RC_ACT when it is lost, back to OFFBOARD when it returns
         while the fallback still flies (offboard_mode.py)."""
         mode = (self.main_mode, self.sub_mode)
-        change = self._offboard.update(t_us, self._config.com_of_loss_t, est.flags, mode, self.armed)
+        change = self._offboard.update(t_us, self.config.com_of_loss_t, est.flags, mode, self.armed)
         if change == LOST:
             cause = "offboard signal lost"
-            response = failsafes.offboard_loss_response(self._config.com_obl_rc_act, self._home is not None,
+            response = failsafes.offboard_loss_response(self.config.com_obl_rc_act, self._home is not None,
                                                         self._land.landed)
-            self._failsafe = OFFBOARD_FAILSAFE
-            self._status = None
-            self._emit(ev.CRITICAL, f"Failsafe: {cause}, {failsafes.ANNOUNCEMENTS[response]}", "failsafe")
-            self._respond(response, cause)
+            self._start_failsafe(OFFBOARD_FAILSAFE)
+            self._announce_and_respond(response, cause)
             if self.armed and (self.main_mode, self.sub_mode) != OFFBOARD_MODE:
                 self._offboard.fallback_mode = (self.main_mode, self.sub_mode)
         elif change == REGAINED:
-            if self._failsafe == OFFBOARD_FAILSAFE:
-                self._failsafe = None
+            self._end_failsafe((OFFBOARD_FAILSAFE,), True)
             self._nav.start_offboard(self._offboard.signal, est.yaw_rad)
             self._set_mode(*OFFBOARD_MODE, " (offboard signal regained)")
-        if self._failsafe == OFFBOARD_FAILSAFE and self._offboard.fallback_mode is None:
-            self._failsafe = None
-            self._status = None
+        self._end_failsafe((OFFBOARD_FAILSAFE,), self._offboard.fallback_mode is None)
 
     def _run_failsafe_action(self, action: int, cause: str) -> None:
         response = failsafes.link_loss_response(action, self._home is not None)
         if response == failsafes.HOLD and action != DLL_ACT_HOLD:
             self._emit(ev.WARNING, f"NAV_DLL_ACT {action} is not a PX4 action; holding", "failsafe")
+        self._announce_and_respond(response, cause)
+
+    def _announce_and_respond(self, response: str, cause: str) -> None:
+        """'Failsafe: <cause>, <what it does>' (CRITICAL), then the response carried out."""
         self._emit(ev.CRITICAL, f"Failsafe: {cause}, {failsafes.ANNOUNCEMENTS[response]}", "failsafe")
         self._respond(response, cause)
+
+    def _start_failsafe(self, name: str) -> None:
+        """VehicleStatus.failsafe is name from now (HEARTBEAT CRITICAL while armed)."""
+        self._failsafe = name
+        self._status = None
+
+    def _end_failsafe(self, names, cause_ended: bool) -> None:
+        """The failsafe (VehicleStatus.failsafe one of names) is over once its cause ended."""
+        if cause_ended and self._failsafe in names:
+            self._failsafe = None
+            self._status = None
 
     def _respond(self, response: str, cause: str, hold_ned_m=None) -> None:
         """Carry out a failsafe response (failsafes.py); a HOLD at hold_ned_m when given."""
@@ -730,9 +741,7 @@ class Commander:
     def _check_geofence(self, est) -> None:
         response = self._geofence.update(est, self._home, self.armed, not self._land.landed,
                                          (self.main_mode, self.sub_mode))
-        if self._failsafe == GEOFENCE_FAILSAFE and not self._geofence.breached:
-            self._failsafe = None
-            self._status = None
+        self._end_failsafe((GEOFENCE_FAILSAFE,), not self._geofence.breached)
         if response is not None:
             self._carry_out_geofence(response)
 
@@ -740,23 +749,20 @@ class Commander:
         self._emit(ev.CRITICAL, response.text, "failsafe")
         if response.action == WARN:
             return
-        self._failsafe = GEOFENCE_FAILSAFE
-        self._status = None
+        self._start_failsafe(GEOFENCE_FAILSAFE)
         self._respond(response.action, "geofence", response.hold_ned_m)
 
     def _check_battery(self) -> None:
         """The battery failsafe (battery_failsafe.py) at this step's level; its action carried out."""
         response = self._battery_failsafe.update(self.armed, not self._land.landed, (self.main_mode, self.sub_mode),
                                                  self._home is not None, self.config.com_low_bat_act)
-        if self._failsafe in BATTERY_FAILSAFES and not self._battery_failsafe.acting:
-            self._failsafe = None
-            self._status = None
+        self._end_failsafe(BATTERY_FAILSAFES, not self._battery_failsafe.acting)
         if response is None:
             return
         self._status = None
         self._emit(response.severity, response.text, "failsafe")
         if response.action is not None:
-            self._failsafe = response.failsafe
+            self._start_failsafe(response.failsafe)
             self._respond(response.action, "battery")
 
     def _refresh_rally_points(self, est) -> None:

@@ -16,9 +16,7 @@ SYS_FAILURE_EN 0 answers DENIED (PX4 mavlink_receiver.cpp).
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -61,17 +59,6 @@ class InjectionResult(NamedTuple):
     text: str           # what the STATUSTEXT says (a refusal's reason or the failure now active)
 
 
-@dataclass(frozen=True)
-class ActiveFailure:
-    unit: int
-    kind: int           # FAILURE_TYPE
-    instance: int       # 1-based; 0 for a unit with one instance
-
-    def describe(self) -> str:
-        name = UNIT_NAMES[self.unit] + (f" {self.instance}" if self.instance else "")
-        return f"{name} {TYPE_NAMES[self.kind]}"
-
-
 class FailureInjection:
     """What MAV_CMD_INJECT_FAILURE has made active; the data paths ask it (sensor_path.py, app)."""
 
@@ -79,16 +66,19 @@ class FailureInjection:
         self._n_motors = max(0, min(int(n_motors), MAX_MOTORS))
         self._active: dict[tuple[int, int], tuple[int, int]] = {}   # (unit, instance) -> (FAILURE_TYPE, revision)
         self.revision = 0                                 # +1 at every accepted request
+        self._subscribers: list[Callable[[], None]] = []
+        self._stopped_motors: tuple[int, ...] = ()
+
+    def subscribe(self, fn: Callable[[], None]) -> None:
+        """fn() after every accepted request (what is active may have changed)."""
+        self._subscribers.append(fn)
 
     # ------------------------------------------------------------------ the command
-    def request(self, enabled: bool, unit_f: float, kind_f: float, instance_f: float) -> InjectionResult:
-        """One MAV_CMD_INJECT_FAILURE (param1..3 as sent); enabled: SYS_FAILURE_EN."""
+    def request(self, enabled: bool, unit: int, kind: int, instance: int) -> InjectionResult:
+        """One MAV_CMD_INJECT_FAILURE (param1..3, whole numbers: the MAVLink side checks them);
+        enabled: SYS_FAILURE_EN."""
         if not enabled:
             return InjectionResult(DENIED, "Failure injection disabled (SYS_FAILURE_EN 0)")
-        unit, kind, instance = _whole(unit_f), _whole(kind_f), _whole(instance_f)
-        if unit is None or kind is None or instance is None or instance < 0:
-            return InjectionResult(DENIED, f"inject failure: unit {unit_f}, type {kind_f} and instance "
-                                           f"{instance_f} must be whole numbers (instance >= 0)")
         unit_name, kind_name = UNIT_NAMES.get(unit, f"unit {unit}"), TYPE_NAMES.get(kind, f"type {kind}")
         if kind not in SUPPORTED.get(unit, ()):
             return InjectionResult(UNSUPPORTED, f"Failure {unit_name} {kind_name} not supported")
@@ -101,6 +91,9 @@ class FailureInjection:
                 self._active.pop((unit, i), None)
             else:
                 self._active[(unit, i)] = (kind, self.revision)
+        self._stopped_motors = tuple(i - 1 for (u, i), (k, _) in sorted(self._active.items()) if u == MOTOR and k == OFF)
+        for fn in tuple(self._subscribers):
+            fn()
         which = unit_name if instance == 0 or unit in SINGLE_INSTANCE_UNITS else f"{unit_name} {instance}"
         return InjectionResult(ACCEPTED, f"Failure injected: {which} {kind_name}" if kind != OK
                                else f"Failure cleared: {which} ok")
@@ -131,20 +124,6 @@ class FailureInjection:
         return self._active.get((unit, instance), (OK, 0))[1]
 
     def stopped_motors(self) -> tuple[int, ...]:
-        """0-based indices of the motors whose output is stopped."""
-        return tuple(i - 1 for (unit, i), (kind, _) in sorted(self._active.items()) if unit == MOTOR and kind == OFF)
-
-    def active(self) -> tuple[ActiveFailure, ...]:
-        return tuple(ActiveFailure(u, k, i) for (u, i), (k, _) in sorted(self._active.items()))
-
-
-def _whole(x: float) -> int | None:
-    """x rounded as PX4 rounds the params (int(x + 0.5)) if finite and within 0.01 of a whole
-    number, else None (a fractional unit is a client's mistake, not a unit)."""
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return None
-    if not math.isfinite(x) or abs(x - round(x)) > 0.01 or abs(x) > 1e6:
-        return None
-    return int(round(x))
+        """0-based indices of the motors whose output is stopped (kept from the last request: the
+        app asks every step while a failure is active)."""
+        return self._stopped_motors

@@ -26,6 +26,8 @@ REPOSITION_FLAGS_CHANGE_MODE = 1  # MAV_DO_REPOSITION_FLAGS_CHANGE_MODE: PX4 rep
 # applies DO_CHANGE_SPEED's speed whatever its type ("not differentiating ground and airspeed yet").
 SPEED_TYPES_HORIZONTAL = (mavlink.SPEED_TYPE_AIRSPEED, mavlink.SPEED_TYPE_GROUNDSPEED)
 
+FAILURE_PARAM_MAX = 255       # FAILURE_UNIT, FAILURE_TYPE and the instance all fit a uint8 (common.xml)
+
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 DENIED = mavlink.MAV_RESULT_DENIED
 UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED
@@ -154,8 +156,11 @@ class CommandDispatcher:
         by SYS_FAILURE_EN (DENIED while 0) and answered as PX4's handlers answer (faults/injection.py);
         an accepted failure is announced (WARNING), a refusal says why."""
         app = self._app
-        enabled = app.params.get("SYS_FAILURE_EN") == 1
-        outcome = app.faults.request(enabled, req.params[0], req.params[1], req.params[2])
+        unit, kind, instance = (_whole(p, 0, FAILURE_PARAM_MAX) for p in req.params[:3])
+        if unit is None or kind is None or instance is None:
+            return self.refuse(f"inject failure: unit {req.params[0]}, type {req.params[1]} and instance "
+                               f"{req.params[2]} must be whole numbers 0..{FAILURE_PARAM_MAX}")
+        outcome = app.faults.request(app.params.get("SYS_FAILURE_EN") == 1, unit, kind, instance)
         if outcome.result == ACCEPTED:
             app.events.emit(WARNING, outcome.text, "info")
             return CommandOutcome(ACCEPTED)

@@ -64,6 +64,17 @@ class Flight:
             self.step()
         return self.t_s - t0
 
+    def wait_ready(self, max_s: float = 60.0) -> float:
+        """Until home is set and the arming checks pass; sim seconds it took."""
+        return self.until(lambda: self.cmd.home is not None and self.cmd.status.checks_ok, max_s, "checks pass")
+
+    def take_off(self, height_m: float, max_s: float = 20.0) -> None:
+        """Once ready: arm, take off height_m above home, until the takeoff completes (Hold)."""
+        self.wait_ready()
+        assert self.cmd.request_arm().ok, self.log[-3:]
+        assert self.cmd.request_takeoff_above_home(height_m).ok, self.log[-3:]
+        self.until(lambda: self.cmd.mode_name == "AUTO.LOITER", max_s, "takeoff complete")
+
     def event_time(self, text_prefix: str, after_s: float = -1.0) -> float | None:
         """Sim time of the first event starting with text_prefix at or after after_s."""
         return next((t for t, text in self.log if t >= after_s and text.startswith(text_prefix)), None)

@@ -67,11 +67,9 @@ class BatteryFlight:
 @lru_cache(maxsize=None)
 def flown() -> BatteryFlight:
     f = Flight(OVERRIDES)
-    f.until(lambda: f.cmd.home is not None and f.cmd.status.checks_ok, 60.0, "checks pass")
-    assert f.cmd.request_arm().ok, f.log[-3:]
-    home_truth = f.loop.truth().pos_ned_m.copy()
-    assert f.cmd.request_takeoff_above_home(TAKEOFF_M).ok
-    f.until(lambda: f.cmd.mode_name == "AUTO.LOITER", 20.0, "takeoff complete")
+    f.wait_ready()
+    home_truth = f.loop.truth().pos_ned_m.copy()          # resting on the ground, where it arms
+    f.take_off(TAKEOFF_M)
     target = f.loop.core.estimate.pos_ned_m + np.array([NORTH_M, 0.0, 0.0])
     lat, lon, _ = f.loop.core.estimate.origin.to_geodetic(target)
     assert f.cmd.request_reposition(lat, lon).ok

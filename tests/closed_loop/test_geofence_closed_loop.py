@@ -38,10 +38,7 @@ RALLY_LAND_LIMIT_M = CALM_AIR_BOUNDS.landing_distance_m     # 0.5 m (issue 9)
 
 def _flying(overrides: dict, plans: FakePlanSource) -> Flight:
     f = Flight(overrides, plans=plans)
-    f.until(lambda: f.cmd.home is not None and f.cmd.status.checks_ok, 60.0, "checks pass")
-    assert f.cmd.request_arm().ok, f.log[-3:]
-    assert f.cmd.request_takeoff_above_home(TAKEOFF_M).ok
-    f.until(lambda: f.cmd.mode_name == "AUTO.LOITER", 20.0, "takeoff complete")
+    f.take_off(TAKEOFF_M)
     f.run(2.0)
     return f
 

@@ -59,10 +59,7 @@ def mission_through_the_notch() -> dict:
     assert plans.replace(M.MAV_MISSION_TYPE_FENCE, fence) is None
     assert plans.replace(M.MAV_MISSION_TYPE_MISSION, mission) is None
     f = Flight({"GF_ACTION": 2}, plans=plans, mission_progress=progress, events=events)
-    f.until(lambda: f.cmd.home is not None and f.cmd.status.checks_ok, 60.0, "checks pass")
-    assert f.cmd.request_arm().ok, f.log[-3:]
-    assert f.cmd.request_takeoff_above_home(ALT_M).ok, f.log[-3:]
-    f.until(lambda: f.cmd.mode_name == "AUTO.LOITER", 20.0, "takeoff complete")
+    f.take_off(ALT_M)
     result = f.cmd.request_mode(MAIN_AUTO, SUB_AUTO_MISSION)
     assert result.ok, (result, f.log[-3:])
     acted_at = None

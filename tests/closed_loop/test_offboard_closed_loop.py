@@ -126,7 +126,7 @@ def _truth_rows_since(f: Flight, t_s: float):
 
 def _fly() -> OffboardFigures:
     f = Flight()
-    f.until(lambda: f.cmd.home is not None and f.cmd.status.checks_ok, 60.0, "checks pass")
+    f.wait_ready()
     companion = Companion(f)
     home = np.array(f.cmd.home.pos_ned_m)                              # estimate frame
     companion.fly(position_msg(home + (0.0, 0.0, -ALT_M)), 0.2)
@@ -245,7 +245,7 @@ def test_stream_loss_acts_within_com_of_loss_t_and_one_commander_period():
 
 def test_the_geofence_acts_in_offboard():
     f = Flight({"GF_MAX_HOR_DIST": 15.0, "GF_ACTION": 2})
-    f.until(lambda: f.cmd.home is not None and f.cmd.status.checks_ok, 60.0, "checks pass")
+    f.wait_ready()
     companion = Companion(f)
     home = np.array(f.cmd.home.pos_ned_m)
     companion.fly(position_msg(home + (0.0, 0.0, -ALT_M)), 0.2)

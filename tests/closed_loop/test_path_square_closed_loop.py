@@ -83,10 +83,7 @@ def _take_off(airframe: str, sensor_params=None) -> tuple[Flight, PlanStore, Mis
     progress.follow(plans)
     f = Flight(airframe_name=airframe, plans=plans, mission_progress=progress, events=events,
                sensor_params=sensor_params)
-    f.until(lambda: f.cmd.home is not None and f.cmd.status.checks_ok, 60.0, "checks pass")
-    assert f.cmd.request_arm().ok, f.log[-3:]
-    assert f.cmd.request_takeoff_above_home(HEIGHT_M).ok, f.log[-3:]
-    f.until(lambda: f.cmd.mode_name == "AUTO.LOITER", 30.0, "takeoff complete")
+    f.take_off(HEIGHT_M, max_s=30.0)
     f.run(2.0)
     return f, plans, progress
 

@@ -63,7 +63,7 @@ class MoveFigures:
 
 def _fly(then: str) -> MoveFigures:
     f = Flight()
-    f.until(lambda: f.cmd.home is not None and f.cmd.status.checks_ok, 60.0, "checks pass")
+    f.wait_ready()
     assert f.cmd.request_arm().ok, f.log[-3:]
     est = f.loop.core.estimate
     offset = f.loop.truth().pos_ned_m - est.pos_ned_m          # truth = estimate + offset

@@ -30,10 +30,6 @@ def test_disabled_injection_is_denied_with_the_reason():
     (M.FAILURE_UNIT_SENSOR_ACCEL, M.FAILURE_TYPE_OFF, 2, UNSUPPORTED, "accel instance 2"),   # one IMU
     (77, M.FAILURE_TYPE_OFF, 0, UNSUPPORTED, "unit 77"),
     (M.FAILURE_UNIT_SENSOR_GPS, 99, 0, UNSUPPORTED, "type 99"),
-    (math.nan, M.FAILURE_TYPE_OFF, 0, DENIED, "whole numbers"),
-    (4.4, M.FAILURE_TYPE_OFF, 0, DENIED, "whole numbers"),
-    (M.FAILURE_UNIT_SENSOR_GPS, M.FAILURE_TYPE_OFF, -1, DENIED, "instance"),
-    (M.FAILURE_UNIT_SENSOR_GPS, math.inf, 0, DENIED, "whole numbers"),
 ])
 def test_what_px4_does_not_support_is_refused_and_nothing_changes(unit, kind, instance, result, words):
     inj = FailureInjection(4)
@@ -52,7 +48,7 @@ def test_motors_by_instance_one_based_and_zero_for_all_then_ok_clears():
     assert inj.stopped_motors() == (0, 1, 3, 4, 5)
     out = inj.request(True, M.FAILURE_UNIT_SYSTEM_MOTOR, M.FAILURE_TYPE_OK, 0)
     assert out.result == ACCEPTED and out.text == "Failure cleared: motor ok" and not inj.any_active, out
-    assert [a.describe() for a in inj.active()] == []
+    assert inj.stopped_motors() == ()
 
 
 def test_imu_mag_and_baro_off_and_stuck():
@@ -113,6 +109,11 @@ def test_over_mavlink_denied_until_sys_failure_en_then_a_signal_failure_drops_th
         assert result == M.MAV_RESULT_ACCEPTED and "Failure injected: GPS off" in texts, texts
         result, texts = _inject(bench, M.FAILURE_UNIT_SENSOR_VIO, M.FAILURE_TYPE_OFF, 0)
         assert result == M.MAV_RESULT_UNSUPPORTED and "Failure VIO off not supported" in texts, texts
+        for params in ((math.nan, M.FAILURE_TYPE_OFF, 0), (4.4, M.FAILURE_TYPE_OFF, 0),
+                       (M.FAILURE_UNIT_SENSOR_GPS, M.FAILURE_TYPE_OFF, -1), (M.FAILURE_UNIT_SENSOR_GPS, math.inf, 0)):
+            result, texts = _inject(bench, *params)        # malformed: refused before the injection sees it
+            assert result == M.MAV_RESULT_DENIED and any("whole numbers" in t for t in texts), (params, texts)
+        assert bench.app.faults.revision == 1, "a malformed request changed what is injected"
         result, _ = _inject(bench, M.FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL, M.FAILURE_TYPE_OFF, 0)
         assert result == M.MAV_RESULT_ACCEPTED
         before = bench.iface.stats()["ignored"].get("mavlink_signal_failure", 0)
