@@ -24,9 +24,13 @@ from dataclasses import dataclass
 US_PER_S = 1_000_000
 MAX_SPEC_CHARS = 200          # longest spec accepted (the longest valid one is ~120 characters)
 MAX_OFFSET_M = 100_000.0      # m per axis: a spoofed position within 100 km keeps lat/lon valid
-# m/s per axis, gusts and velocity offsets: the highest surface gust measured, 113.2 m/s
-# (World Meteorological Organization, Barrow Island, Australia, 10 April 1996)
+# m/s per axis, gusts: the highest surface gust measured, 113.2 m/s (World Meteorological
+# Organization, Barrow Island, Australia, 10 April 1996)
 MAX_WIND_M_S = 113.2
+# m/s per axis, spoofed velocity offsets: HIL_GPS vn, ve, vd are int16 cm/s and saturate at
+# +-327.67 m/s (sitl/hil_messages.py m_s_to_cm_s_i16); an offset within +-100 m/s keeps the
+# reported velocity (truth + offset) inside that range for any vehicle slower than 227 m/s
+MAX_SPOOF_VEL_M_S = 100.0
 
 
 class FaultSpecError(ValueError):
@@ -111,7 +115,6 @@ class Clear:
 
 
 Effect = MotorStop | PropDamage | GpsJam | GpsSpoof | Gust | Clear
-ROTOR_KINDS = ("motor", "prop")
 
 
 @dataclass(frozen=True)
@@ -138,6 +141,15 @@ class FaultSpec:
         elif self.duration_us is not None:
             text += f"@+{seconds_text(self.duration_us)}"
         return text
+
+    def window(self, now_us: int) -> tuple[int, int | None]:
+        """(start_us, end_us) of this spec scheduled at sim time now_us: no start, or one before
+        now, is now; the end stays the spec's start + duration (so a past start shortens the
+        fault, and an end at or before now means it never acts); end None: until a clear."""
+        start_us = now_us if self.start_us is None else max(self.start_us, now_us)
+        if self.duration_us is None:
+            return start_us, None
+        return start_us, (start_us if self.start_us is None else self.start_us) + self.duration_us
 
     def __str__(self) -> str:
         return self.text
@@ -302,7 +314,7 @@ def _parse_gps_jam(fields, _n_rotors) -> GpsJam:
 def _parse_gps_spoof(fields, _n_rotors) -> GpsSpoof:
     usage = "gps-spoof:N,E,D[:vel=VN,VE,VD][:ramp=S]"
     (offset,), options = _fields(fields, 1, ("vel", "ramp"), usage)
-    vel = _vector(options["vel"], "vel (m/s)", MAX_WIND_M_S) if "vel" in options else (0.0, 0.0, 0.0)
+    vel = _vector(options["vel"], "vel (m/s)", MAX_SPOOF_VEL_M_S) if "vel" in options else (0.0, 0.0, 0.0)
     return GpsSpoof(_vector(offset, "offset (m)", MAX_OFFSET_M), vel, _duration_option(options, "ramp"))
 
 
