@@ -20,7 +20,7 @@ import logging
 
 import numpy as np
 
-from sitl.faults.inbox import FaultInbox
+from sitl.faults.inbox import FaultInbox, is_held
 from sitl.faults.schedule import FaultSchedule
 from sitl.faults.spec import FaultSpec
 
@@ -49,7 +49,7 @@ class FaultInjector:
         entry = self.schedule.add(spec, now_us)
         log.info("fault %s scheduled: from sim t=%.6f s%s", spec.text, entry.start_us / 1e6,
                  "" if entry.end_us is None else f" to {entry.end_us / 1e6:.6f} s")
-        self._report()
+        self._report(now_us)
 
     def step(self, t_us: int) -> None:
         """Take the inbox, then move the faults to sim time t_us and apply what changed."""
@@ -66,7 +66,7 @@ class FaultInjector:
             log.info("fault %s %s at sim t=%.6f s", entry.spec.text, _VERBS[what], t_us / 1e6)
         self._apply(schedule.effects)
         if transitions:
-            self._report()
+            self._report(t_us)
 
     def _apply(self, fx) -> None:
         if fx.thrust_scale != self._applied_scale or fx.stopped != self._applied_stopped:
@@ -87,11 +87,11 @@ class FaultInjector:
         np.add(wind_ned_m_s, self.schedule.effects.gust_ned_m_s, out=self._wind)
         return self._wind
 
-    def _report(self) -> None:
+    def _report(self, now_us: int) -> None:
         self.report = tuple(entry.report() for entry in self.schedule.entries)
         if self.inbox is not None:
             self.inbox.report = self.report
-            self.inbox.scheduled_count = sum(e.spec.kind != "clear" for e in self.schedule.entries)
+            self.inbox.scheduled_count = sum(is_held(e.spec, now_us) for e in self.schedule.entries)
 
     def status(self) -> dict:
         """The `faults` and `fault_requests` fields of `sitl/{i}/status` (docs/telemetry.md)."""

@@ -82,12 +82,10 @@ class FaultSchedule:
         self._varying = False             # a spoof on its ramp or a gust on an edge: effects change each step
 
     def add(self, spec: FaultSpec, now_us: int) -> ScheduledFault:
-        """Schedule `spec` given at sim time now_us: a start before now (or none) is now; the
-        end stays start + duration of the spec (a fault whose end has passed never acts)."""
-        start_us = now_us if spec.start_us is None else max(spec.start_us, now_us)
-        end_us = None
-        if spec.duration_us is not None:
-            end_us = (start_us if spec.start_us is None else spec.start_us) + spec.duration_us
+        """Schedule `spec` given at sim time now_us, over `spec.window(now_us)`: a start before
+        now (or none) is now; the end stays start + duration of the spec (a fault whose end has
+        passed never acts)."""
+        start_us, end_us = spec.window(now_us)
         entry = ScheduledFault(self._next_seq, spec, start_us, end_us)
         self._next_seq += 1
         self.entries.append(entry)

@@ -99,6 +99,52 @@ def test_the_inbox_is_bounded_but_a_clear_gets_through():
     assert len(inbox.take()) == MAX_PENDING
 
 
+def test_future_clears_count_against_the_bound_and_a_clear_due_now_gets_through():
+    inbox = FaultInbox(4)
+    inbox.now_us = 10 * S
+    replies = [inbox.submit(b"clear@t=1000") for _ in range(MAX_FAULTS + 1)]
+    accepted = sum(r["ok"] for r in replies)
+    assert accepted == MAX_FAULTS and f"at most {MAX_FAULTS}" in replies[-1]["error"], \
+        f"{accepted} future clears accepted of {len(replies)}, bound {MAX_FAULTS}: {replies[-1]}"
+    for due_now in (b"clear", b"clear@t=10", b"clear@t=3"):
+        reply = inbox.submit(due_now)
+        assert reply["ok"] and reply["start_usec"] is None, (due_now, reply)
+
+
+def test_the_injector_counts_future_clears_until_they_apply():
+    inbox = FaultInbox(4)
+    injector = FaultInjector(RecordingVehicle(), GpsInterference(), inbox)
+    for text in ("clear@t=2", "motor:1", "clear@t=1"):
+        assert inbox.submit(text.encode())["ok"]
+    injector.step(S // 2)
+    assert inbox.scheduled_count == 3, f"{inbox.scheduled_count} held, {injector.report}"
+    injector.step(S)           # clear@t=1 removes the two before it, clear@t=2 among them
+    assert inbox.scheduled_count == 0 and injector.report == (), \
+        f"{inbox.scheduled_count} held after the clear: {injector.report}"
+    assert inbox.submit(b"clear")["ok"]
+    injector.step(S + 4000)    # a clear due now is applied at once and never counted
+    assert inbox.scheduled_count == 0, inbox.scheduled_count
+
+
+@pytest.mark.parametrize("text", [
+    "gps-jam@t=5+10",      # a start in the past: from the next step, its end kept
+    "motor:1@t=20+5",      # a start ahead
+    "gust:1,0,0@t=12",     # until a clear
+])
+def test_the_acknowledged_window_is_the_scheduled_one(text):
+    inbox = FaultInbox(4)
+    injector = FaultInjector(RecordingVehicle(), GpsInterference(), inbox)
+    inbox.now_us = 10 * S
+    reply = inbox.submit(text.encode())
+    next_step_us = 10 * S + 4000
+    injector.step(next_step_us)
+    (entry,) = injector.schedule.entries
+    acknowledged = (next_step_us if reply["start_usec"] is None else reply["start_usec"],
+                    reply["end_usec"])
+    assert acknowledged == (entry.start_us, entry.end_us), \
+        f"{text}: acknowledged {reply}, scheduled {entry.start_us}..{entry.end_us} us"
+
+
 def test_submissions_from_many_threads_are_all_counted():
     inbox = FaultInbox(4)
     payloads = [b"gust:1,0,0", b"nonsense"] * 200
