@@ -122,15 +122,19 @@ class FaultSchedule:
         return transitions
 
     def _apply_clears(self, t_us: int) -> list[tuple[str, ScheduledFault]]:
+        """Remove what the clears due at t_us remove: every entry below the latest of them (an
+        earlier due clear is "applied", anything else "cleared"), in arrival order."""
+        last_seq = max((e.seq for e in self.entries if _is_due_clear(e, t_us)), default=None)
+        if last_seq is None:
+            return []
         transitions = []
-        for clear in [e for e in self.entries if isinstance(e.spec.effect, Clear)
-                      and e.start_us <= t_us]:
-            if clear not in self.entries:         # removed by an earlier clear of this step
-                continue
-            removed = [e for e in self.entries if e.seq < clear.seq]
-            transitions.extend(("cleared", e) for e in removed)
-            transitions.append(("applied", clear))
-            self.entries = [e for e in self.entries if e.seq > clear.seq]
+        kept = []
+        for entry in self.entries:
+            if entry.seq > last_seq:
+                kept.append(entry)
+            else:
+                transitions.append(("applied" if _is_due_clear(entry, t_us) else "cleared", entry))
+        self.entries = kept
         return transitions
 
     def _compute_effects(self, t_us: int) -> None:
@@ -167,6 +171,11 @@ class FaultSchedule:
                     else:                        # on its fall
                         varying = True
         self._varying = varying
+
+
+def _is_due_clear(entry: ScheduledFault, t_us: int) -> bool:
+    return isinstance(entry.spec.effect, Clear) and entry.start_us <= t_us
+
 
 def _add_spoof(fx: FaultEffects, spoof: GpsSpoof, since_s: float) -> bool:
     """Add one spoof's offsets at since_s after its start; True while its ramp runs."""

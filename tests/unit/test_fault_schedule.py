@@ -61,6 +61,14 @@ def test_a_clear_removes_every_fault_before_it_and_none_after():
     assert not any(schedule.effects.stopped) and not schedule.effects.gps_jammed
 
 
+def test_clears_due_together_remove_everything_below_the_last_in_arrival_order():
+    schedule = schedule_of("motor:1", "clear@t=5", "gps-jam", "clear", "clear", "gust:1,0,0")
+    seen = run(schedule, 0)
+    assert seen == {0: ["cleared motor:1", "cleared clear@t=5", "cleared gps-jam", "applied clear",
+                        "applied clear", "started gust:1,0,0"]}, seen
+    assert [e.spec.text for e in schedule.entries] == ["gust:1,0,0"], schedule.entries
+
+
 def test_a_start_in_the_past_is_now_and_a_passed_end_never_acts():
     schedule = FaultSchedule(4)
     late = schedule.add(parse_fault_spec("motor:0@t=5+10"), now_us=8 * S)
