@@ -11,7 +11,10 @@ physics run, and `wind_ned_m_s(wind)` when it advances the wind:
 Everything depends on the sim time and the schedule only, so the same seed, the same actuator
 replies and the same schedule give bit-identical runs. A spec arriving over Zenoh (`inbox`) is
 taken at the next step; unless it names a start time, that step is its start, which depends
-on when it arrived. With no fault scheduled a step costs one check.
+on when it arrived. With no fault held, or only steady ones, a step writes the inbox's time,
+finds its queue empty and compares t_us with the next start, end or clear (`schedule.due`):
+no allocation, ~0.3 us; while a spoof's ramp or a gust's edge moves, it recomputes the effects
+every step (~3 us; docs/faults.md).
 """
 
 from __future__ import annotations
@@ -41,7 +44,6 @@ class FaultInjector:
         self._applied_scale = [1.0] * vehicle.n_rotors      # what the rotor table holds now
         self._applied_stopped = [False] * vehicle.n_rotors
         self._wind = np.zeros(3)        # the wind with the gust, returned by wind_ned_m_s
-        self._gusting = False
         self.report: tuple[dict, ...] = ()
 
     def add(self, spec: FaultSpec, now_us: int) -> None:
@@ -77,14 +79,14 @@ class FaultInjector:
         gps.jammed = fx.gps_jammed
         gps.offset_ned_m[:] = fx.gps_offset_ned_m
         gps.vel_offset_ned_m_s[:] = fx.gps_vel_offset_ned_m_s
-        self._gusting = fx.gusting
 
     def wind_ned_m_s(self, wind_ned_m_s: np.ndarray) -> np.ndarray:
         """The wind the physics see: wind_ned_m_s (NED m/s) plus the active gusts. Without a
         gust the same array; else an internal buffer the next call overwrites."""
-        if not self._gusting:
+        effects = self.schedule.effects
+        if not effects.gusting:
             return wind_ned_m_s
-        np.add(wind_ned_m_s, self.schedule.effects.gust_ned_m_s, out=self._wind)
+        np.add(wind_ned_m_s, effects.gust_ned_m_s, out=self._wind)
         return self._wind
 
     def _report(self, now_us: int) -> None:
