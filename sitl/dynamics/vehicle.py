@@ -107,9 +107,25 @@ def _servo_table(airframe: Airframe) -> np.ndarray:
 
 
 def _vector(value, length: int, name: str) -> np.ndarray:
-    array = np.asarray(value, dtype=np.float64)
-    if array.shape != (length,) or not np.all(np.isfinite(array)):
+    """value as `length` finite float64; VehicleError naming `name` for anything else."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):          # text, None, ragged nesting ...
+        array = None
+    if array is None or array.shape != (length,) or not np.all(np.isfinite(array)):
         raise VehicleError(f"{name} must be {length} finite numbers, got {value!r}")
+    return array
+
+
+def _flags(value, length: int, name: str) -> np.ndarray:
+    """value as `length` booleans (bool or numpy bool only: no numbers, no text); VehicleError
+    naming `name` for anything else."""
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):          # ragged nesting ...
+        array = None
+    if array is None or array.dtype != np.bool_ or array.shape != (length,):
+        raise VehicleError(f"{name} must be {length} booleans, got {value!r}")
     return array
 
 
@@ -209,20 +225,12 @@ class Vehicle:
         motor delivers no speed: the rotor spins down with its tau_down whatever the command,
         then gives no thrust, torque or momentum. Only the rotor table changes (kF, kM, w_max
         in place), so the step keeps its kernels and allocates nothing. VehicleError, nothing
-        changed, for a wrong size or a scale outside 0..1.
+        changed, for a wrong size, a scale outside 0..1 or not a number, a flag not a bool.
         """
-        try:
-            scale = _vector(thrust_scale, self.n_rotors, "thrust_scale")
-        except (TypeError, ValueError) as exc:
-            raise VehicleError(f"thrust_scale must be {self.n_rotors} numbers: {exc}") from None
+        scale = _vector(thrust_scale, self.n_rotors, "thrust_scale")
         if np.any(scale < 0.0) or np.any(scale > 1.0):
             raise VehicleError(f"thrust_scale must lie in [0, 1], got {scale.tolist()}")
-        try:
-            stop = np.asarray(stopped, dtype=bool)
-        except (TypeError, ValueError):
-            raise VehicleError(f"stopped must be {self.n_rotors} booleans, got {stopped!r}") from None
-        if stop.shape != (self.n_rotors,):
-            raise VehicleError(f"stopped must be {self.n_rotors} booleans, got {stopped!r}")
+        stop = _flags(stopped, self.n_rotors, "stopped")
         table = self._rotors
         table[:, L.R_KF] = self._healthy_kf * scale
         table[:, L.R_KM] = self._healthy_km * scale

@@ -340,6 +340,8 @@ def test_bad_inputs_raise_and_leave_state_unchanged(quad):
         lambda: vehicle.step_n(0, DT, np.zeros(4)),
         lambda: vehicle.reset(q_ned_frd=(1.0, 1.0, 0.0, 0.0)),
         lambda: vehicle.reset(rotor_w_rad_s=(1e6, 0.0, 0.0, 0.0)),
+        lambda: vehicle.reset(pos_ned_m="north"),              # text: a VehicleError too
+        lambda: vehicle.reset(omega_frd_rad_s=[[0.0], [0.0, 0.0], 0.0]),
     ]
     for call in bad_calls:
         with pytest.raises(VehicleError):

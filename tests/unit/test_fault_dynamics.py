@@ -109,22 +109,32 @@ def test_rotor_faults_survive_reset_and_are_read_back(quad):
     vehicle.reset()
     assert vehicle.rotor_thrust_scale.tolist() == [1.0, 0.5, 1.0, 0.25]
     assert vehicle.rotor_stopped.tolist() == [True, False, False, False]
-    vehicle.reset(rotor_w_rad_s=(0.0, 100.0, 100.0, 100.0))   # the healthy w_max still bounds it
+    vehicle.reset(rotor_w_rad_s=(100.0, 100.0, 100.0, 100.0))   # the healthy w_max bounds it
+    w = vehicle.truth().rotor_w_rad_s.tolist()
+    assert w == [100.0] * 4, f"reset to 100 rad/s each, the state holds {w} (stopped rotor 0)"
 
 
-@pytest.mark.parametrize("scale, stopped", [
-    ([1.0, 1.0, 1.0], RUNNING),                       # one value short
-    ([1.0, 1.0, 1.0, float("nan")], RUNNING),
-    ([1.0, 1.0, 1.0, 1.5], RUNNING),
-    ([1.0, 1.0, 1.0, -0.1], RUNNING),
-    (HEALTHY, [False, True]),
-    ("abcd", RUNNING),
+@pytest.mark.parametrize("scale, stopped, message", [
+    ([1.0, 1.0, 1.0], RUNNING, "thrust_scale must be 4 finite numbers"),      # one value short
+    ([1.0, 1.0, 1.0, float("nan")], RUNNING, "thrust_scale must be 4 finite numbers"),
+    ([1.0, 1.0, 1.0, 1.5], RUNNING, "thrust_scale must lie in [0, 1]"),
+    ([1.0, 1.0, 1.0, -0.1], RUNNING, "thrust_scale must lie in [0, 1]"),
+    ("abcd", RUNNING, "thrust_scale must be 4 finite numbers, got 'abcd'"),
+    (None, RUNNING, "thrust_scale must be 4 finite numbers, got None"),
+    ([[1.0], [1.0, 1.0], 1.0, 1.0], RUNNING, "thrust_scale must be 4 finite numbers"),
+    (HEALTHY, [False, True], "stopped must be 4 booleans"),
+    (HEALTHY, "abcd", "stopped must be 4 booleans, got 'abcd'"),
+    (HEALTHY, ["a", "b", "", "d"], "stopped must be 4 booleans"),
+    (HEALTHY, [1, 0, 0, 0], "stopped must be 4 booleans"),
+    (HEALTHY, [None] * 4, "stopped must be 4 booleans"),
+    (HEALTHY, [[True], [True, False], True, True], "stopped must be 4 booleans"),
 ])
-def test_bad_rotor_faults_raise_and_change_nothing(quad, scale, stopped):
+def test_bad_rotor_faults_raise_and_change_nothing(quad, scale, stopped, message):
     vehicle = Vehicle(quad)
     vehicle.set_rotor_faults([1.0, 0.5, 1.0, 1.0], [False, False, True, False])
-    with pytest.raises(VehicleError):
+    with pytest.raises(VehicleError) as caught:
         vehicle.set_rotor_faults(scale, stopped)
+    assert str(caught.value).startswith(message), f"{scale!r}, {stopped!r}: {caught.value}"
     assert vehicle.rotor_thrust_scale.tolist() == [1.0, 0.5, 1.0, 1.0]
     assert vehicle.rotor_stopped.tolist() == [False, False, True, False]
 
