@@ -129,7 +129,7 @@ def build(args):
     from sitl.geo import DEFAULT_HOME, parse_home
     from sitl.hil_link import HilLink, LinkCounters, LinkError, open_transport
     from sitl.hil_messages import HilPacker
-    from sitl.lockstep import LoopConfig, Simulation
+    from sitl.lockstep import START_TIME_US, LoopConfig, Simulation
     from sitl.sensors import GPS_PROFILES, SensorParams, SensorSuite
     from sitl.telemetry import ZenohTelemetry
     from sitl.warmup import warm_up_dynamics
@@ -169,8 +169,8 @@ def build(args):
     link = HilLink(transport, counters, packer)
     inbox = None if args.no_zenoh else FaultInbox(len(airframe.rotors))
     faults = FaultInjector(vehicle, sensors.gps.interference, inbox)
-    for spec in fault_specs:
-        faults.add(spec, now_us=0)
+    for spec in fault_specs:     # given before the run: scheduled at the loop's first step time
+        faults.add(spec, now_us=START_TIME_US)
     telemetry = None
     if not args.no_zenoh:
         telemetry = ZenohTelemetry(args.instance, args.zenoh_connect, args.zenoh_listen,

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import logging
+import socket
 
 import pytest
 
@@ -15,6 +16,7 @@ from contract.sitl_keys import fault_key
 from fleet import cli as fleet_cli
 from fleet.zenoh_router import free_tcp_endpoint
 from sitl.faults.inbox import FaultInbox
+from sitl.lockstep import START_TIME_US
 
 
 def one_error_line(capsys, *needles: str) -> str:
@@ -33,6 +35,26 @@ def test_sitl_run_refuses_a_bad_fault_with_one_line(spec, message, capsys, monke
     status = fleet_cli.main(["run", "--no-zenoh", "--fault", "motor:1@t=3", "--fault", spec])
     assert status == 2
     one_error_line(capsys, "sitl run: error: --fault", message)
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_sitl_run_schedules_its_faults_at_the_first_step_time(caplog):
+    from sitl.commands.run import build
+
+    caplog.set_level(logging.INFO, logger="sitl.faults")
+    args = fleet_cli.build_parser().parse_args(["run", "--no-zenoh", "--hil-port", str(free_udp_port()),
+                                                "--fault", "gps-jam@+1", "--fault", "motor:1@t=0"])
+    _, link, _, _ = build(args)
+    link.close()
+    lines = [r.getMessage() for r in caplog.records if "scheduled" in r.getMessage()]
+    first_s = START_TIME_US / 1e6          # the loop's first step, 0.004 s
+    assert lines == [f"fault gps-jam@+1 scheduled: from sim t={first_s:.6f} s to {first_s + 1:.6f} s",
+                     f"fault motor:1@t=0 scheduled: from sim t={first_s:.6f} s"], lines
 
 
 @pytest.mark.parametrize("argv, message", [

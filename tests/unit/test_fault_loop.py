@@ -21,7 +21,7 @@ from sitl.geo import DEFAULT_HOME, geodetic_to_ned
 from sitl.hil_link import HilLink, LinkCounters
 from sitl.hil_memory import MemoryTransport, actuator_frame
 from sitl.hil_messages import HilPacker
-from sitl.lockstep import LoopConfig, Simulation
+from sitl.lockstep import START_TIME_US, LoopConfig, Simulation
 from sitl.sensors import SensorSuite
 
 S = 1_000_000           # us per s
@@ -68,7 +68,7 @@ class Run:
         self.replies = [self.inbox.submit(p) for p in inbox_payloads]
         self.faults = FaultInjector(self.vehicle, sensors.gps.interference, self.inbox)
         for text in specs:
-            self.faults.add(parse_fault_spec(text, len(airframe.rotors)), now_us=0)
+            self.faults.add(parse_fault_spec(text, len(airframe.rotors)), now_us=START_TIME_US)
         self.transport = MemoryTransport(reply)
         packer = HilPacker()
         self.telemetry = RecordingTelemetry()
