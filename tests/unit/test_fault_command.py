@@ -1,6 +1,7 @@
 """The fault command lines: `sitl run --fault SPEC` refuses a bad spec with one line and exit 2
-before opening anything; `sitl fault` checks its specs, asks a simulator's queryable (here an
-in-process one serving a real FaultInbox) and prints its acknowledgement or one error line."""
+before opening anything, and schedules good ones at the loop's first step time; `sitl fault`
+checks its specs, asks a simulator's queryable (here the simulator's own ZenohTelemetry, in
+process, serving a real FaultInbox) and prints its acknowledgement or one error line."""
 
 from __future__ import annotations
 
@@ -12,7 +13,6 @@ import pytest
 
 from contract.cli_support import StopRequest
 from contract.rate_limited_log import RateLimitedLog
-from contract.sitl_keys import fault_key
 from fleet import cli as fleet_cli
 from fleet.zenoh_router import free_tcp_endpoint
 from sitl.faults.inbox import FaultInbox
@@ -76,27 +76,19 @@ def test_sitl_fault_without_a_router_is_one_error_line(capsys):
 
 @pytest.fixture
 def simulator_queryable():
-    """A peer listening on a free loopback endpoint, serving sitl/3/fault with a FaultInbox."""
-    import zenoh
-
-    from contract.zenoh_session import session_config
+    """Simulator 3's own Zenoh side (sitl/telemetry.py ZenohTelemetry, standalone on a free
+    loopback endpoint) serving sitl/3/fault with a real FaultInbox."""
+    from sitl.telemetry import ZenohTelemetry
 
     endpoint = free_tcp_endpoint()
-    session = zenoh.open(session_config("peer", listen=[endpoint]))
     quiet = logging.getLogger("test.fault_command.simulator")   # the simulator's own log lines
     quiet.setLevel(logging.ERROR)                               # are not the command's output
     inbox = FaultInbox(4, RateLimitedLog(quiet))
     inbox.now_us = 7_004_000
-
-    def answer(query):
-        payload = query.payload
-        reply = inbox.submit(None if payload is None else payload.to_bytes())
-        query.reply(query.key_expr, json.dumps(reply).encode())
-
-    queryable = session.declare_queryable(fault_key(3), answer)
+    telemetry = ZenohTelemetry(3, listen_endpoint=endpoint, fault_inbox=inbox)
+    assert telemetry.start(), f"the simulator's Zenoh session did not open on {endpoint}"
     yield endpoint, inbox
-    queryable.undeclare()
-    session.close()
+    telemetry.close()
 
 
 def test_sitl_fault_prints_what_the_simulator_acknowledged(simulator_queryable, capsys):
