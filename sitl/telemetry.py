@@ -38,6 +38,7 @@ import time
 from contract.zenoh_session import LOOPBACK_ANY_PORT, close_session, has_subscribers, session_config
 from contract import sitl_keys as keys
 from contract.ports import standalone_zenoh_endpoint
+from contract.rate_limited_log import RateLimitedLog
 
 log = logging.getLogger("sitl.telemetry")
 
@@ -144,6 +145,7 @@ class ZenohTelemetry:
         self._reset_subscriber = None
         self._fault_queryable = None
         self._reset_requested = threading.Event()
+        self._limited = RateLimitedLog(log)   # failed fault replies: one line per interval
         self.published = 0
 
     @property
@@ -202,7 +204,8 @@ class ZenohTelemetry:
             reply = self._fault_inbox.submit(None if payload is None else payload.to_bytes())
             query.reply(query.key_expr, json.dumps(reply, separators=(",", ":")).encode())
         except Exception as exc:  # zenoh raises its own error types; never into zenoh's thread
-            log.debug("answering a query on %s: %s", keys.fault_key(self.instance), exc)
+            self._limited.warning("fault_reply_failed", "could not answer a query on %s (the "
+                                  "spec may still be queued): %s", keys.fault_key(self.instance), exc)
 
     def take_reset_request(self) -> bool:
         """True once per reset put received since the last call."""

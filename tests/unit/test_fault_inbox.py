@@ -162,6 +162,31 @@ def test_submissions_from_many_threads_are_all_counted():
     assert (inbox.accepted, inbox.rejected) == (200, 200), (inbox.accepted, inbox.rejected)
 
 
+class BrokenQuery:
+    """A Zenoh query whose reply fails, as when the querier has gone."""
+    key_expr = "sitl/0/fault"
+
+    def __init__(self, payload: bytes):
+        self.payload = type("Payload", (), {"to_bytes": lambda _self: payload})()
+
+    def reply(self, key_expr, payload):
+        raise RuntimeError("the query has timed out")
+
+
+def test_a_reply_that_fails_is_a_rate_limited_warning_and_the_spec_stays_queued(caplog):
+    from sitl.telemetry import ZenohTelemetry
+
+    caplog.set_level(logging.WARNING, logger="sitl.telemetry")
+    inbox = FaultInbox(4)
+    telemetry = ZenohTelemetry(0, fault_inbox=inbox)      # never started: the handler alone
+    for _ in range(3):
+        telemetry._on_fault_query(BrokenQuery(b"gps-jam"))
+    lines = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+    assert len(lines) == 1 and "could not answer a query on sitl/0/fault" in lines[0] \
+        and "the query has timed out" in lines[0], lines
+    assert inbox.accepted == 3 and len(inbox.take()) == 3, inbox.accepted
+
+
 class RecordingVehicle:
     """Counts the rotor-table writes the injector makes."""
     n_rotors = 4
