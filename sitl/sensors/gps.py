@@ -170,13 +170,10 @@ class Gps:
         tau_s = p.position_correlation_time_s
         self._phi, self._step_h_m = gauss_markov_coefficients(dt_s, tau_s, p.horizontal_drift_sigma_m)
         _, self._step_v_m = gauss_markov_coefficients(dt_s, tau_s, p.vertical_drift_sigma_m)
-        tau_s = p.velocity_correlation_time_s
-        if tau_s == 0.0:  # white: no memory, the full sigma every fix
-            self._vel_phi, self._vel_step_ned_m_s = 0.0, p.velocity_sigma_ned_m_s
-        else:
-            steps = [gauss_markov_coefficients(dt_s, tau_s, sigma) for sigma in p.velocity_sigma_ned_m_s]
-            self._vel_phi = steps[0][0]
-            self._vel_step_ned_m_s = tuple(step for _, step in steps)
+        tau_s = p.velocity_correlation_time_s   # 0: white, gauss_markov_coefficients' exact limit
+        steps = [gauss_markov_coefficients(dt_s, tau_s, sigma) for sigma in p.velocity_sigma_ned_m_s]
+        self._vel_phi = steps[0][0]
+        self._vel_step_ned_m_s = tuple(step for _, step in steps)
 
     def _fix(self, t_us: int, target_us: int) -> GpsSample:
         measured_us, truth = self._delayed_truth(target_us)

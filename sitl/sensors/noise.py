@@ -71,8 +71,14 @@ def gauss_markov_coefficients(dt_s: float, tau_s: float, stationary_sigma: float
     """Exact discretisation of ``db/dt = -b/tau + w`` over ``dt_s``.
 
     Returns ``(phi, sigma_step)`` for ``b[k+1] = phi * b[k] + sigma_step * n``, n ~ N(0, 1),
-    where ``stationary_sigma`` is the process's steady-state standard deviation.
+    where ``stationary_sigma`` is the process's steady-state standard deviation. A correlation
+    time of 0 is the white limit (tau -> 0+: phi -> 0, sigma_step -> stationary_sigma), given
+    exactly: ``(0.0, stationary_sigma)``, no memory and the full sigma every sample.
     """
+    if not tau_s >= 0.0 or not math.isfinite(tau_s):
+        raise ValueError(f"correlation time must be a finite number >= 0 s, got {tau_s!r}")
+    if tau_s == 0.0:
+        return 0.0, stationary_sigma
     phi = math.exp(-dt_s / tau_s)
     sigma_step = stationary_sigma * math.sqrt(-math.expm1(-2.0 * dt_s / tau_s))
     return phi, sigma_step

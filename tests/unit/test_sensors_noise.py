@@ -66,6 +66,19 @@ def test_gauss_markov_reaches_its_stationary_sigma():
     assert abs(corr - phi) < 0.01, (corr, phi)
 
 
+def test_gauss_markov_with_no_correlation_time_is_its_white_limit():
+    sigma, dt = 0.158, 0.1
+    assert gauss_markov_coefficients(dt, 0.0, sigma) == (0.0, sigma)
+    phi, step = gauss_markov_coefficients(dt, 1e-6, sigma)       # tau -> 0+: the same numbers
+    assert phi < 1e-300 and abs(step - sigma) < 1e-15 * sigma, (phi, step)
+
+
+@pytest.mark.parametrize("tau_s", [-0.1, math.nan, math.inf])
+def test_gauss_markov_refuses_a_bad_correlation_time(tau_s):
+    with pytest.raises(ValueError, match="correlation time must be a finite number >= 0 s"):
+        gauss_markov_coefficients(0.1, tau_s, 1.0)
+
+
 def test_vector_noise_white_part_scales_with_one_over_sqrt_dt():
     density = 0.004
     for dt_us in (1000, 4000, 20000):
