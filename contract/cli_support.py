@@ -33,14 +33,24 @@ def instance_number(text: str) -> int:
     return value
 
 
-def _finite_number(text: str) -> float:
+def finite_number(text: str) -> float:
+    """The finite float `text` spells; ValueError "expected a number, got 'x'" or "expected a
+    finite number, got 'nan'" otherwise (callers put their own context before it)."""
     try:
         value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    except (TypeError, ValueError):
+        raise ValueError(f"expected a number, got {text!r}") from None
     if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+        raise ValueError(f"expected a finite number, got {text!r}")
     return value
+
+
+def _finite_number(text: str) -> float:
+    """argparse type: finite_number's value, its message as argparse's error."""
+    try:
+        return finite_number(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def positive_number(text: str) -> float:

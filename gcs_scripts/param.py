@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from contract.cli_support import finite_number
 from gcs_scripts.common import (
     MAV,
     ScriptError,
@@ -70,11 +71,9 @@ def write_param(vehicle: Vehicle, name: str, text_value: str):
         wire_value = int32_as_param_float(value)
     else:
         try:
-            value = float(text_value)
-        except ValueError:
-            raise ScriptError(f"{name} is a float parameter; {text_value!r} is not a number") from None
-        if not math.isfinite(value):
-            raise ScriptError(f"{name}: {text_value!r} is not a finite number")
+            value = finite_number(text_value)
+        except ValueError as exc:
+            raise ScriptError(f"{name} is a float parameter; {exc}") from None
         wire_value = value
     vehicle.step(f"setting {name} = {value} (was {decoded_value(current)})")
     vehicle.param_values.clear()

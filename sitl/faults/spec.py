@@ -18,8 +18,9 @@ line naming the spec and what is wrong, for anything it does not accept.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+
+from contract.cli_support import finite_number
 
 US_PER_S = 1_000_000
 MAX_SPEC_CHARS = 200          # longest spec accepted (the longest valid one is ~120 characters)
@@ -232,12 +233,9 @@ def _time_us(text: str, name: str, allow_zero: bool) -> int:
 
 def _number(text: str, name: str) -> float:
     try:
-        value = float(text)
-    except ValueError:
-        raise FaultSpecError(f"{name}: expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise FaultSpecError(f"{name}: expected a finite number, got {text!r}")
-    return value
+        return finite_number(text)
+    except ValueError as exc:
+        raise FaultSpecError(f"{name}: {exc}") from None
 
 
 def _vector(text: str, name: str, limit: float) -> tuple[float, float, float]:

@@ -70,7 +70,9 @@ def test_param_errors_are_clear(stack):
     unknown = run_script("param", "--url", url, "get", "NO_SUCH_PARAM")
     assert unknown.returncode == 1 and "PARAM_VALUE for NO_SUCH_PARAM" in unknown.stderr, unknown.stderr
     not_a_number = run_script("param", "--url", url, "set", "MPC_XY_VEL_MAX", "fast")
-    assert not_a_number.returncode == 1 and "is not a number" in not_a_number.stderr, not_a_number.stderr
+    assert not_a_number.returncode == 1 and \
+        "MPC_XY_VEL_MAX is a float parameter; expected a number, got 'fast'" in not_a_number.stderr, \
+        not_a_number.stderr
     too_long = run_script("param", "--url", url, "get", "A_NAME_LONGER_THAN_16")
     assert too_long.returncode == 1 and "1..16 ASCII characters" in too_long.stderr, too_long.stderr
     for result in (unknown, not_a_number, too_long):

@@ -4,6 +4,7 @@ autopilot import neither the fleet nor each other."""
 
 from __future__ import annotations
 
+import argparse
 import ast
 from pathlib import Path
 
@@ -72,3 +73,33 @@ def test_the_command_line_starts_without_loading_the_numba_kernels():
     result = subprocess.run([sys.executable, "-c", probe], cwd=REPO, capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "[]", f"imported by the command line: {result.stdout.strip()}"
+
+
+@pytest.mark.parametrize("text, message", [
+    ("fast", "expected a number, got 'fast'"),
+    ("", "expected a number, got ''"),
+    (None, "expected a number, got None"),
+    ("nan", "expected a finite number, got 'nan'"),
+    ("-inf", "expected a finite number, got '-inf'"),
+])
+def test_finite_number_refuses_with_one_message_every_caller_shares(text, message):
+    from contract.cli_support import finite_number, positive_number
+    from sitl.faults.spec import FaultSpecError, parse_fault_spec
+
+    with pytest.raises(ValueError) as direct:
+        finite_number(text)
+    assert str(direct.value) == message, direct.value
+    with pytest.raises(argparse.ArgumentTypeError) as typed:
+        positive_number(text)
+    assert str(typed.value) == message, typed.value
+    if isinstance(text, str):
+        with pytest.raises(FaultSpecError) as spec:
+            parse_fault_spec(f"prop:0:{text}")
+        assert str(spec.value) == f"'prop:0:{text}': thrust lost: {message}", spec.value
+
+
+def test_finite_number_reads_plain_decimals():
+    from contract.cli_support import finite_number
+
+    values = [finite_number(t) for t in ("0.3", " 2 ", "1e-3", "-5")]
+    assert values == [0.3, 2.0, 0.001, -5.0], values
