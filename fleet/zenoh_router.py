@@ -1,4 +1,5 @@
-"""The Zenoh session `sitl up` runs: an embedded router, or a client of an existing router.
+"""The Zenoh session `sitl up` runs: an embedded router, or a client of an existing router; and
+the --zenoh-connect option and the join of the tools that use such a router.
 
 An embedded router is a zenoh session opened in mode "router", listening on loopback TCP
 (tcp/127.0.0.1:7447 by default), with multicast scouting off so nothing leaves the machine; it
@@ -12,12 +13,14 @@ from __future__ import annotations
 import socket
 import time
 
+from contract.cli_support import CliError
 from contract.ports import ROUTER_ENDPOINT
 from contract.zenoh_session import session_config as shared_session_config
 
 DEFAULT_LISTEN = ROUTER_ENDPOINT  # zenoh's default router port, loopback only (contract/ports.py)
 OPEN_RETRY_S = 0.5  # wall s between attempts to reach a router that is not up
 OPEN_PROGRESS_S = 5.0  # wall s between two "still waiting for the router" reports
+ROUTER_HINT = "(is `sitl up` running, or give --zenoh-connect)"
 
 
 class ZenohError(Exception):
@@ -112,3 +115,25 @@ def open_client_retrying(connect: str, deadline_s: float | None, progress=None,
                 next_progress_s = now_s + OPEN_PROGRESS_S
                 progress(now_s - start_s)
         time.sleep(OPEN_RETRY_S)
+
+
+def add_router_option(parser, note: str = "") -> None:
+    """The --zenoh-connect ENDPOINT option of the tools that join a router (default: `sitl
+    up`'s); `note` is added to its help."""
+    parser.add_argument("--zenoh-connect", metavar="ENDPOINT", default=DEFAULT_LISTEN,
+                        help="the Zenoh router to join (default %(default)s, the one `sitl up` "
+                             f"runs){note}")
+
+
+def join_router(endpoint: str, deadline_s: float | None, progress=None):
+    """open_client_retrying(endpoint, deadline_s, progress) for a command line: CliError (one
+    line) for an endpoint not of the form tcp/HOST:PORT, or with ROUTER_HINT when no router
+    answered by deadline_s (monotonic s; None: wait forever)."""
+    try:
+        parse_tcp_endpoint(endpoint)
+    except ZenohError as exc:
+        raise CliError(str(exc)) from None
+    try:
+        return open_client_retrying(endpoint, deadline_s, progress)
+    except ZenohError as exc:
+        raise CliError(f"{exc} {ROUTER_HINT}") from None

@@ -7,7 +7,7 @@ import time
 
 from contract.cli_support import CliError, StopRequest, add_log_level_option, instance_number
 from contract.ports import GCS_REMOTE_PORT, LOOPBACK_HOST
-from fleet.zenoh_router import DEFAULT_LISTEN
+from fleet.zenoh_router import add_router_option
 
 STARTUP_OPEN_S = 30.0      # wall s to wait for the router at start
 PROGRESS_PERIOD_S = 10.0   # wall s between two status lines
@@ -20,8 +20,7 @@ def register(subparsers) -> None:
         description="Forward every vehicle's MAVLink from mavlink/{i}/out to a UDP ground station and "
                     "the ground station's frames to mavlink/{i}/in (by target system; broadcasts to all).")
     add_log_level_option(parser)
-    parser.add_argument("--zenoh-connect", metavar="ENDPOINT", default=DEFAULT_LISTEN,
-                        help="the Zenoh router to join (default %(default)s)")
+    add_router_option(parser)
     parser.add_argument("--udp", metavar="HOST:PORT", default=f"{LOOPBACK_HOST}:{GCS_REMOTE_PORT}",
                         help="where the ground station listens (default %(default)s, QGroundControl's port)")
     parser.add_argument("--bind", metavar="HOST:PORT", default="127.0.0.1:0",
@@ -35,7 +34,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from fleet.bridge import MavlinkBridge, parse_address
-    from fleet.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint
+    from fleet.zenoh_router import ZenohError, join_router, parse_tcp_endpoint
 
     try:
         parse_tcp_endpoint(args.zenoh_connect)
@@ -45,12 +44,9 @@ def run(args) -> int:
     if args.duration is not None and not args.duration > 0:
         raise CliError(f"--duration must be > 0 seconds, got {args.duration}")
     print(f"sitl bridge: joining the Zenoh router at {args.zenoh_connect} ...", flush=True)
-    try:
-        session = open_client_retrying(args.zenoh_connect, time.monotonic() + STARTUP_OPEN_S, progress=lambda waited_s: print(
-            f"sitl bridge: still waiting for the router at {args.zenoh_connect} ({waited_s:.0f} of "
-            f"{STARTUP_OPEN_S:.0f} s)", flush=True))
-    except ZenohError as exc:
-        raise CliError(f"{exc} (is `sitl up` running, or give --zenoh-connect)") from None
+    session = join_router(args.zenoh_connect, time.monotonic() + STARTUP_OPEN_S, progress=lambda waited_s: print(
+        f"sitl bridge: still waiting for the router at {args.zenoh_connect} ({waited_s:.0f} of "
+        f"{STARTUP_OPEN_S:.0f} s)", flush=True))
     try:
         bridge = MavlinkBridge(session, gcs, bind, tuple(args.instance or ()))
     except OSError as exc:

@@ -14,7 +14,7 @@ import time
 
 from contract.cli_support import CliError, add_log_level_option, instance_number, positive_number
 from contract.sitl_keys import fault_key
-from fleet.zenoh_router import DEFAULT_LISTEN
+from fleet.zenoh_router import add_router_option
 
 DEFAULT_TIMEOUT_S = 5.0    # wall s to wait for the router and for each answer
 RETRY_S = 0.2              # wall s between gets that found no simulator (its queryable not yet known)
@@ -34,9 +34,7 @@ def register(subparsers) -> None:
                         help="end every fault of the simulator (sent before any SPEC)")
     parser.add_argument("--instance", type=instance_number, default=0,
                         help="simulator instance (default %(default)s)")
-    parser.add_argument("--zenoh-connect", metavar="ENDPOINT", default=DEFAULT_LISTEN,
-                        help="the Zenoh router to join (default %(default)s, `sitl up`'s); a standalone "
-                             "`sitl run --instance i` listens on tcp/127.0.0.1:7450+i")
+    add_router_option(parser, "; a standalone `sitl run --instance i` listens on tcp/127.0.0.1:7450+i")
     parser.add_argument("--timeout", type=positive_number, default=DEFAULT_TIMEOUT_S, metavar="S",
                         help="wall seconds to wait for the router and for each answer (default %(default)s)")
     parser.add_argument("--json", action="store_true", help="print each answer as JSON (one line)")
@@ -44,7 +42,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from fleet.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint
+    from fleet.zenoh_router import join_router
     from sitl.faults.spec import FaultSpecError, parse_fault_spec
 
     texts = (["clear"] if args.clear else []) + list(args.specs)
@@ -53,13 +51,9 @@ def run(args) -> int:
     try:
         for text in texts:
             parse_fault_spec(text)
-        parse_tcp_endpoint(args.zenoh_connect)
-    except (FaultSpecError, ZenohError) as exc:
+    except FaultSpecError as exc:
         raise CliError(str(exc)) from None
-    try:
-        session = open_client_retrying(args.zenoh_connect, time.monotonic() + args.timeout)
-    except ZenohError as exc:
-        raise CliError(f"{exc} (is `sitl up` running, or give --zenoh-connect)") from None
+    session = join_router(args.zenoh_connect, time.monotonic() + args.timeout)
     try:
         for text in texts:
             reply = _ask(session, args, text)

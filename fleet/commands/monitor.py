@@ -7,8 +7,8 @@ import math
 import sys
 import time
 
-from contract.cli_support import CliError, StopRequest, add_log_level_option, positive_number
-from fleet.zenoh_router import DEFAULT_LISTEN
+from contract.cli_support import StopRequest, add_log_level_option, positive_number
+from fleet.zenoh_router import add_router_option
 
 DEFAULT_REFRESH_S = 0.25  # wall s between screen redraws
 DEFAULT_WAIT_S = 3.0      # wall s --once collects samples for
@@ -25,8 +25,7 @@ def register(subparsers) -> None:
                     "vehicle, mode, armed, position, altitude, ground speed, battery, message rates "
                     "and link ages. Bad payloads are counted, never fatal.")
     add_log_level_option(parser)
-    parser.add_argument("--zenoh-connect", metavar="ENDPOINT", default=DEFAULT_LISTEN,
-                        help="the Zenoh router to join (default %(default)s, the one `sitl up` runs)")
+    add_router_option(parser)
     parser.add_argument("--refresh", type=positive_number, default=DEFAULT_REFRESH_S, metavar="S",
                         help="wall seconds between redraws (default %(default)g)")
     parser.add_argument("--once", action="store_true",
@@ -43,20 +42,13 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from fleet.monitor.live import LiveFleet
-    from fleet.zenoh_router import ZenohError, open_client_retrying, parse_tcp_endpoint
+    from fleet.zenoh_router import join_router
 
-    try:
-        parse_tcp_endpoint(args.zenoh_connect)
-    except ZenohError as exc:
-        raise CliError(str(exc)) from None
     start_s = time.monotonic()
     open_deadline_s = start_s + (args.wait if args.once else STARTUP_OPEN_S)
-    try:
-        session = open_client_retrying(args.zenoh_connect, open_deadline_s, progress=lambda waited_s: print(
-            f"sitl monitor: waiting for the router at {args.zenoh_connect} ({waited_s:.0f} s; is `sitl up` "
-            "running?)", file=sys.stderr, flush=True))
-    except ZenohError as exc:
-        raise CliError(f"{exc} (is `sitl up` running?)") from None
+    session = join_router(args.zenoh_connect, open_deadline_s, progress=lambda waited_s: print(
+        f"sitl monitor: waiting for the router at {args.zenoh_connect} ({waited_s:.0f} s; is `sitl up` "
+        "running?)", file=sys.stderr, flush=True))
     stop = StopRequest()
     stop.install()
     with LiveFleet(session) as fleet:

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from contract.cli_support import CliError, StopRequest, add_log_level_option
-from fleet.zenoh_router import DEFAULT_LISTEN
+from fleet.zenoh_router import add_router_option
 
 PROGRESS_INTERVAL_S = 5.0   # wall seconds between progress lines
 POLL_S = 0.1                # wall seconds: longest wait for a sample before checking for a stop
@@ -30,8 +30,7 @@ def register(subparsers) -> None:
                     "Survives a router restart: recording goes on into FILE once it is back.")
     add_log_level_option(parser)
     parser.add_argument("--out", type=Path, required=True, metavar="FILE", help="recording to write")
-    parser.add_argument("--zenoh-connect", metavar="ENDPOINT", default=DEFAULT_LISTEN,
-                        help="the Zenoh router to join (default %(default)s, `sitl up`'s)")
+    add_router_option(parser)
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="stop after S wall seconds (default: until Ctrl-C / SIGTERM)")
     parser.add_argument("--keys", default=DEFAULT_KEYS,

@@ -103,3 +103,42 @@ def test_finite_number_reads_plain_decimals():
 
     values = [finite_number(t) for t in ("0.3", " 2 ", "1e-3", "-5")]
     assert values == [0.3, 2.0, 0.001, -5.0], values
+
+
+ROUTER_TOOLS = {     # subcommand -> arguments that make it give up on a missing router at once
+    "fault": ["--timeout", "0.3", "gps-jam"],
+    "monitor": ["--once", "--wait", "0.3"],
+    "bridge": [],                              # STARTUP_OPEN_S made short below
+}
+
+
+@pytest.mark.parametrize("command", sorted(ROUTER_TOOLS))
+def test_router_tools_say_the_same_when_no_router_answers(command, capsys, monkeypatch):
+    from fleet.commands import bridge
+    from fleet.zenoh_router import ROUTER_HINT, free_tcp_endpoint
+
+    monkeypatch.setattr(bridge, "STARTUP_OPEN_S", 0.3)
+    monkeypatch.setattr("contract.cli_support.StopRequest.install", lambda self: None)
+    endpoint = free_tcp_endpoint()             # nothing listens there
+    assert fleet_cli.main([command, "--zenoh-connect", endpoint, *ROUTER_TOOLS[command]]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"sitl {command}: error:" in err and endpoint in err \
+        and ROUTER_HINT in err, err
+
+
+@pytest.mark.parametrize("command", sorted(ROUTER_TOOLS) + ["record"])
+def test_router_tools_refuse_an_endpoint_that_is_not_tcp(command, capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr("contract.cli_support.StopRequest.install", lambda self: None)
+    extra = ["--out", str(tmp_path / "r.jsonl")] if command == "record" else ROUTER_TOOLS[command]
+    assert fleet_cli.main([command, "--zenoh-connect", "udp/1.2.3.4:5", *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'udp/1.2.3.4:5' is not of the form tcp/HOST:PORT" in err, err
+
+
+@pytest.mark.parametrize("command", sorted(ROUTER_TOOLS) + ["record"])
+def test_router_tools_join_sitl_ups_router_by_default(command):
+    parser = fleet_cli.build_parser()
+    action = next(a for a in parser._actions if a.dest == "command").choices[command]
+    option = next(a for a in action._actions if "--zenoh-connect" in a.option_strings)
+    assert option.default == "tcp/127.0.0.1:7447" and "the Zenoh router to join" in option.help, \
+        (option.default, option.help)
