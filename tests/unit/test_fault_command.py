@@ -1,20 +1,22 @@
 """The fault command lines: `sitl run --fault SPEC` refuses a bad spec with one line and exit 2
-before opening anything; `sitl fault` checks its specs, asks a simulator's queryable (here an
-in-process one serving a real FaultInbox) and prints its acknowledgement or one error line."""
+before opening anything, and schedules good ones at the loop's first step time; `sitl fault`
+checks its specs, asks a simulator's queryable (here the simulator's own ZenohTelemetry, in
+process, serving a real FaultInbox) and prints its acknowledgement or one error line."""
 
 from __future__ import annotations
 
 import json
 import logging
+import socket
 
 import pytest
 
 from contract.cli_support import StopRequest
 from contract.rate_limited_log import RateLimitedLog
-from contract.sitl_keys import fault_key
 from fleet import cli as fleet_cli
 from fleet.zenoh_router import free_tcp_endpoint
 from sitl.faults.inbox import FaultInbox
+from sitl.lockstep import START_TIME_US
 
 
 def one_error_line(capsys, *needles: str) -> str:
@@ -33,6 +35,26 @@ def test_sitl_run_refuses_a_bad_fault_with_one_line(spec, message, capsys, monke
     status = fleet_cli.main(["run", "--no-zenoh", "--fault", "motor:1@t=3", "--fault", spec])
     assert status == 2
     one_error_line(capsys, "sitl run: error: --fault", message)
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_sitl_run_schedules_its_faults_at_the_first_step_time(caplog):
+    from sitl.commands.run import build
+
+    caplog.set_level(logging.INFO, logger="sitl.faults")
+    args = fleet_cli.build_parser().parse_args(["run", "--no-zenoh", "--hil-port", str(free_udp_port()),
+                                                "--fault", "gps-jam@+1", "--fault", "motor:1@t=0"])
+    _, link, _, _ = build(args)
+    link.close()
+    lines = [r.getMessage() for r in caplog.records if "scheduled" in r.getMessage()]
+    first_s = START_TIME_US / 1e6          # the loop's first step, 0.004 s
+    assert lines == [f"fault gps-jam@+1 scheduled: from sim t={first_s:.6f} s to {first_s + 1:.6f} s",
+                     f"fault motor:1@t=0 scheduled: from sim t={first_s:.6f} s"], lines
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -54,27 +76,19 @@ def test_sitl_fault_without_a_router_is_one_error_line(capsys):
 
 @pytest.fixture
 def simulator_queryable():
-    """A peer listening on a free loopback endpoint, serving sitl/3/fault with a FaultInbox."""
-    import zenoh
-
-    from contract.zenoh_session import session_config
+    """Simulator 3's own Zenoh side (sitl/telemetry.py ZenohTelemetry, standalone on a free
+    loopback endpoint) serving sitl/3/fault with a real FaultInbox."""
+    from sitl.telemetry import ZenohTelemetry
 
     endpoint = free_tcp_endpoint()
-    session = zenoh.open(session_config("peer", listen=[endpoint]))
     quiet = logging.getLogger("test.fault_command.simulator")   # the simulator's own log lines
     quiet.setLevel(logging.ERROR)                               # are not the command's output
     inbox = FaultInbox(4, RateLimitedLog(quiet))
     inbox.now_us = 7_004_000
-
-    def answer(query):
-        payload = query.payload
-        reply = inbox.submit(None if payload is None else payload.to_bytes())
-        query.reply(query.key_expr, json.dumps(reply).encode())
-
-    queryable = session.declare_queryable(fault_key(3), answer)
+    telemetry = ZenohTelemetry(3, listen_endpoint=endpoint, fault_inbox=inbox)
+    assert telemetry.start(), f"the simulator's Zenoh session did not open on {endpoint}"
     yield endpoint, inbox
-    queryable.undeclare()
-    session.close()
+    telemetry.close()
 
 
 def test_sitl_fault_prints_what_the_simulator_acknowledged(simulator_queryable, capsys):
