@@ -12,7 +12,8 @@ Axes are independent:
 - ``acc_ned_m_s2[i]`` is an acceleration feed-forward added to what the velocity controller
   asks for (PX4 PositionControl: acceleration setpoint = feed-forward + velocity PID); NaN = none.
 - ``pos_ned_m[i]`` and ``vel_ned_m_s[i]`` NaN with ``acc_ned_m_s2[i]`` finite: acceleration
-  control on that axis (no velocity feedback, PX4 PositionControl: offboard acceleration).
+  control on that axis, the feed-forward alone (no velocity P, I or D term; PX4 PositionControl:
+  offboard acceleration).
 - ``yawspeed_rad_s`` is a yaw-rate feed-forward about the world z axis added to the attitude
   controller's rate setpoint (PX4 AttitudeControl yawspeed_setpoint); NaN = none. With
   ``yaw_rad`` NaN it turns the vehicle on its own (the yaw is not held then).

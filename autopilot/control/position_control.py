@@ -4,10 +4,11 @@
   axes with a position setpoint; the feed-forward alone elsewhere (NaN: 0, stop). Horizontal
   magnitude limited to MPC_XY_VEL_MAX, vertical to [-MPC_Z_VEL_MAX_UP, MPC_Z_VEL_MAX_DN] (each
   possibly tightened by the setpoint's own limits). An axis with neither a position nor a
-  velocity but an acceleration is under acceleration control: its velocity setpoint is NaN and
-  its velocity error counts as 0, so the acceleration setpoint is the feed-forward plus the
-  integrator and D terms (PX4 PositionControl::_velocityControl, setZeroIfNanVector3f on the
-  velocity error: offboard acceleration setpoints);
+  velocity but an acceleration is under acceleration control: its velocity setpoint is NaN, its
+  acceleration setpoint the feed-forward alone (no P, I or D term) and its integrator is held
+  (PX4 PositionControl::_velocityControl: the NaN PID term is dropped by addIfNotNanVector3f, the
+  NaN velocity error zeroed by setZeroIfNanVector3f before the integrator update; offboard
+  acceleration setpoints);
 - acceleration setpoint: P (MPC_*_VEL_P_ACC) on the velocity error, integrator (MPC_*_VEL_I_ACC),
   minus D (MPC_*_VEL_D_ACC) times the estimated acceleration (D on measurement), low-passed at
   MPC_VELD_LP (PX4's cutoff for the velocity derivative, 5 Hz) so that a shock (touchdown) does
@@ -111,14 +112,18 @@ def filter_acceleration(accel_est, g, acc_f):
 @njit(cache=True)
 def velocity_control(vel, accel_est, vel_sp, acc_ff, g, vel_int, dt, acc_sp, thr_sp):
     """Velocity PID (+ feed-forward acc_ff, NED m/s^2) -> acceleration setpoint -> thrust vector
-    (normalised, NED); a NaN velocity setpoint axis has no velocity error (acceleration control).
-    Returns True when the collective thrust sits at MPC_THR_MIN."""
+    (normalised, NED); on an axis whose velocity setpoint is NaN (acceleration control) the
+    acceleration setpoint is acc_ff alone and the integrator is held. Returns True when the
+    collective thrust sits at MPC_THR_MIN."""
     err = np.empty(3)
     for i in range(3):
-        err[i] = 0.0 if math.isnan(vel_sp[i]) else vel_sp[i] - vel[i]   # NaN: acceleration control
-    acc_sp[0] = g[G_XY_VEL_P] * err[0] + vel_int[0] - g[G_XY_VEL_D] * accel_est[0] + acc_ff[0]
-    acc_sp[1] = g[G_XY_VEL_P] * err[1] + vel_int[1] - g[G_XY_VEL_D] * accel_est[1] + acc_ff[1]
-    acc_sp[2] = g[G_Z_VEL_P] * err[2] + vel_int[2] - g[G_Z_VEL_D] * accel_est[2] + acc_ff[2]
+        if math.isnan(vel_sp[i]):                    # acceleration control: no PID term, no integration
+            err[i] = 0.0
+            acc_sp[i] = acc_ff[i]
+            continue
+        err[i] = vel_sp[i] - vel[i]
+        gain_p, gain_d = (g[G_XY_VEL_P], g[G_XY_VEL_D]) if i < 2 else (g[G_Z_VEL_P], g[G_Z_VEL_D])
+        acc_sp[i] = gain_p * err[i] + vel_int[i] - gain_d * accel_est[i] + acc_ff[i]
     hover = g[G_THR_HOVER]
     # body z (down) direction from the acceleration, gravity decoupled (PX4 MPC_ACC_DECOUPLE)
     bz = np.array([-acc_sp[0], -acc_sp[1], GRAVITY_M_S2])
@@ -150,9 +155,11 @@ def velocity_control(vel, accel_est, vel_sp, acc_ff, g, vel_int, dt, acc_sp, thr
     prod_y = thr_sp[1] * (GRAVITY_M_S2 / hover)
     limited = acc_sp[0] ** 2 + acc_sp[1] ** 2 > prod_x ** 2 + prod_y ** 2
     for i in range(2):
+        if math.isnan(vel_sp[i]):
+            continue                                 # held under acceleration control
         lost = (acc_sp[i] - (prod_x if i == 0 else prod_y)) if limited else 0.0
         vel_int[i] += g[G_XY_VEL_I] * (err[i] - arw * lost) * dt
-    if not (sat_z_up or sat_z_down):
+    if not (sat_z_up or sat_z_down or math.isnan(vel_sp[2])):
         vel_int[2] += g[G_Z_VEL_I] * err[2] * dt
     vel_int[2] = min(GRAVITY_M_S2, max(-GRAVITY_M_S2, vel_int[2]))
     return at_min

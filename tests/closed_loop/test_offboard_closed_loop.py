@@ -8,7 +8,8 @@ square, each reached within 0.3 m within 10 s (issue 10's bound; PX4's own offbo
 integrationtests/python_src/px4_it/mavros/mavros_offboard_posctl_test.py, asks 1 m within 30 s on
 50 m legs, mode set to OFFBOARD before arming as here); a velocity setpoint (tracked within
 0.2 m/s RMS in steady state); body-frame velocity with a yaw rate; an attitude setpoint (5 deg of
-roll) held with hover thrust; body rates (a yaw rate); then the stream stops: COM_OBL_RC_ACT's
+roll) held with hover thrust; body rates (a yaw rate); an acceleration setpoint (1 m/s^2 north,
+no velocity feedback: flown as the setpoint less the airframe's drag); then the stream stops: COM_OBL_RC_ACT's
 default, Position (POSCTL, which holds where the vehicle stops without RC), within COM_OF_LOSS_T +
 one commander period. A second flight: a velocity setpoint through
 GF_MAX_HOR_DIST, the geofence still acting in OFFBOARD. Judged by ground truth (the estimate's
@@ -28,6 +29,8 @@ from autopilot.commander.px4_modes import MAIN_OFFBOARD
 from autopilot.commander.state_machine import UPDATE_PERIOD_US
 from autopilot.mavlink import offboard_messages as om
 from commander_flight import STEPS_PER_S, Flight
+from contract.physical_constants import STANDARD_GRAVITY_M_S2
+from sitl.airframe import load_airframe
 
 M = mavlink
 STREAM_PERIOD_US = 50_000          # 20 Hz, MAVSDK's offboard send rate
@@ -41,11 +44,20 @@ ROLL_SP_DEG = 5.0
 ATTITUDE_ERROR_LIMIT_DEG = 1.0     # steady state, the rate loop's integrators trimmed
 YAW_RATE_SP_DEG_S = 30.0
 YAW_RATE_ERROR_LIMIT_DEG_S = 3.0
+ACCEL_SP_NED_M_S2 = (1.0, 0.0, 0.0)   # from a hover at rest, for ACCEL_FLY_S
+ACCEL_FLY_S, ACCEL_SETTLE_S = 2.0, 0.5  # the slope is fitted once the tilt is there (~0.2 s)
+# Flown without velocity feedback, the acceleration is the setpoint less the airframe's drag
+# (_drag_m_s2) and what the estimator's tilt error makes of gravity: ~0.2 deg after the turns of
+# this flight (docs/flight_stack.md), 0.03 m/s^2. Bound: 10 % of the setpoint. Measured 0.032 m/s^2
+# (seeds 2-4: 0.048-0.069); with the velocity PID's D term still acting on such an axis (taking
+# 1/(1 + MPC_XY_VEL_D_ACC) of it) it was 0.150.
+ACCEL_ERROR_LIMIT_M_S2 = 0.1
 IGNORE_P = M.POSITION_TARGET_TYPEMASK_X_IGNORE | M.POSITION_TARGET_TYPEMASK_Y_IGNORE | M.POSITION_TARGET_TYPEMASK_Z_IGNORE
 IGNORE_V = M.POSITION_TARGET_TYPEMASK_VX_IGNORE | M.POSITION_TARGET_TYPEMASK_VY_IGNORE | M.POSITION_TARGET_TYPEMASK_VZ_IGNORE
 IGNORE_A = M.POSITION_TARGET_TYPEMASK_AX_IGNORE | M.POSITION_TARGET_TYPEMASK_AY_IGNORE | M.POSITION_TARGET_TYPEMASK_AZ_IGNORE
 IGNORE_YAW, IGNORE_YAW_RATE = M.POSITION_TARGET_TYPEMASK_YAW_IGNORE, M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
 RATES_IGNORED = 7                  # ATTITUDE_TARGET_TYPEMASK body roll, pitch, yaw rates ignored
+SIM_AIRFRAME = load_airframe("quad_x")
 
 
 def position_msg(ned_m, yaw_rad=0.0):
@@ -58,6 +70,12 @@ def velocity_msg(v_ned, yaw_rad=0.0, frame=M.MAV_FRAME_LOCAL_NED, yaw_rate=None)
     mask = IGNORE_P | IGNORE_A | (IGNORE_YAW if yaw_rate is not None else IGNORE_YAW_RATE)
     return M.MAVLink_set_position_target_local_ned_message(0, 1, 1, frame, mask, 0, 0, 0, *v_ned, 0, 0, 0,
                                                            yaw_rad, yaw_rate or 0.0)
+
+
+def acceleration_msg(a_ned, yaw_rad=0.0):
+    return M.MAVLink_set_position_target_local_ned_message(0, 1, 1, M.MAV_FRAME_LOCAL_NED,
+                                                           IGNORE_P | IGNORE_V | IGNORE_YAW_RATE, 0, 0, 0, 0, 0, 0,
+                                                           *a_ned, yaw_rad, 0)
 
 
 def attitude_msg(roll_rad, thrust):
@@ -106,6 +124,8 @@ class OffboardFigures:
     body_velocity_rms_m_s: float        # the same, forward 1.5 m/s body frame while yawing 10 deg/s
     attitude_error_deg: float           # truth rotation error RMS to the roll setpoint, last 1 s of 2 s
     yaw_rate_error_deg_s: float         # truth yaw rate error RMS to the rate setpoint, last 1 s of 2 s
+    accel_ned_m_s2: tuple[float, ...]   # truth acceleration (velocity slope) at ACCEL_SP_NED_M_S2, after ACCEL_SETTLE_S
+    accel_expected_ned_m_s2: tuple[float, ...]   # the setpoint less the airframe's drag at the truth velocity
     loss_reaction_s: float              # last setpoint -> POSCTL (COM_OBL_RC_ACT 0)
     drift_after_loss_m: float           # truth horizontal travel during 5 s of POSCTL after the loss
 
@@ -114,8 +134,18 @@ class OffboardFigures:
                 f"{', '.join(f'{e:.3f}' for e in self.corner_error_m)} m, of which navigation error "
                 f"{', '.join(f'{e:.3f}' for e in self.corner_nav_error_m)} m); velocity RMS error "
                 f"{self.velocity_rms_m_s:.3f} m/s, body-frame {self.body_velocity_rms_m_s:.3f} m/s; attitude error "
-                f"{self.attitude_error_deg:.2f} deg; yaw-rate error {self.yaw_rate_error_deg_s:.2f} deg/s; loss -> "
+                f"{self.attitude_error_deg:.2f} deg; yaw-rate error {self.yaw_rate_error_deg_s:.2f} deg/s; acceleration "
+                f"{_vector(self.accel_ned_m_s2)} m/s^2 for {_vector(self.accel_expected_ned_m_s2)} (error "
+                f"{self.accel_error_m_s2:.3f}); loss -> "
                 f"POSCTL {self.loss_reaction_s:.3f} s after the last setpoint, then {self.drift_after_loss_m:.2f} m drift")
+
+    @property
+    def accel_error_m_s2(self) -> float:
+        return float(np.linalg.norm(np.subtract(self.accel_ned_m_s2, self.accel_expected_ned_m_s2)))
+
+
+def _vector(values) -> str:
+    return "(" + ", ".join(f"{v:.3f}" for v in values) + ")"
 
 
 def _truth_rows_since(f: Flight, t_s: float):
@@ -180,6 +210,7 @@ def _fly() -> OffboardFigures:
         rate_errors.append(math.degrees(f.loop.truth().omega_frd_rad_s[2] - yaw_rate))
     yaw_rate_error = float(np.sqrt(np.mean(np.square(rate_errors))))
     companion.fly(position_msg(f.loop.core.estimate.pos_ned_m.copy()), 6.0)
+    accel, accel_expected = _acceleration_tracking(f, companion)
 
     last_s = companion.last_sent_s
     f.until(lambda: f.cmd.mode_name == "POSCTL", 5.0, "the offboard loss action (Position)")
@@ -188,7 +219,7 @@ def _fly() -> OffboardFigures:
     f.run(5.0)
     drift = float(np.hypot(*(f.loop.truth().pos_ned_m - start)[:2]))
     return OffboardFigures(tuple(reach_s), tuple(corner_error), tuple(corner_nav_error), velocity, body,
-                           attitude_error, yaw_rate_error, reaction, drift)
+                           attitude_error, yaw_rate_error, accel, accel_expected, reaction, drift)
 
 
 def _body_velocity_rms(f: Flight, companion: Companion) -> float:
@@ -210,6 +241,35 @@ def _body_velocity_rms(f: Flight, companion: Companion) -> float:
         errors.append(np.sum((truth.vel_ned_m_s - expected) ** 2))
     companion.fly(position_msg(f.loop.core.estimate.pos_ned_m.copy()), 5.0)
     return float(np.sqrt(np.mean(errors)))
+
+
+def _drag_m_s2(vel_ned_m_s: np.ndarray, acc_sp_ned_m_s2) -> np.ndarray:
+    """The deceleration (NED m/s^2, per row of velocities; nose north, no wind) of the simulator's
+    airframe flying acc_sp_ned_m_s2: its rotors' in-plane drag at hover speed, in the rotor plane
+    (sitl/dynamics/rotor_drag.py: c |w| per rotor; the rotors' axis tilted as the acceleration
+    asks, PX4 PositionControl::_accelerationControl), and its quadratic body drag."""
+    af = SIM_AIRFRAME
+    hover_w_rad_s = math.sqrt(af.mass_kg * STANDARD_GRAVITY_M_S2 / len(af.rotors) / af.rotors[0].kf_n_s2)
+    rotor_n_s_m = sum(r.inplane_drag_n_s2_m for r in af.rotors) * hover_w_rad_s
+    axis_ned = np.array([-acc_sp_ned_m_s2[0], -acc_sp_ned_m_s2[1], STANDARD_GRAVITY_M_S2])
+    axis_ned /= np.linalg.norm(axis_ned)
+    in_rotor_plane = np.eye(3) - np.outer(axis_ned, axis_ned)
+    quadratic_n_s2_m2 = np.asarray(af.drag_quadratic_n_s2_m2)
+    return (rotor_n_s_m * vel_ned_m_s @ in_rotor_plane
+            + quadratic_n_s2_m2 * vel_ned_m_s * np.abs(vel_ned_m_s)) / af.mass_kg
+
+
+def _acceleration_tracking(f: Flight, companion: Companion) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """ACCEL_SP_NED_M_S2 (every axis set, z 0: no vertical feedback either) for ACCEL_FLY_S from a
+    hover: the truth velocity's slope after ACCEL_SETTLE_S, and the setpoint less the mean drag then;
+    then a stop and hold."""
+    t_start = f.t_s
+    companion.fly(acceleration_msg(ACCEL_SP_NED_M_S2), ACCEL_FLY_S)
+    t, _, vel = _truth_rows_since(f, t_start + ACCEL_SETTLE_S)
+    slope = tuple(float(np.polyfit(t, vel[:, i], 1)[0]) for i in range(3))
+    expected = tuple(float(v) for v in np.subtract(ACCEL_SP_NED_M_S2, np.mean(_drag_m_s2(vel, ACCEL_SP_NED_M_S2), axis=0)))
+    companion.fly(position_msg(f.loop.core.estimate.pos_ned_m.copy()), 6.0)
+    return slope, expected
 
 
 @lru_cache(maxsize=None)
@@ -235,6 +295,11 @@ def test_attitude_and_body_rate_setpoints_are_held():
     f = flown()
     assert f.attitude_error_deg <= ATTITUDE_ERROR_LIMIT_DEG, f.report()
     assert f.yaw_rate_error_deg_s <= YAW_RATE_ERROR_LIMIT_DEG_S, f.report()
+
+
+def test_an_acceleration_setpoint_is_flown_as_the_setpoint_less_the_drag():
+    f = flown()
+    assert f.accel_error_m_s2 <= ACCEL_ERROR_LIMIT_M_S2, f.report()
 
 
 def test_stream_loss_acts_within_com_of_loss_t_and_one_commander_period():

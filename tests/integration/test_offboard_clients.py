@@ -41,6 +41,15 @@ REACH_WITHIN_S = 10.0             # ... within 10 s of simulation time
 STATUSTEXT_CHUNK_CHARS = 50      # MAVLink STATUSTEXT.text length
 ATTITUDE_TOLERANCE_DEG = 1.5      # the estimator's tilt error is up to ~1 deg before a turn (docs/flight_stack.md)
 MAVSDK_LOSS_T_S = 10.0            # COM_OF_LOSS_T for a wall-clock 20 Hz stream at --speed 0 (module docstring)
+# set_acceleration_ned(-1, 0, 0) from 1 m/s north: the north velocity change in ACCEL_WINDOW_S of
+# simulation time from the send. At most 1.14 m/s: the setpoint plus the rotor drag (0.37 m/s^2 per
+# m/s, sitl/airframes/quad_x.toml) from the first instant, dv/dt = -1 - 0.37 v; the same sequence
+# flown in process (tests/closed_loop harness) gives 0.92, the pitch taking ~0.25 s to turn from
+# the drag trim to the setpoint's; 0.80 leaves 0.1 s of simulation time for the setpoint's way
+# here (a few ms of wall time at --speed 0). With the velocity integrator and D term still acting
+# on the axis (before PX4's feed-forward-only acceleration control) it was 0.57 in process.
+ACCEL_WINDOW_S = 1.0
+ACCEL_CHANGE_M_S = (0.80, 1.14)
 POS_ONLY = (M.POSITION_TARGET_TYPEMASK_VX_IGNORE | M.POSITION_TARGET_TYPEMASK_VY_IGNORE
             | M.POSITION_TARGET_TYPEMASK_VZ_IGNORE | M.POSITION_TARGET_TYPEMASK_AX_IGNORE
             | M.POSITION_TARGET_TYPEMASK_AY_IGNORE | M.POSITION_TARGET_TYPEMASK_AZ_IGNORE
@@ -164,14 +173,14 @@ def test_mavsdk_offboard_plugin_flies_every_setpoint_kind(stack):
         v = mean_velocity(truth, 1.0)
         print(f"set_velocity_body forward 1 m/s: truth {v}")
         assert np.linalg.norm(v - (1.0, 0.0, 0.0)) <= 0.2, v
-        before = truth.latest()[2][0]
+        t_sent = truth.t_s
         offboard.set_acceleration_ned(AccelerationNed(-1.0, 0.0, 0.0))
-        sleep_sim(truth, 1.0)
-        after = truth.latest()[2][0]
-        print(f"set_acceleration_ned north -1 m/s^2 for 1 s: north velocity {before:.2f} -> {after:.2f} m/s")
-        # -1 m/s^2 with no velocity feedback: the rotor drag the velocity integrator had trimmed at 1 m/s
-        # falls away as the vehicle slows, and the tilt takes ~0.2 s: measured 0.66-0.72 m/s in 1 s
-        assert before - after >= 0.5, (before, after)
+        sleep_sim(truth, ACCEL_WINDOW_S + 0.1)
+        rows = truth.since(t_sent)
+        before, after = np.interp((t_sent, t_sent + ACCEL_WINDOW_S), [r[0] for r in rows], [r[2][0] for r in rows])
+        print(f"set_acceleration_ned north -1 m/s^2: north velocity {before:.3f} -> {after:.3f} m/s in "
+              f"{ACCEL_WINDOW_S} s of simulation time")
+        assert ACCEL_CHANGE_M_S[0] <= before - after <= ACCEL_CHANGE_M_S[1], (before, after)
         offboard.set_position_ned(PositionNedYaw(*truth.pos[:2], -ALT_M, 0.0))
         sleep_sim(truth, 5.0)
 

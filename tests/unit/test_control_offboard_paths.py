@@ -1,6 +1,6 @@
 """The cascade's offboard paths (autopilot/control/cascade.py): an attitude setpoint enters at
 attitude control with its collective along its body -z axis, a body-rate setpoint at rate control
-(within MC_*RATE_MAX); an axis with only an acceleration flies it without velocity feedback; a NaN
+(within MC_*RATE_MAX); an axis with only an acceleration flies its feed-forward alone; a NaN
 yaw with a yaw rate turns instead of holding; and what Setpoint refuses."""
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 from autopilot.airframe import load_autopilot_airframe
 from autopilot.control.allocation import Allocator
 from autopilot.control.cascade import ControlCascade
-from autopilot.estimator.layout import N_NAV, NAV_Q_NED_FRD
+from autopilot.estimator.layout import N_NAV, NAV_ACCEL_NED_M_S2, NAV_Q_NED_FRD, NAV_VEL_NED_M_S
 from autopilot.flight_core import resolve_params
 from autopilot.setpoint import Setpoint
 
@@ -74,19 +74,28 @@ def test_thrust_is_the_collective_and_at_mpc_thr_min_flags_it():
     assert out.collective_thrust == pytest.approx(0.05) and out.thrust_at_min, "below MPC_THR_MIN 0.12"
 
 
-def test_an_acceleration_only_axis_has_no_velocity_feedback():
-    # moving north at 2 m/s, asked for 1 m/s^2 north and nothing else horizontally; z held by velocity 0
+def test_an_acceleration_only_axis_flies_the_feed_forward_alone():
+    # moving north at 2 m/s and accelerating (-0.8, 0.3) m/s^2 (what a D term would act on), the
+    # velocity integrator wound up by a velocity phase; then 1 m/s^2 north and nothing else
+    # horizontally, z held by velocity 0: north and east are the feed-forward exactly (PX4
+    # PositionControl::_velocityControl drops the NaN PID term), the quad_x rotors' in-plane force
+    # being zero; the integrator is held meanwhile
     state = State()
-    state.nav[10] = 2.0                                    # NAV_VEL_NED_M_S north
-    sp = Setpoint(acc_ned_m_s2=np.array([1.0, 0.0, math.nan]), vel_ned_m_s=np.array([math.nan, math.nan, 0.0]))
-    out, _ = run(sp, state)
-    assert math.isnan(out.vel_sp_ned_m_s[0]) and math.isnan(out.vel_sp_ned_m_s[1]), out.vel_sp_ned_m_s
-    rotor_trim = 0.2          # the quad_x rotors' own in-plane force feed-forward is zero; margin for D on 0 accel
-    assert out.accel_sp_ned_m_s2[0] == pytest.approx(1.0, abs=rotor_trim), \
-        f"acceleration {out.accel_sp_ned_m_s2}: the velocity error must not brake the 2 m/s"
+    state.nav[NAV_VEL_NED_M_S] = 2.0
+    state.nav[NAV_ACCEL_NED_M_S2:NAV_ACCEL_NED_M_S2 + 2] = (-0.8, 0.3)
     stop = Setpoint(vel_ned_m_s=np.zeros(3))
-    braked, _ = run(stop, state)
-    assert braked.accel_sp_ned_m_s2[0] < -3.0, "with a velocity setpoint the same state brakes"
+    settled = 250                     # 1 s: the D term's low-pass (MPC_VELD_LP 5 Hz) has settled
+    braked, cascade = run(stop, state, steps=settled)
+    assert braked.accel_sp_ned_m_s2[0] < -3.0, f"with a velocity setpoint the same state brakes: {braked.accel_sp_ned_m_s2}"
+    sp = Setpoint(acc_ned_m_s2=np.array([1.0, 0.0, math.nan]), vel_ned_m_s=np.array([math.nan, math.nan, 0.0]))
+    out, _ = run(sp, state, steps=50, cascade=cascade)
+    assert math.isnan(out.vel_sp_ned_m_s[0]) and math.isnan(out.vel_sp_ned_m_s[1]), out.vel_sp_ned_m_s
+    np.testing.assert_allclose(out.accel_sp_ned_m_s2[:2], [1.0, 0.0], atol=1e-9,
+                               err_msg="no P, I or D term on an acceleration-controlled axis")
+    again, _ = run(stop, state, steps=1, cascade=cascade)
+    first, _ = run(stop, state, steps=settled + 1)
+    np.testing.assert_allclose(again.accel_sp_ned_m_s2, first.accel_sp_ned_m_s2, atol=1e-9,
+                               err_msg="the integrator was held: velocity control resumes where it stopped")
 
 
 def test_a_nan_yaw_with_a_yaw_rate_turns_instead_of_holding():
