@@ -32,7 +32,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
-UNIT_QUATERNION_TOLERANCE = 1e-3    # |q| may differ from 1 by this (float32 rounding of a sender's q)
+# An attitude setpoint's |q| may differ from 1 by this; it is then normalised, as PX4's
+# AttitudeControl::setAttitudeSetpoint (AttitudeControl.hpp) normalises every setpoint. PX4 has no
+# bound; this one is ours: a sender's unit quaternion rounded to float32 is within ~1e-7 of unit
+# length, so 10 % refuses only a sender that is broken (a zero or unnormalised vector).
+UNIT_QUATERNION_TOLERANCE = 0.1
 
 
 def _nan3() -> np.ndarray:
@@ -41,6 +45,36 @@ def _nan3() -> np.ndarray:
 
 def _nan4() -> np.ndarray:
     return np.full(4, np.nan)
+
+
+def inner_loop_problem(q_ned_frd, rate_frd_rad_s, thrust: float) -> str | None:
+    """What an attitude / body-rate setpoint breaks, starting with the field's name (None: nothing):
+    q_ned_frd (4 values) and rate_frd_rad_s (3) each all finite or all NaN (none), q within
+    UNIT_QUATERNION_TOLERANCE of unit length, thrust in [0, 1] with either of them, else finite or
+    NaN. The one statement of these rules: Setpoint and the offboard setpoint (commander/
+    offboard_signal.py) both hold them."""
+    for name, values, size in (("q_ned_frd", q_ned_frd, 4), ("rate_frd_rad_s", rate_frd_rad_s, 3)):
+        value = np.asarray(values, dtype=float)
+        if value.shape != (size,):
+            return f"{name} must have shape ({size},), got {value.shape}"
+        if not (np.all(np.isfinite(value)) or np.all(np.isnan(value))):
+            return f"{name} must be all finite or all NaN, got {value}"
+    q = np.asarray(q_ned_frd, dtype=float)
+    if not math.isnan(q[0]) and abs(float(np.linalg.norm(q)) - 1.0) > UNIT_QUATERNION_TOLERANCE:
+        return f"q_ned_frd must be a unit quaternion, got norm {float(np.linalg.norm(q)):.6f}"
+    thrust = float(thrust)
+    inner = not (math.isnan(q[0]) and math.isnan(float(np.asarray(rate_frd_rad_s, dtype=float)[0])))
+    if inner and not 0.0 <= thrust <= 1.0:
+        return f"thrust must be in [0, 1] with an attitude or rate setpoint, got {thrust}"
+    if not inner and math.isinf(thrust):
+        return f"thrust must be finite or NaN, got {thrust}"
+    return None
+
+
+def normalised(q) -> np.ndarray:
+    """q / |q| (all NaN stays all NaN)."""
+    q = np.asarray(q, dtype=float)
+    return q if math.isnan(q[0]) else q / np.linalg.norm(q)
 
 
 @dataclass
@@ -85,25 +119,13 @@ class Setpoint:
         self._validate_inner_loop()
 
     def _validate_inner_loop(self) -> None:
-        """The attitude / body-rate setpoint: each vector all finite or all NaN, a unit quaternion,
-        a thrust in [0, 1] whenever one of them is set."""
-        for name, size in (("q_ned_frd", 4), ("rate_frd_rad_s", 3)):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.shape != (size,):
-                raise ValueError(f"Setpoint.{name} must have shape ({size},), got {value.shape}")
-            if not (np.all(np.isfinite(value)) or np.all(np.isnan(value))):
-                raise ValueError(f"Setpoint.{name} must be all finite or all NaN, got {value}")
-            setattr(self, name, value)
-        if not math.isnan(self.q_ned_frd[0]):
-            norm = float(np.linalg.norm(self.q_ned_frd))
-            if abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE:
-                raise ValueError(f"Setpoint.q_ned_frd must be a unit quaternion, got norm {norm:.6f}")
+        """The attitude / body-rate setpoint (inner_loop_problem); q normalised."""
+        problem = inner_loop_problem(self.q_ned_frd, self.rate_frd_rad_s, self.thrust)
+        if problem is not None:
+            raise ValueError(f"Setpoint.{problem}")
+        self.q_ned_frd = normalised(self.q_ned_frd)
+        self.rate_frd_rad_s = np.asarray(self.rate_frd_rad_s, dtype=float)
         self.thrust = float(self.thrust)
-        inner = not (math.isnan(self.q_ned_frd[0]) and math.isnan(self.rate_frd_rad_s[0]))
-        if inner and not 0.0 <= self.thrust <= 1.0:
-            raise ValueError(f"Setpoint.thrust must be in [0, 1] with an attitude or rate setpoint, got {self.thrust}")
-        if not inner and math.isinf(self.thrust):
-            raise ValueError(f"Setpoint.thrust must be finite or NaN, got {self.thrust}")
 
     @property
     def flies_attitude(self) -> bool:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.setpoint import UNIT_QUATERNION_TOLERANCE
+from autopilot.setpoint import inner_loop_problem, normalised
 
 NAN3 = (math.nan, math.nan, math.nan)
 NAN4 = (math.nan, math.nan, math.nan, math.nan)
@@ -45,26 +45,20 @@ class OffboardSetpoint:
     thrust: float = math.nan
 
     def __post_init__(self) -> None:
-        """ValueError naming the field: wrong sizes, infinities, a quaternion or body rates neither
-        all finite nor all NaN, a quaternion not of unit length, a thrust outside [0, 1] with them
-        (the MAVLink side refuses such messages before they get here: mavlink/offboard_messages.py)."""
-        for name, size in (("pos_ned_m", 3), ("vel_ned_m_s", 3), ("acc_ned_m_s2", 3), ("q_ned_frd", 4),
-                           ("rate_frd_rad_s", 3)):
+        """ValueError naming the field: wrong sizes, infinities, an attitude or body-rate setpoint
+        Setpoint would refuse (setpoint.inner_loop_problem); q normalised (the MAVLink side refuses
+        such messages before they get here: mavlink/offboard_messages.py)."""
+        for name, size in (("pos_ned_m", 3), ("vel_ned_m_s", 3), ("acc_ned_m_s2", 3)):
             values = getattr(self, name)
             if len(values) != size or any(math.isinf(v) for v in values):
                 raise ValueError(f"OffboardSetpoint.{name} must be {size} finite-or-NaN values, got {values}")
-        for name in ("q_ned_frd", "rate_frd_rad_s"):
-            values = getattr(self, name)
-            if _any_finite(values) and not all(math.isfinite(v) for v in values):
-                raise ValueError(f"OffboardSetpoint.{name} must be all finite or all NaN, got {values}")
-        if _any_finite(self.q_ned_frd) and abs(math.hypot(*self.q_ned_frd) - 1.0) > UNIT_QUATERNION_TOLERANCE:
-            raise ValueError(f"OffboardSetpoint.q_ned_frd must be a unit quaternion, got {self.q_ned_frd}")
-        inner = _any_finite(self.q_ned_frd) or _any_finite(self.rate_frd_rad_s)
-        if inner and not 0.0 <= self.thrust <= 1.0:
-            raise ValueError(f"OffboardSetpoint.thrust must be in [0, 1] with an attitude or rates, got {self.thrust}")
-        for name in ("yaw_rad", "yawspeed_rad_s", "thrust"):
+        for name in ("yaw_rad", "yawspeed_rad_s"):
             if math.isinf(getattr(self, name)):
                 raise ValueError(f"OffboardSetpoint.{name} must be finite or NaN, got {getattr(self, name)}")
+        problem = inner_loop_problem(self.q_ned_frd, self.rate_frd_rad_s, self.thrust)
+        if problem is not None:
+            raise ValueError(f"OffboardSetpoint.{problem}")
+        object.__setattr__(self, "q_ned_frd", tuple(float(c) for c in normalised(self.q_ned_frd)))
 
     @property
     def controls(self) -> tuple[str, ...]:

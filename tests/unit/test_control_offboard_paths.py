@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 
 from autopilot.airframe import load_autopilot_airframe
+from autopilot.commander.offboard_signal import OffboardSetpoint
 from autopilot.control.allocation import Allocator
 from autopilot.control.cascade import ControlCascade
 from autopilot.estimator.layout import N_NAV, NAV_ACCEL_NED_M_S2, NAV_Q_NED_FRD, NAV_VEL_NED_M_S
 from autopilot.flight_core import resolve_params
-from autopilot.setpoint import Setpoint
+from autopilot.setpoint import UNIT_QUATERNION_TOLERANCE, Setpoint
 
 AIRFRAME = load_autopilot_airframe("quad_x")
 PARAMS = resolve_params(AIRFRAME, {})
@@ -124,3 +125,12 @@ def test_a_nan_yaw_with_a_yaw_rate_turns_instead_of_holding():
 def test_setpoint_refuses_broken_attitude_fields(kwargs, field):
     with pytest.raises(ValueError, match=field):
         Setpoint(**kwargs)
+
+
+@pytest.mark.parametrize("make", [lambda q: Setpoint(q_ned_frd=np.array(q), thrust=0.5).q_ned_frd,
+                                  lambda q: OffboardSetpoint(q_ned_frd=q, thrust=0.5).q_ned_frd])
+def test_one_quaternion_tolerance_normalises_within_and_refuses_beyond(make):
+    inside = (1.0 + 0.9 * UNIT_QUATERNION_TOLERANCE, 0.0, 0.0, 0.0)
+    np.testing.assert_allclose(make(inside), (1.0, 0.0, 0.0, 0.0), atol=1e-12)
+    with pytest.raises(ValueError, match="unit quaternion"):
+        make((1.0 + 1.1 * UNIT_QUATERNION_TOLERANCE, 0.0, 0.0, 0.0))

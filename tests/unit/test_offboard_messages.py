@@ -15,7 +15,7 @@ from autopilot.commander.offboard_signal import ACCELERATION, ATTITUDE, BODY_RAT
 from autopilot.estimator.local_frame import LocalOrigin
 from autopilot.events import CRITICAL, WARNING
 from autopilot.mavlink import offboard_messages as om
-from contract.mavlink_framing import pack_frame
+from contract.mavlink_framing import HEADER_LEN, pack_frame
 
 M = mavlink
 NAN = math.nan
@@ -60,7 +60,7 @@ def attitude_with_thrust_body(mask, thrust_body, thrust=0.0):
     """A MAVLink 2 SET_ATTITUDE_TARGET with its thrust_body extension (pymavlink 2.4.50 cannot pack it)."""
     base = M.MAVLink_set_attitude_target_message(0, 1, 1, mask, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, thrust)
     packed = base.pack(M.MAVLink(None, 255, 190))
-    payload = packed[10:10 + packed[1]].ljust(om.SET_ATTITUDE_TARGET_BASE_LEN, b"\0")   # MAVLink 2 header: 10 bytes
+    payload = packed[HEADER_LEN:HEADER_LEN + packed[1]].ljust(om.SET_ATTITUDE_TARGET_BASE_LEN, b"\0")
     frame = pack_frame(0, 255, 190, base.id, payload + struct.pack("<3f", *thrust_body), bytes((base.crc_extra,)))
     return M.MAVLink(None, 0, 0).decode(bytearray(frame))
 
@@ -237,6 +237,22 @@ def test_thrust_ignored_is_zero_and_thrust_body_gives_its_minus_z():
     assert om.thrust_body_of(msg) == pytest.approx((0.1, 0.0, -0.45))
     assert om.from_attitude_target(msg, om.thrust_body_of(msg)).thrust == pytest.approx(0.45)
     assert om.thrust_body_of(attitude(0)) == (0.0, 0.0, 0.0), "no extension bytes: zeros"
+
+
+def test_the_attitude_target_layout_is_pymavlinks_plus_the_thrust_body_extension():
+    packed = M.MAVLink_set_attitude_target_message(0, 1, 1, 0xFF, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0.5).pack(
+        M.MAVLink(None, 255, 190))
+    assert packed[1] == om.SET_ATTITUDE_TARGET_BASE_LEN, "type_mask, the last base byte, set: nothing trimmed"
+    assert om.SET_ATTITUDE_TARGET_WIRE.size == om.SET_ATTITUDE_TARGET_BASE_LEN + 12, "thrust_body: 3 floats"
+
+
+def test_ignored_infinite_rates_do_not_refuse_an_attitude():
+    inf = math.inf
+    sp = om.from_attitude_target(attitude(ALL_RATES_IGNORED, q=q_yaw(0.2), rates=(inf, -inf, inf)))
+    assert sp.kind == ATTITUDE and math.isnan(sp.yawspeed_rad_s), sp
+    used = om.from_attitude_target(attitude(M.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
+                                            | M.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE, rates=(0.0, 0.0, inf)))
+    assert isinstance(used, om.Rejected) and used.category == "non_finite", "the yaw rate is its feed-forward"
 
 
 def test_thrust_is_limited_to_zero_one_and_the_quaternion_normalised():
