@@ -20,7 +20,7 @@ switches modes and announces (state_machine.py).
 """
 from __future__ import annotations
 
-from autopilot.commander.offboard_signal import ACCELERATION, POSITION, VELOCITY, OffboardSignal
+from autopilot.commander.offboard_signal import POSITION, VELOCITY, OffboardSignal
 from autopilot.commander.px4_modes import MAIN_OFFBOARD
 
 OFFBOARD_MODE = (MAIN_OFFBOARD, 0)
@@ -36,39 +36,49 @@ class OffboardMode:
 
     def __init__(self) -> None:
         self.signal = OffboardSignal()
-        self.fallback_mode: tuple[int, int] | None = None   # the mode an offboard loss switched to
+        self._fallback_mode: tuple[int, int] | None = None   # the mode an offboard loss switched to
         self._loss_handled = False
+
+    @property
+    def fallback_mode(self) -> tuple[int, int] | None:
+        """The mode the last offboard loss switched to, while it flies (None: none)."""
+        return self._fallback_mode
 
     def unavailable_reason(self, t_us: int, timeout_s: float, flags) -> str | None:
         """Why OFFBOARD cannot fly now (None: it can); flags: the estimator's EstimatorFlags."""
         if not flags.attitude_ok:
             return NO_ATTITUDE
-        setpoint = self.signal.latest
-        if setpoint is None or not self.signal.recent(t_us, timeout_s):
+        if not self.signal.recent(t_us, timeout_s):          # never received: not recent either
             return NO_SIGNAL
-        controls = setpoint.controls
+        controls = self.signal.latest.controls
         if POSITION in controls:
             valid = flags.position_ok
         elif VELOCITY in controls:
             valid = flags.velocity_ok
-        elif ACCELERATION in controls:
-            valid = flags.attitude_ok
         else:
-            valid = True
+            valid = True          # an acceleration, attitude or rates: the attitude estimate, checked above
         return None if valid else NO_SIGNAL
+
+    def fell_back_to(self, mode: tuple[int, int]) -> None:
+        """The offboard-loss response switched to `mode`: a stream that comes back while it flies
+        returns to OFFBOARD (update: REGAINED)."""
+        self._fallback_mode = mode
 
     def update(self, t_us: int, timeout_s: float, flags, mode: tuple[int, int], armed: bool) -> str | None:
         """One commander step: LOST (once per loss, armed in OFFBOARD), REGAINED (the stream is back
         while the fallback mode still flies) or None."""
+        if mode != OFFBOARD_MODE and self._fallback_mode is None:
+            self._loss_handled = False
+            return None                                      # nothing to watch: the stream is not asked of
         available = self.unavailable_reason(t_us, timeout_s, flags) is None
         if mode != OFFBOARD_MODE or available:
             self._loss_handled = False
-        if self.fallback_mode is not None and (mode != self.fallback_mode or not armed):
-            self.fallback_mode = None
+        if self._fallback_mode is not None and (mode != self._fallback_mode or not armed):
+            self._fallback_mode = None
         if armed and mode == OFFBOARD_MODE and not available and not self._loss_handled:
             self._loss_handled = True
             return LOST
-        if self.fallback_mode is not None and available:
-            self.fallback_mode = None
+        if self._fallback_mode is not None and available:
+            self._fallback_mode = None
             return REGAINED
         return None

@@ -4,13 +4,14 @@ PX4's MAVLink receiver turns each SET_POSITION_TARGET_LOCAL_NED / _GLOBAL_INT / 
 into a setpoint and an offboard_control_mode (which of position, velocity, acceleration, attitude,
 body rates it sets), stamped with the time it arrived; the commander counts the stream as present
 while that stamp is newer than COM_OF_LOSS_T (PX4 HealthAndArmingChecks/checks/offboardCheck.cpp).
-OffboardSetpoint is the setpoint (local NED of the estimator, SI; NaN: not set), OffboardSignal the
-bookkeeping: the latest one, its simulation time and its kind.
+OffboardSetpoint is the setpoint (local NED of the estimator, SI; NaN: not set) with what it
+controls, OffboardSignal the bookkeeping: the latest one and its simulation time.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 from autopilot.setpoint import inner_loop_problem, normalised
 
@@ -24,10 +25,6 @@ VELOCITY = "velocity"
 ACCELERATION = "acceleration"
 ATTITUDE = "attitude"
 BODY_RATE = "body_rate"
-
-
-def _any_finite(values) -> bool:
-    return any(math.isfinite(v) for v in values)
 
 
 @dataclass(frozen=True)
@@ -60,23 +57,20 @@ class OffboardSetpoint:
             raise ValueError(f"OffboardSetpoint.{problem}")
         object.__setattr__(self, "q_ned_frd", tuple(float(c) for c in normalised(self.q_ned_frd)))
 
-    @property
+    @cached_property
     def controls(self) -> tuple[str, ...]:
-        """The offboard_control_mode flags it sets (PX4: a vector counts when not all NaN)."""
-        flags = []
-        for name, values in ((POSITION, self.pos_ned_m), (VELOCITY, self.vel_ned_m_s),
-                             (ACCELERATION, self.acc_ned_m_s2), (ATTITUDE, self.q_ned_frd),
-                             (BODY_RATE, self.rate_frd_rad_s)):
-            if _any_finite(values):
-                flags.append(name)
-        return tuple(flags)
+        """The offboard_control_mode flags it sets (PX4: a vector counts when not all NaN); computed
+        once (the setpoint is frozen)."""
+        return tuple(name for name, values in ((POSITION, self.pos_ned_m), (VELOCITY, self.vel_ned_m_s),
+                                               (ACCELERATION, self.acc_ned_m_s2), (ATTITUDE, self.q_ned_frd),
+                                               (BODY_RATE, self.rate_frd_rad_s))
+                     if any(math.isfinite(v) for v in values))
 
-    @property
+    @cached_property
     def kind(self) -> str | None:
         """The control mode it selects: the first of position, velocity, acceleration, attitude,
         body rates it sets; None for none."""
-        controls = self.controls
-        return controls[0] if controls else None
+        return self.controls[0] if self.controls else None
 
 
 class OffboardSignal:
@@ -85,7 +79,6 @@ class OffboardSignal:
     def __init__(self) -> None:
         self.latest: OffboardSetpoint | None = None
         self.received_us = -1
-        self.received_count = 0
 
     def note(self, setpoint: OffboardSetpoint, t_us: int) -> None:
         """A setpoint arrived at t_us (one that sets something: the receiver rejects the rest)."""
@@ -93,16 +86,7 @@ class OffboardSignal:
             raise ValueError("an offboard setpoint must set a position, velocity, acceleration, attitude or rates")
         self.latest = setpoint
         self.received_us = int(t_us)
-        self.received_count += 1
-
-    @property
-    def kind(self) -> str | None:
-        return None if self.latest is None else self.latest.kind
 
     def recent(self, t_us: int, timeout_s: float) -> bool:
         """Newer than timeout_s at t_us (PX4: now < timestamp + COM_OF_LOSS_T)."""
         return self.received_us >= 0 and t_us < self.received_us + timeout_s * 1e6
-
-    def age_s(self, t_us: int) -> float:
-        """Seconds since the latest setpoint (inf before the first)."""
-        return math.inf if self.received_us < 0 else (t_us - self.received_us) * 1e-6

@@ -327,9 +327,13 @@ class Commander:
                 text = f"{SWITCH_REFUSED}: {reason}"
                 self._emit(ev.CRITICAL, text, "refusal")
                 return Result(False, text, temporary=True)
-        self._nav.start_offboard(self._offboard.signal, est.yaw_rad)
-        self._set_mode(*OFFBOARD_MODE)
+        self._enter_offboard(est)
         return Result(True, "offboard")
+
+    def _enter_offboard(self, est, detail: str = "") -> None:
+        """OFFBOARD, the navigator flying the offboard stream from now on (detail: the mode event's suffix)."""
+        self._nav.start_offboard(self._offboard.signal, est.yaw_rad)
+        self._set_mode(*OFFBOARD_MODE, detail)
 
     def request_hold(self) -> Result:
         return self.request_mode(MAIN_AUTO, SUB_AUTO_LOITER)
@@ -689,11 +693,10 @@ class Commander:
             self._start_failsafe(OFFBOARD_FAILSAFE)
             self._announce_and_respond(response, cause)
             if self.armed and (self.main_mode, self.sub_mode) != OFFBOARD_MODE:
-                self._offboard.fallback_mode = (self.main_mode, self.sub_mode)
+                self._offboard.fell_back_to((self.main_mode, self.sub_mode))
         elif change == REGAINED:
             self._end_failsafe((OFFBOARD_FAILSAFE,), True)
-            self._nav.start_offboard(self._offboard.signal, est.yaw_rad)
-            self._set_mode(*OFFBOARD_MODE, " (offboard signal regained)")
+            self._enter_offboard(est, " (offboard signal regained)")
         self._end_failsafe((OFFBOARD_FAILSAFE,), self._offboard.fallback_mode is None)
 
     def _run_failsafe_action(self, action: int, cause: str) -> None:

@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from autopilot.commander.offboard_mode import NO_SIGNAL, SWITCH_REFUSED
+from autopilot.commander.offboard_mode import NO_SIGNAL, SWITCH_REFUSED, OffboardMode
 from autopilot.commander.offboard_signal import OffboardSetpoint
 from autopilot.commander.px4_modes import MAIN_AUTO, MAIN_OFFBOARD, SUB_AUTO_LOITER
 from autopilot.commander.state_machine import OFFBOARD_FAILSAFE, UPDATE_PERIOD_US
@@ -177,3 +177,20 @@ def test_the_signal_takes_only_setpoints_that_set_something():
     rig = Rig()
     with pytest.raises(ValueError, match="must set"):
         rig.cmd.note_offboard_setpoint(OffboardSetpoint(yaw_rad=1.0), 0)
+
+
+class _UnreadFlags:
+    """Estimator flags that fail when read."""
+
+    def __getattr__(self, name):
+        raise AssertionError(f"flags.{name} read")
+
+
+def test_outside_offboard_without_a_fallback_the_stream_is_not_judged():
+    mode = OffboardMode()
+    mode.signal.note(ABOVE_5_M, 0)
+    assert mode.update(4000, 1.0, _UnreadFlags(), (MAIN_AUTO, SUB_AUTO_LOITER), armed=True) is None
+    mode.fell_back_to((MAIN_AUTO, SUB_AUTO_LOITER))
+    with pytest.raises(AssertionError, match="flags.attitude_ok read"):
+        mode.update(4000, 1.0, _UnreadFlags(), (MAIN_AUTO, SUB_AUTO_LOITER), armed=True)
+    assert ABOVE_5_M.controls is ABOVE_5_M.controls, "computed once for a frozen setpoint"
