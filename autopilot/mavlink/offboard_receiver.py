@@ -33,9 +33,9 @@ class OffboardReceiver:
     def __init__(self, app) -> None:
         self._app = app
         self._log = RateLimitedLog(_log)
+        self._reports = RateLimitedLog(_log, REPORT_INTERVAL_US * 1e-6, clock=lambda: app.time_us() * 1e-6)
         self.accepted = 0
         self.rejected: dict[str, int] = {}
-        self._reported_us: dict[str, int] = {}
 
     def handle(self, msg, link) -> None:
         result = self._decode(msg)
@@ -62,11 +62,5 @@ class OffboardReceiver:
     def _reject(self, rejected: Rejected) -> None:
         self.rejected[rejected.category] = self.rejected.get(rejected.category, 0) + 1
         self._log.warning(rejected.category, "offboard setpoint ignored: %s", rejected.text)
-        if rejected.statustext is None:
-            return
-        now_us = self._app.time_us()
-        last_us = self._reported_us.get(rejected.category)
-        if last_us is not None and 0 <= now_us - last_us < REPORT_INTERVAL_US:
-            return
-        self._reported_us[rejected.category] = now_us
-        self._app.events.emit(rejected.statustext, rejected.text, "refusal")
+        if rejected.statustext is not None and self._reports.allow(rejected.category):
+            self._app.events.emit(rejected.statustext, rejected.text, "refusal")
