@@ -30,6 +30,7 @@ from autopilot.commander.state_machine import UPDATE_PERIOD_US
 from autopilot.mavlink import offboard_messages as om
 from commander_flight import STEPS_PER_S, Flight
 from contract.physical_constants import STANDARD_GRAVITY_M_S2
+from offboard_masks import ACC_ONLY, POS_ONLY, VEL_BODY_YAWRATE, VEL_ONLY
 from sitl.airframe import load_airframe
 
 M = mavlink
@@ -48,34 +49,29 @@ ACCEL_SP_NED_M_S2 = (1.0, 0.0, 0.0)   # from a hover at rest, for ACCEL_FLY_S
 ACCEL_FLY_S, ACCEL_SETTLE_S = 2.0, 0.5  # the slope is fitted once the tilt is there (~0.2 s)
 # Flown without velocity feedback, the acceleration is the setpoint less the airframe's drag
 # (_drag_m_s2) and what the estimator's tilt error makes of gravity: ~0.2 deg after the turns of
-# this flight (docs/flight_stack.md), 0.03 m/s^2. Bound: 10 % of the setpoint. Measured 0.032 m/s^2
-# (seeds 2-4: 0.048-0.069); with the velocity PID's D term still acting on such an axis (taking
+# this flight (docs/flight_stack.md), 0.03 m/s^2. Bound: 10 % of the setpoint. Measured 0.030 m/s^2
+# (seeds 2-4: 0.047-0.074); with the velocity PID's D term still acting on such an axis (taking
 # 1/(1 + MPC_XY_VEL_D_ACC) of it) it was 0.150.
 ACCEL_ERROR_LIMIT_M_S2 = 0.1
-IGNORE_P = M.POSITION_TARGET_TYPEMASK_X_IGNORE | M.POSITION_TARGET_TYPEMASK_Y_IGNORE | M.POSITION_TARGET_TYPEMASK_Z_IGNORE
-IGNORE_V = M.POSITION_TARGET_TYPEMASK_VX_IGNORE | M.POSITION_TARGET_TYPEMASK_VY_IGNORE | M.POSITION_TARGET_TYPEMASK_VZ_IGNORE
-IGNORE_A = M.POSITION_TARGET_TYPEMASK_AX_IGNORE | M.POSITION_TARGET_TYPEMASK_AY_IGNORE | M.POSITION_TARGET_TYPEMASK_AZ_IGNORE
-IGNORE_YAW, IGNORE_YAW_RATE = M.POSITION_TARGET_TYPEMASK_YAW_IGNORE, M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
 RATES_IGNORED = 7                  # ATTITUDE_TARGET_TYPEMASK body roll, pitch, yaw rates ignored
 SIM_AIRFRAME = load_airframe("quad_x")
 
 
 def position_msg(ned_m, yaw_rad=0.0):
-    return M.MAVLink_set_position_target_local_ned_message(0, 1, 1, M.MAV_FRAME_LOCAL_NED,
-                                                           IGNORE_V | IGNORE_A | IGNORE_YAW_RATE, *ned_m, 0, 0, 0,
+    return M.MAVLink_set_position_target_local_ned_message(0, 1, 1, M.MAV_FRAME_LOCAL_NED, POS_ONLY, *ned_m, 0, 0, 0,
                                                            0, 0, 0, yaw_rad, 0)
 
 
 def velocity_msg(v_ned, yaw_rad=0.0, frame=M.MAV_FRAME_LOCAL_NED, yaw_rate=None):
-    mask = IGNORE_P | IGNORE_A | (IGNORE_YAW if yaw_rate is not None else IGNORE_YAW_RATE)
+    mask = VEL_BODY_YAWRATE if yaw_rate is not None else VEL_ONLY
     return M.MAVLink_set_position_target_local_ned_message(0, 1, 1, frame, mask, 0, 0, 0, *v_ned, 0, 0, 0,
                                                            yaw_rad, yaw_rate or 0.0)
 
 
-def acceleration_msg(a_ned, yaw_rad=0.0):
-    return M.MAVLink_set_position_target_local_ned_message(0, 1, 1, M.MAV_FRAME_LOCAL_NED,
-                                                           IGNORE_P | IGNORE_V | IGNORE_YAW_RATE, 0, 0, 0, 0, 0, 0,
-                                                           *a_ned, yaw_rad, 0)
+def acceleration_msg(a_ned):
+    """As MAVSDK's set_acceleration_ned: the heading held."""
+    return M.MAVLink_set_position_target_local_ned_message(0, 1, 1, M.MAV_FRAME_LOCAL_NED, ACC_ONLY, 0, 0, 0, 0, 0, 0,
+                                                           *a_ned, 0, 0)
 
 
 def attitude_msg(roll_rad, thrust):

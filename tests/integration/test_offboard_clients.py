@@ -26,6 +26,7 @@ from pymavlink import mavutil
 
 import client_waits
 from mavsdk_client import mavsdk_system
+from offboard_masks import POS_ONLY
 from contract import sitl_keys
 from contract.map_projection import reproject
 from fleet.stack import Stack
@@ -50,10 +51,6 @@ MAVSDK_LOSS_T_S = 10.0            # COM_OF_LOSS_T for a wall-clock 20 Hz stream 
 # on the axis (before PX4's feed-forward-only acceleration control) it was 0.57 in process.
 ACCEL_WINDOW_S = 1.0
 ACCEL_CHANGE_M_S = (0.80, 1.14)
-POS_ONLY = (M.POSITION_TARGET_TYPEMASK_VX_IGNORE | M.POSITION_TARGET_TYPEMASK_VY_IGNORE
-            | M.POSITION_TARGET_TYPEMASK_VZ_IGNORE | M.POSITION_TARGET_TYPEMASK_AX_IGNORE
-            | M.POSITION_TARGET_TYPEMASK_AY_IGNORE | M.POSITION_TARGET_TYPEMASK_AZ_IGNORE
-            | M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
 
 
 class TruthState:

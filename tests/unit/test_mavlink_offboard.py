@@ -17,10 +17,10 @@ from autopilot.mavlink.offboard_receiver import REPORT_INTERVAL_US
 from commander_fakes import HOME
 from fly_bench import FlyBench, texts
 from mavlink_fake_app import DT_US, of_type, stepped_bench
+from offboard_masks import POS_ONLY
 
 M = mavlink
 NAN = math.nan
-POS_ONLY = 0b1001_1111_1000       # MAVSDK set_position_ned's type_mask: velocity, acceleration, yaw rate ignored
 bench = pytest.fixture(stepped_bench, name="bench")
 
 

@@ -16,18 +16,11 @@ from autopilot.estimator.local_frame import LocalOrigin
 from autopilot.events import CRITICAL, WARNING
 from autopilot.mavlink import offboard_messages as om
 from contract.mavlink_framing import HEADER_LEN, pack_frame
+from offboard_masks import ACC_ONLY, POS_ONLY, VEL_BODY_YAWRATE, VEL_ONLY
 
 M = mavlink
 NAN = math.nan
 ORIGIN = LocalOrigin(47.397742, 8.545594, 488.0)       # PX4 SITL default home
-IGNORE_P = M.POSITION_TARGET_TYPEMASK_X_IGNORE | M.POSITION_TARGET_TYPEMASK_Y_IGNORE | M.POSITION_TARGET_TYPEMASK_Z_IGNORE
-IGNORE_V = M.POSITION_TARGET_TYPEMASK_VX_IGNORE | M.POSITION_TARGET_TYPEMASK_VY_IGNORE | M.POSITION_TARGET_TYPEMASK_VZ_IGNORE
-IGNORE_A = M.POSITION_TARGET_TYPEMASK_AX_IGNORE | M.POSITION_TARGET_TYPEMASK_AY_IGNORE | M.POSITION_TARGET_TYPEMASK_AZ_IGNORE
-IGNORE_YAW, IGNORE_YAW_RATE = M.POSITION_TARGET_TYPEMASK_YAW_IGNORE, M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
-POS_ONLY = IGNORE_V | IGNORE_A | IGNORE_YAW_RATE                   # MAVSDK set_position_ned (2552)
-VEL_ONLY = IGNORE_P | IGNORE_A | IGNORE_YAW_RATE                   # MAVSDK set_velocity_ned
-ACC_ONLY = IGNORE_P | IGNORE_V | IGNORE_YAW | IGNORE_YAW_RATE      # MAVSDK set_acceleration_ned
-VEL_BODY_YAWRATE = IGNORE_P | IGNORE_A | IGNORE_YAW                # MAVSDK set_velocity_body
 ALL_IGNORED = 0xFFFF                                               # every bit, the undefined high ones too
 
 
@@ -75,6 +68,11 @@ def test_position_only_setpoint_as_mavsdk_sends_it():
     assert sp.pos_ned_m == pytest.approx((1.0, 2.0, -3.0)) and sp.yaw_rad == pytest.approx(0.7), sp
     assert all(math.isnan(v) for v in sp.vel_ned_m_s + sp.acc_ned_m_s2) and math.isnan(sp.yawspeed_rad_s), sp
     assert sp.kind == POSITION and sp.controls == (POSITION,)
+
+
+def test_the_square_scripts_own_mask_is_position_only():
+    from gcs_scripts.offboard_square import POSITION_ONLY     # gcs_scripts may not import autopilot: its own copy
+    assert POSITION_ONLY == POS_ONLY, (bin(POSITION_ONLY), bin(POS_ONLY))
 
 
 def test_every_field_set_when_the_mask_is_zero():
