@@ -102,9 +102,8 @@ def fly_to(vehicle: Vehicle, stream: PositionStream, target_ned_m: tuple[float, 
 
 
 def fly(vehicle: Vehicle, alt_m: float, side_m: float, hold_s: float) -> int:
-    """The whole flight on a connected vehicle; returns the setpoints sent. ScriptError at the
-    first failed step."""
-    check_arguments(alt_m, side_m, hold_s)
+    """The whole flight on a connected vehicle, with arguments check_arguments has passed (main
+    checks them before connecting); returns the setpoints sent. ScriptError at the first failed step."""
     if vehicle.armed:
         raise ScriptError("vehicle is already armed; land and disarm it first")
     actions.wait_position_estimate(vehicle)

@@ -34,7 +34,7 @@ NORMAL_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_ALTITUDE: 1.0,
     mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: 2.0,
     mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 1.5,
-    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: 1.0,
+    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: 1.0,   # PX4 mavlink_main.cpp, MAVLINK_MODE_NORMAL
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 1.0,      # PX4's SERVO_OUTPUT_RAW_0
     mavlink.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: 2.0,   # sent only while orbiting
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,       # PX4 mavlink_mission.h _slow_rate_limiter 1 Hz (and at once

@@ -50,6 +50,10 @@ MAVSDK_LOSS_T_S = 10.0            # COM_OF_LOSS_T for a wall-clock 20 Hz stream 
 # here (a few ms of wall time at --speed 0). With the velocity integrator and D term still acting
 # on the axis (before PX4's feed-forward-only acceleration control) it was 0.57 in process.
 ACCEL_WINDOW_S = 1.0
+# offboard_square.py counts a corner reached within 0.3 m of its estimate (LOCAL_POSITION_NED), then
+# holds there; the truth's closest approach adds the estimator's drift: 0.14-0.23 m at the corners
+# of the closed-loop square (docs/commander.md), 0.2 m here
+SQUARE_CORNER_TRUTH_M = REACH_M + 0.2
 ACCEL_CHANGE_M_S = (0.80, 1.14)
 
 
@@ -315,5 +319,5 @@ def test_offboard_square_script(stack):
         corner = start + (north, east, -3.0)
         closest = float(np.min(np.linalg.norm(pos - corner, axis=1)))
         print(f"corner ({north}, {east}) at 3 m: closest truth approach {closest:.3f} m")
-        assert closest <= 0.5, (corner, closest)
+        assert closest <= SQUARE_CORNER_TRUTH_M, (corner, closest)
     assert rows[-1][5], "on the ground at the end"

@@ -13,15 +13,17 @@ from autopilot.commander.offboard_signal import OffboardSetpoint
 from autopilot.commander.px4_modes import MAIN_AUTO, MAIN_OFFBOARD, SUB_AUTO_LOITER
 from autopilot.commander.state_machine import OFFBOARD_FAILSAFE, UPDATE_PERIOD_US
 from commander_fakes import Rig, healthy_flags
+from contract.hil_timing import SENSOR_PERIOD_US
 
 STREAM_PERIOD_US = 50_000                    # a companion at 20 Hz (MAVSDK's offboard rate)
 ABOVE_5_M = OffboardSetpoint(pos_ned_m=(0.0, 0.0, -5.0), yaw_rad=0.0)
 COMMANDER_PERIOD_S = UPDATE_PERIOD_US * 1e-6
+SENSOR_PERIOD_S = SENSOR_PERIOD_US * 1e-6      # the rig sees a response after the sensor step it came in
 
 
 def stream(rig: Rig, setpoint: OffboardSetpoint, seconds: float) -> None:
     """Fly `seconds` of sim time with `setpoint` arriving every STREAM_PERIOD_US."""
-    for _ in range(int(round(seconds * 1e6 / 4000))):
+    for _ in range(int(round(seconds * 1e6 / SENSOR_PERIOD_US))):
         if rig.t_us % STREAM_PERIOD_US == 0:
             rig.cmd.note_offboard_setpoint(setpoint, rig.t_us)
         rig.step()
@@ -92,7 +94,7 @@ def test_a_position_setpoint_needs_a_position_estimate_an_attitude_setpoint_does
 def test_stream_loss_runs_com_obl_rc_act_within_the_timeout_and_one_commander_period(action, fallback):
     rig = in_offboard_at_5_m({"COM_OBL_RC_ACT": action})
     reaction_s = loss_reaction_s(rig, fallback)
-    assert 1.0 <= reaction_s <= 1.0 + COMMANDER_PERIOD_S + 0.004, \
+    assert 1.0 <= reaction_s <= 1.0 + COMMANDER_PERIOD_S + SENSOR_PERIOD_S, \
         f"COM_OBL_RC_ACT {action} -> {fallback} {reaction_s:.3f} s after the last setpoint (COM_OF_LOSS_T 1 s)"
     failsafe = [t for t in rig.recorder.texts("failsafe") if t.startswith("Failsafe: offboard signal lost, ")]
     assert len(failsafe) == 1, rig.recorder.texts()
@@ -103,7 +105,7 @@ def test_stream_loss_runs_com_obl_rc_act_within_the_timeout_and_one_commander_pe
 def test_com_of_loss_t_sets_the_timeout():
     rig = in_offboard_at_5_m({"COM_OF_LOSS_T": 3.0, "COM_OBL_RC_ACT": 5})
     reaction_s = loss_reaction_s(rig, "AUTO.LOITER")
-    assert 3.0 <= reaction_s <= 3.0 + COMMANDER_PERIOD_S + 0.004, reaction_s
+    assert 3.0 <= reaction_s <= 3.0 + COMMANDER_PERIOD_S + SENSOR_PERIOD_S, reaction_s
 
 
 def test_the_stream_coming_back_returns_to_offboard_and_clears_the_failsafe():
@@ -189,8 +191,8 @@ class _UnreadFlags:
 def test_outside_offboard_without_a_fallback_the_stream_is_not_judged():
     mode = OffboardMode()
     mode.signal.note(ABOVE_5_M, 0)
-    assert mode.update(4000, 1.0, _UnreadFlags(), (MAIN_AUTO, SUB_AUTO_LOITER), armed=True) is None
+    assert mode.update(SENSOR_PERIOD_US, 1.0, _UnreadFlags(), (MAIN_AUTO, SUB_AUTO_LOITER), armed=True) is None
     mode.fell_back_to((MAIN_AUTO, SUB_AUTO_LOITER))
     with pytest.raises(AssertionError, match="flags.attitude_ok read"):
-        mode.update(4000, 1.0, _UnreadFlags(), (MAIN_AUTO, SUB_AUTO_LOITER), armed=True)
+        mode.update(SENSOR_PERIOD_US, 1.0, _UnreadFlags(), (MAIN_AUTO, SUB_AUTO_LOITER), armed=True)
     assert ABOVE_5_M.controls is ABOVE_5_M.controls, "computed once for a frozen setpoint"
