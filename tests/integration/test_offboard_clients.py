@@ -47,7 +47,7 @@ MAVSDK_LOSS_T_S = 10.0            # COM_OF_LOSS_T for a wall-clock 20 Hz stream 
 # m/s, sitl/airframes/quad_x.toml) from the first instant, dv/dt = -1 - 0.37 v; the same sequence
 # flown in process (tests/closed_loop harness) gives 0.92, the pitch taking ~0.25 s to turn from
 # the drag trim to the setpoint's; 0.80 leaves 0.1 s of simulation time for the setpoint's way
-# here (a few ms of wall time at --speed 0). With the velocity integrator and D term still acting
+# here (a few ms of wall time at --speed 0). Measured 0.90-0.94. With the velocity integrator and D term still acting
 # on the axis (before PX4's feed-forward-only acceleration control) it was 0.57 in process.
 ACCEL_WINDOW_S = 1.0
 # offboard_square.py counts a corner reached within 0.3 m of its estimate (LOCAL_POSITION_NED), then
