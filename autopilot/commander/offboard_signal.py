@@ -4,15 +4,16 @@ PX4's MAVLink receiver turns each SET_POSITION_TARGET_LOCAL_NED / _GLOBAL_INT / 
 into a setpoint and an offboard_control_mode (which of position, velocity, acceleration, attitude,
 body rates it sets), stamped with the time it arrived; the commander counts the stream as present
 while that stamp is newer than COM_OF_LOSS_T (PX4 HealthAndArmingChecks/checks/offboardCheck.cpp).
-OffboardSetpoint is the setpoint (local NED of the estimator, SI; NaN: not set), OffboardSignal the
-bookkeeping: the latest one, its simulation time and its kind.
+OffboardSetpoint is the setpoint (local NED of the estimator, SI; NaN: not set) with what it
+controls, OffboardSignal the bookkeeping: the latest one and its simulation time.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
-from autopilot.setpoint import UNIT_QUATERNION_TOLERANCE
+from autopilot.setpoint import inner_loop_problem, normalised
 
 NAN3 = (math.nan, math.nan, math.nan)
 NAN4 = (math.nan, math.nan, math.nan, math.nan)
@@ -24,10 +25,6 @@ VELOCITY = "velocity"
 ACCELERATION = "acceleration"
 ATTITUDE = "attitude"
 BODY_RATE = "body_rate"
-
-
-def _any_finite(values) -> bool:
-    return any(math.isfinite(v) for v in values)
 
 
 @dataclass(frozen=True)
@@ -45,44 +42,35 @@ class OffboardSetpoint:
     thrust: float = math.nan
 
     def __post_init__(self) -> None:
-        """ValueError naming the field: wrong sizes, infinities, a quaternion or body rates neither
-        all finite nor all NaN, a quaternion not of unit length, a thrust outside [0, 1] with them
-        (the MAVLink side refuses such messages before they get here: mavlink/offboard_messages.py)."""
-        for name, size in (("pos_ned_m", 3), ("vel_ned_m_s", 3), ("acc_ned_m_s2", 3), ("q_ned_frd", 4),
-                           ("rate_frd_rad_s", 3)):
+        """ValueError naming the field: wrong sizes, infinities, an attitude or body-rate setpoint
+        Setpoint would refuse (setpoint.inner_loop_problem); q normalised (the MAVLink side refuses
+        such messages before they get here: mavlink/offboard_messages.py)."""
+        for name, size in (("pos_ned_m", 3), ("vel_ned_m_s", 3), ("acc_ned_m_s2", 3)):
             values = getattr(self, name)
             if len(values) != size or any(math.isinf(v) for v in values):
                 raise ValueError(f"OffboardSetpoint.{name} must be {size} finite-or-NaN values, got {values}")
-        for name in ("q_ned_frd", "rate_frd_rad_s"):
-            values = getattr(self, name)
-            if _any_finite(values) and not all(math.isfinite(v) for v in values):
-                raise ValueError(f"OffboardSetpoint.{name} must be all finite or all NaN, got {values}")
-        if _any_finite(self.q_ned_frd) and abs(math.hypot(*self.q_ned_frd) - 1.0) > UNIT_QUATERNION_TOLERANCE:
-            raise ValueError(f"OffboardSetpoint.q_ned_frd must be a unit quaternion, got {self.q_ned_frd}")
-        inner = _any_finite(self.q_ned_frd) or _any_finite(self.rate_frd_rad_s)
-        if inner and not 0.0 <= self.thrust <= 1.0:
-            raise ValueError(f"OffboardSetpoint.thrust must be in [0, 1] with an attitude or rates, got {self.thrust}")
-        for name in ("yaw_rad", "yawspeed_rad_s", "thrust"):
+        for name in ("yaw_rad", "yawspeed_rad_s"):
             if math.isinf(getattr(self, name)):
                 raise ValueError(f"OffboardSetpoint.{name} must be finite or NaN, got {getattr(self, name)}")
+        problem = inner_loop_problem(self.q_ned_frd, self.rate_frd_rad_s, self.thrust)
+        if problem is not None:
+            raise ValueError(f"OffboardSetpoint.{problem}")
+        object.__setattr__(self, "q_ned_frd", tuple(float(c) for c in normalised(self.q_ned_frd)))
 
-    @property
+    @cached_property
     def controls(self) -> tuple[str, ...]:
-        """The offboard_control_mode flags it sets (PX4: a vector counts when not all NaN)."""
-        flags = []
-        for name, values in ((POSITION, self.pos_ned_m), (VELOCITY, self.vel_ned_m_s),
-                             (ACCELERATION, self.acc_ned_m_s2), (ATTITUDE, self.q_ned_frd),
-                             (BODY_RATE, self.rate_frd_rad_s)):
-            if _any_finite(values):
-                flags.append(name)
-        return tuple(flags)
+        """The offboard_control_mode flags it sets (PX4: a vector counts when not all NaN); computed
+        once (the setpoint is frozen)."""
+        return tuple(name for name, values in ((POSITION, self.pos_ned_m), (VELOCITY, self.vel_ned_m_s),
+                                               (ACCELERATION, self.acc_ned_m_s2), (ATTITUDE, self.q_ned_frd),
+                                               (BODY_RATE, self.rate_frd_rad_s))
+                     if any(math.isfinite(v) for v in values))
 
-    @property
+    @cached_property
     def kind(self) -> str | None:
         """The control mode it selects: the first of position, velocity, acceleration, attitude,
         body rates it sets; None for none."""
-        controls = self.controls
-        return controls[0] if controls else None
+        return self.controls[0] if self.controls else None
 
 
 class OffboardSignal:
@@ -91,7 +79,6 @@ class OffboardSignal:
     def __init__(self) -> None:
         self.latest: OffboardSetpoint | None = None
         self.received_us = -1
-        self.received_count = 0
 
     def note(self, setpoint: OffboardSetpoint, t_us: int) -> None:
         """A setpoint arrived at t_us (one that sets something: the receiver rejects the rest)."""
@@ -99,16 +86,7 @@ class OffboardSignal:
             raise ValueError("an offboard setpoint must set a position, velocity, acceleration, attitude or rates")
         self.latest = setpoint
         self.received_us = int(t_us)
-        self.received_count += 1
-
-    @property
-    def kind(self) -> str | None:
-        return None if self.latest is None else self.latest.kind
 
     def recent(self, t_us: int, timeout_s: float) -> bool:
         """Newer than timeout_s at t_us (PX4: now < timestamp + COM_OF_LOSS_T)."""
         return self.received_us >= 0 and t_us < self.received_us + timeout_s * 1e6
-
-    def age_s(self, t_us: int) -> float:
-        """Seconds since the latest setpoint (inf before the first)."""
-        return math.inf if self.received_us < 0 else (t_us - self.received_us) * 1e-6

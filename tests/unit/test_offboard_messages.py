@@ -15,19 +15,12 @@ from autopilot.commander.offboard_signal import ACCELERATION, ATTITUDE, BODY_RAT
 from autopilot.estimator.local_frame import LocalOrigin
 from autopilot.events import CRITICAL, WARNING
 from autopilot.mavlink import offboard_messages as om
-from contract.mavlink_framing import pack_frame
+from contract.mavlink_framing import HEADER_LEN, pack_frame
+from offboard_masks import ACC_ONLY, POS_ONLY, VEL_BODY_YAWRATE, VEL_ONLY
 
 M = mavlink
 NAN = math.nan
 ORIGIN = LocalOrigin(47.397742, 8.545594, 488.0)       # PX4 SITL default home
-IGNORE_P = M.POSITION_TARGET_TYPEMASK_X_IGNORE | M.POSITION_TARGET_TYPEMASK_Y_IGNORE | M.POSITION_TARGET_TYPEMASK_Z_IGNORE
-IGNORE_V = M.POSITION_TARGET_TYPEMASK_VX_IGNORE | M.POSITION_TARGET_TYPEMASK_VY_IGNORE | M.POSITION_TARGET_TYPEMASK_VZ_IGNORE
-IGNORE_A = M.POSITION_TARGET_TYPEMASK_AX_IGNORE | M.POSITION_TARGET_TYPEMASK_AY_IGNORE | M.POSITION_TARGET_TYPEMASK_AZ_IGNORE
-IGNORE_YAW, IGNORE_YAW_RATE = M.POSITION_TARGET_TYPEMASK_YAW_IGNORE, M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
-POS_ONLY = IGNORE_V | IGNORE_A | IGNORE_YAW_RATE                   # MAVSDK set_position_ned (2552)
-VEL_ONLY = IGNORE_P | IGNORE_A | IGNORE_YAW_RATE                   # MAVSDK set_velocity_ned
-ACC_ONLY = IGNORE_P | IGNORE_V | IGNORE_YAW | IGNORE_YAW_RATE      # MAVSDK set_acceleration_ned
-VEL_BODY_YAWRATE = IGNORE_P | IGNORE_A | IGNORE_YAW                # MAVSDK set_velocity_body
 ALL_IGNORED = 0xFFFF                                               # every bit, the undefined high ones too
 
 
@@ -60,7 +53,7 @@ def attitude_with_thrust_body(mask, thrust_body, thrust=0.0):
     """A MAVLink 2 SET_ATTITUDE_TARGET with its thrust_body extension (pymavlink 2.4.50 cannot pack it)."""
     base = M.MAVLink_set_attitude_target_message(0, 1, 1, mask, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, thrust)
     packed = base.pack(M.MAVLink(None, 255, 190))
-    payload = packed[10:10 + packed[1]].ljust(om.SET_ATTITUDE_TARGET_BASE_LEN, b"\0")   # MAVLink 2 header: 10 bytes
+    payload = packed[HEADER_LEN:HEADER_LEN + packed[1]].ljust(om.SET_ATTITUDE_TARGET_BASE_LEN, b"\0")
     frame = pack_frame(0, 255, 190, base.id, payload + struct.pack("<3f", *thrust_body), bytes((base.crc_extra,)))
     return M.MAVLink(None, 0, 0).decode(bytearray(frame))
 
@@ -75,6 +68,11 @@ def test_position_only_setpoint_as_mavsdk_sends_it():
     assert sp.pos_ned_m == pytest.approx((1.0, 2.0, -3.0)) and sp.yaw_rad == pytest.approx(0.7), sp
     assert all(math.isnan(v) for v in sp.vel_ned_m_s + sp.acc_ned_m_s2) and math.isnan(sp.yawspeed_rad_s), sp
     assert sp.kind == POSITION and sp.controls == (POSITION,)
+
+
+def test_the_square_scripts_own_mask_is_position_only():
+    from gcs_scripts.offboard_square import POSITION_ONLY     # gcs_scripts may not import autopilot: its own copy
+    assert POSITION_ONLY == POS_ONLY, (bin(POSITION_ONLY), bin(POS_ONLY))
 
 
 def test_every_field_set_when_the_mask_is_zero():
@@ -237,6 +235,22 @@ def test_thrust_ignored_is_zero_and_thrust_body_gives_its_minus_z():
     assert om.thrust_body_of(msg) == pytest.approx((0.1, 0.0, -0.45))
     assert om.from_attitude_target(msg, om.thrust_body_of(msg)).thrust == pytest.approx(0.45)
     assert om.thrust_body_of(attitude(0)) == (0.0, 0.0, 0.0), "no extension bytes: zeros"
+
+
+def test_the_attitude_target_layout_is_pymavlinks_plus_the_thrust_body_extension():
+    packed = M.MAVLink_set_attitude_target_message(0, 1, 1, 0xFF, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0.5).pack(
+        M.MAVLink(None, 255, 190))
+    assert packed[1] == om.SET_ATTITUDE_TARGET_BASE_LEN, "type_mask, the last base byte, set: nothing trimmed"
+    assert om.SET_ATTITUDE_TARGET_WIRE.size == om.SET_ATTITUDE_TARGET_BASE_LEN + 12, "thrust_body: 3 floats"
+
+
+def test_ignored_infinite_rates_do_not_refuse_an_attitude():
+    inf = math.inf
+    sp = om.from_attitude_target(attitude(ALL_RATES_IGNORED, q=q_yaw(0.2), rates=(inf, -inf, inf)))
+    assert sp.kind == ATTITUDE and math.isnan(sp.yawspeed_rad_s), sp
+    used = om.from_attitude_target(attitude(M.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
+                                            | M.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE, rates=(0.0, 0.0, inf)))
+    assert isinstance(used, om.Rejected) and used.category == "non_finite", "the yaw rate is its feed-forward"
 
 
 def test_thrust_is_limited_to_zero_one_and_the_quaternion_normalised():
