@@ -12,11 +12,9 @@ test loops, keeps the default and measures the loss reaction against it.
 """
 from __future__ import annotations
 
-import json
 import math
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -27,9 +25,9 @@ from pymavlink import mavutil
 import client_waits
 from mavsdk_client import mavsdk_system
 from offboard_masks import POS_ONLY
-from contract import sitl_keys
 from contract.map_projection import reproject
 from fleet.stack import Stack
+from fleet.truth_recorder import TruthStateRecorder
 from sitl.geo import DEFAULT_HOME
 from stack_support import fast_stack_config
 
@@ -57,43 +55,6 @@ SQUARE_CORNER_TRUTH_M = REACH_M + 0.2
 ACCEL_CHANGE_M_S = (0.80, 1.14)
 
 
-class TruthState:
-    """The simulator's ground truth (sitl/0/truth): time, position, velocity, attitude, body rates."""
-
-    def __init__(self, session, instance: int = 0) -> None:
-        self._lock = threading.Lock()
-        self.rows: list[tuple] = []
-        self._sub = session.declare_subscriber(sitl_keys.truth_key(instance), self._on_sample)
-
-    def _on_sample(self, sample) -> None:
-        truth = json.loads(sample.payload.to_bytes())
-        row = (truth["time_usec"] / 1e6, np.array(truth["pos_ned_m"]), np.array(truth["vel_ned_m_s"]),
-               np.array(truth["q_wxyz"]), np.array(truth["omega_frd_rad_s"]), bool(truth["on_ground"]))
-        with self._lock:
-            self.rows.append(row)
-
-    def latest(self):
-        with self._lock:
-            return self.rows[-1] if self.rows else None
-
-    @property
-    def t_s(self) -> float:
-        row = self.latest()
-        return math.nan if row is None else row[0]
-
-    @property
-    def pos(self) -> np.ndarray:
-        row = self.latest()
-        return np.full(3, math.nan) if row is None else row[1]
-
-    def since(self, t_s: float) -> list[tuple]:
-        with self._lock:
-            return [r for r in self.rows if r[0] >= t_s]
-
-    def close(self) -> None:
-        self._sub.undeclare()
-
-
 def roll_deg(q) -> float:
     return math.degrees(math.atan2(2 * (q[0] * q[1] + q[2] * q[3]), 1 - 2 * (q[1] ** 2 + q[2] ** 2)))
 
@@ -102,7 +63,7 @@ def wait_for(what: str, condition, status=lambda: ""):
     return client_waits.wait_for(what, condition, CLIENT_WALL_S, status)
 
 
-def sleep_sim(truth: TruthState, seconds: float) -> None:
+def sleep_sim(truth: TruthStateRecorder, seconds: float) -> None:
     end = truth.t_s + seconds
     wait_for(f"{seconds} s of simulation time", lambda: truth.t_s >= end)
 
@@ -111,28 +72,28 @@ def sleep_sim(truth: TruthState, seconds: float) -> None:
 def stack(tmp_path_factory, slot_pool):
     with slot_pool.lease() as slot, Stack(fast_stack_config(slot, tmp_path_factory.mktemp("offboard"), airframe="quad_x"),
                                           progress=print) as running:
-        truth = TruthState(running.session)
+        truth = TruthStateRecorder(running.session, 0)
         try:
             yield running, truth
         finally:
             truth.close()
 
 
-def reach(truth: TruthState, target_ned_m, what: str) -> float:
+def reach(truth: TruthStateRecorder, target_ned_m, what: str) -> float:
     """Simulation seconds until the truth is within REACH_M of target (at most REACH_WITHIN_S)."""
     t0 = truth.t_s
     target = np.asarray(target_ned_m, dtype=float)
-    wait_for(f"{what} within {REACH_M} m", lambda: np.linalg.norm(truth.pos - target) <= REACH_M
-             or truth.t_s - t0 > REACH_WITHIN_S, lambda: f"at {truth.pos}, target {target}")
+    wait_for(f"{what} within {REACH_M} m", lambda: np.linalg.norm(truth.pos_ned_m - target) <= REACH_M
+             or truth.t_s - t0 > REACH_WITHIN_S, lambda: f"at {truth.pos_ned_m}, target {target}")
     took_s = truth.t_s - t0
-    print(f"{what}: reached in {took_s:.2f} s, {np.linalg.norm(truth.pos - target):.3f} m off")
-    assert took_s <= REACH_WITHIN_S, f"{what} not within {REACH_M} m in {REACH_WITHIN_S} s: at {truth.pos}"
+    print(f"{what}: reached in {took_s:.2f} s, {np.linalg.norm(truth.pos_ned_m - target):.3f} m off")
+    assert took_s <= REACH_WITHIN_S, f"{what} not within {REACH_M} m in {REACH_WITHIN_S} s: at {truth.pos_ned_m}"
     return took_s
 
 
-def mean_velocity(truth: TruthState, seconds: float) -> np.ndarray:
+def mean_velocity(truth: TruthStateRecorder, seconds: float) -> np.ndarray:
     rows = truth.since(truth.t_s - seconds)
-    return np.mean([r[2] for r in rows], axis=0)
+    return np.mean([r.vel_ned_m_s for r in rows], axis=0)
 
 
 def test_mavsdk_offboard_plugin_flies_every_setpoint_kind(stack):
@@ -178,30 +139,30 @@ def test_mavsdk_offboard_plugin_flies_every_setpoint_kind(stack):
         offboard.set_acceleration_ned(AccelerationNed(-1.0, 0.0, 0.0))
         sleep_sim(truth, ACCEL_WINDOW_S + 0.1)
         rows = truth.since(t_sent)
-        before, after = np.interp((t_sent, t_sent + ACCEL_WINDOW_S), [r[0] for r in rows], [r[2][0] for r in rows])
+        before, after = np.interp((t_sent, t_sent + ACCEL_WINDOW_S), [r.t_s for r in rows], [r.vel_ned_m_s[0] for r in rows])
         print(f"set_acceleration_ned north -1 m/s^2: north velocity {before:.3f} -> {after:.3f} m/s in "
               f"{ACCEL_WINDOW_S} s of simulation time")
         assert ACCEL_CHANGE_M_S[0] <= before - after <= ACCEL_CHANGE_M_S[1], (before, after)
-        offboard.set_position_ned(PositionNedYaw(*truth.pos[:2], -ALT_M, 0.0))
+        offboard.set_position_ned(PositionNedYaw(*truth.pos_ned_m[:2], -ALT_M, 0.0))
         sleep_sim(truth, 5.0)
 
         offboard.set_attitude(Attitude(5.0, 0.0, 0.0, hover / math.cos(math.radians(5.0))))
         sleep_sim(truth, 1.5)
-        rolls = [roll_deg(r[3]) for r in truth.since(truth.t_s - 0.5)]
+        rolls = [roll_deg(r.q_wxyz) for r in truth.since(truth.t_s - 0.5)]
         print(f"set_attitude roll 5 deg: truth roll {np.mean(rolls):.2f} deg (min {min(rolls):.2f}, max {max(rolls):.2f})")
         assert abs(np.mean(rolls) - 5.0) <= ATTITUDE_TOLERANCE_DEG, rolls
         offboard.set_attitude_rate(AttitudeRate(0.0, 0.0, 30.0, hover))
         sleep_sim(truth, 1.5)
-        rates = [math.degrees(r[4][2]) for r in truth.since(truth.t_s - 0.5)]
+        rates = [math.degrees(r.omega_frd_rad_s[2]) for r in truth.since(truth.t_s - 0.5)]
         print(f"set_attitude_rate yaw 30 deg/s: truth yaw rate {np.mean(rates):.2f} deg/s")
         assert abs(np.mean(rates) - 30.0) <= 3.0, rates
-        offboard.set_position_ned(PositionNedYaw(*truth.pos[:2], -ALT_M, 0.0))
+        offboard.set_position_ned(PositionNedYaw(*truth.pos_ned_m[:2], -ALT_M, 0.0))
         sleep_sim(truth, 5.0)
 
         offboard.stop()
         wait_for("Hold after offboard.stop()", lambda: telemetry.flight_mode() == FlightMode.HOLD)
         action.land()
-        wait_for("disarm after landing", lambda: not telemetry.armed(), status=lambda: f"at {truth.pos}")
+        wait_for("disarm after landing", lambda: not telemetry.armed(), status=lambda: f"at {truth.pos_ned_m}")
         param.set_param_float("COM_OF_LOSS_T", 1.0)
 
 
@@ -278,11 +239,11 @@ def test_pymavlink_raw_stream_and_its_loss_as_com_obl_rc_act(stack):
         link.until("0.5 s of streaming", lambda: link.time_boot_ms - start_ms >= 500)
         link.command(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 6, 0)   # main mode 6: OFFBOARD
         link.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-        link.until("3 m in ground truth", lambda: np.linalg.norm(truth.pos - link.target_ned_m) < REACH_M,
-                   lambda: f"at {truth.pos}, main mode {link.main_mode}")
+        link.until("3 m in ground truth", lambda: np.linalg.norm(truth.pos_ned_m - link.target_ned_m) < REACH_M,
+                   lambda: f"at {truth.pos_ned_m}, main mode {link.main_mode}")
         link.target_ned_m = np.array([0.0, 3.0, -3.0])
-        link.until("3 m east in ground truth", lambda: np.linalg.norm(truth.pos - link.target_ned_m) < REACH_M,
-                   lambda: f"at {truth.pos}")
+        link.until("3 m east in ground truth", lambda: np.linalg.norm(truth.pos_ned_m - link.target_ned_m) < REACH_M,
+                   lambda: f"at {truth.pos_ned_m}")
         link.send_position(link.target_ned_m, frame=M.MAV_FRAME_BODY_OFFSET_NED)
         link.until("PX4's STATUSTEXT for an unsupported frame",
                    lambda: link.said("SET_POSITION_TARGET_LOCAL_NED coordinate frame 9 unsupported") is not None)
@@ -297,8 +258,8 @@ def test_pymavlink_raw_stream_and_its_loss_as_com_obl_rc_act(stack):
         link.until("AUTO.LAND with a CRITICAL heartbeat (failsafe)", lambda: link.heartbeat.custom_mode == land_mode
                    and link.heartbeat.system_status == M.MAV_STATE_CRITICAL)
         link.until("disarm after the landing", lambda: not link.heartbeat.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED,
-                   lambda: f"at {truth.pos}")
-        assert truth.pos[2] > -0.3 and np.hypot(*(truth.pos[:2] - (0.0, 3.0))) < 0.5, truth.pos
+                   lambda: f"at {truth.pos_ned_m}")
+        assert truth.pos_ned_m[2] > -0.3 and np.hypot(*(truth.pos_ned_m[:2] - (0.0, 3.0))) < 0.5, truth.pos_ned_m
     finally:
         link.conn.close()
 
@@ -313,7 +274,7 @@ def test_offboard_square_script(stack):
     assert done.returncode == 0, done.stderr
     assert "Traceback" not in done.stderr
     rows = truth.since(t0)
-    pos = np.array([r[1] for r in rows])
+    pos = np.array([r.pos_ned_m for r in rows])
     start = pos[0]
     for north, east in ((5.0, 0.0), (5.0, 5.0), (0.0, 5.0), (0.0, 0.0)):
         corner = start + (north, east, -3.0)
