@@ -21,10 +21,6 @@ def _altitude_text(vehicle: Vehicle) -> str:
     return "altitude unknown" if alt is None else f"altitude {alt:.2f} m"
 
 
-def _refusal_reason(vehicle: Vehicle) -> str:
-    return f" (last vehicle message: {vehicle.statustexts[-1]!r})" if vehicle.statustexts else ""
-
-
 def send_arm_disarm(vehicle: Vehicle, arm: bool, force: bool = False) -> int:
     """MAV_CMD_COMPONENT_ARM_DISARM once (with resends until acknowledged); returns MAV_RESULT."""
     return vehicle.command_long(
@@ -53,9 +49,9 @@ def arm(vehicle: Vehicle, timeout_s: float = 60.0) -> None:
         waited_s = vehicle.time_s - start_s
         if waited_s + ARM_RETRY_VEHICLE_S > timeout_s:
             raise ScriptError(
-                f"arming refused for {waited_s:.1f} s (vehicle time): {result_name(result)}{_refusal_reason(vehicle)}"
+                f"arming refused for {waited_s:.1f} s (vehicle time): {result_name(result)}{vehicle.refusal_reason()}"
             )
-        vehicle.step(f"arming refused ({result_name(result)}){_refusal_reason(vehicle)}; retrying")
+        vehicle.step(f"arming refused ({result_name(result)}){vehicle.refusal_reason()}; retrying")
         vehicle.sleep(ARM_RETRY_VEHICLE_S)
     vehicle.wait("the armed flag in HEARTBEAT", lambda: vehicle.armed, STATE_CHANGE_TIMEOUT_S)
     vehicle.step("armed")
@@ -66,7 +62,7 @@ def disarm(vehicle: Vehicle) -> None:
     vehicle.step("disarming")
     result = send_arm_disarm(vehicle, arm=False)
     if result != MAV.MAV_RESULT_ACCEPTED:
-        raise ScriptError(f"disarm refused: {result_name(result)}{_refusal_reason(vehicle)}")
+        raise ScriptError(f"disarm refused: {result_name(result)}{vehicle.refusal_reason()}")
     wait_disarmed(vehicle, STATE_CHANGE_TIMEOUT_S)
 
 
@@ -95,7 +91,7 @@ def set_mode(vehicle: Vehicle, mode: str) -> None:
         f"mode {mode}",
     )
     if result != MAV.MAV_RESULT_ACCEPTED:
-        raise ScriptError(f"mode {mode} refused: {result_name(result)}{_refusal_reason(vehicle)}")
+        raise ScriptError(f"mode {mode} refused: {result_name(result)}{vehicle.refusal_reason()}")
     vehicle.wait(f"HEARTBEAT to show mode {mode}", lambda: vehicle.mode_name == mode, STATE_CHANGE_TIMEOUT_S,
                  lambda: f"mode {vehicle.mode_name}")
     vehicle.step(f"mode is {mode}")
@@ -125,7 +121,7 @@ def takeoff(vehicle: Vehicle, alt_m: float, tolerance_m: float = 0.5, timeout_s:
         "takeoff",
     )
     if result != MAV.MAV_RESULT_ACCEPTED:
-        raise ScriptError(f"takeoff refused: {result_name(result)}{_refusal_reason(vehicle)}")
+        raise ScriptError(f"takeoff refused: {result_name(result)}{vehicle.refusal_reason()}")
 
     def near_target() -> bool:
         alt = vehicle.relative_alt_m
@@ -153,7 +149,7 @@ def land(vehicle: Vehicle) -> None:
         "land",
     )
     if result != MAV.MAV_RESULT_ACCEPTED:
-        raise ScriptError(f"land refused: {result_name(result)}{_refusal_reason(vehicle)}")
+        raise ScriptError(f"land refused: {result_name(result)}{vehicle.refusal_reason()}")
 
 
 def wait_landed(vehicle: Vehicle, timeout_s: float) -> None:

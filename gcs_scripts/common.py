@@ -38,6 +38,9 @@ HEARTBEAT_PERIOD_WALL_S = 1.0  # and at least 1 Hz of wall time when the vehicle
 STALL_WALL_S = 15.0  # wall seconds without the vehicle clock advancing before a wait gives up
 POLL_WALL_S = 0.05  # one blocking read, wall seconds
 COMMAND_RETRY_VEHICLE_MS = 1000  # resend an unacknowledged COMMAND_LONG after 1 s vehicle time
+# A refusal's STATUSTEXT may arrive after its COMMAND_ACK (PX4 and this autopilot queue text
+# separately from acks): after a refusal, wait this much vehicle time for the text that says why.
+REASON_WAIT_VEHICLE_S = 0.5
 
 # PX4 custom mode numbers (PX4 src/modules/commander/px4_custom_mode.h), as (main mode, sub mode).
 PX4_MODES = {
@@ -111,6 +114,8 @@ class Vehicle:
         self.acks: deque[Any] = deque(maxlen=32)
         self.param_values: deque[Any] = deque(maxlen=64)
         self.statustexts: deque[str] = deque(maxlen=32)
+        self.statustext_count = 0        # STATUSTEXTs taken so far (the deque keeps the newest only)
+        self._request_mark = 0           # statustext_count when the latest request was sent
         self.listeners: list[Callable[[Any], None]] = []
         self._address: Any = None
         self._last_hb_vehicle_ms: int | None = None
@@ -155,6 +160,7 @@ class Vehicle:
             self.param_values.append(msg)
         elif kind == "STATUSTEXT":
             self.statustexts.append(msg.text)
+            self.statustext_count += 1
             if self.echo_statustext:
                 print_step(f"vehicle says: {msg.text}", self.time_s)
         for listener in self.listeners:
@@ -258,6 +264,26 @@ class Vehicle:
         self.wait(f"{duration_s:g} s of vehicle time", lambda: self.time_boot_ms >= end_ms, duration_s + 1.0)
 
     # ---- commands -----------------------------------------------------------------------
+    def mark_request(self) -> None:
+        """Note that a request goes out now: refusal_reason() reads only text that comes after."""
+        self._request_mark = self.statustext_count
+
+    def refusal_reason(self, wait_s: float = REASON_WAIT_VEHICLE_S) -> str:
+        """' (vehicle says: ...)' from the first STATUSTEXT since the latest request, waiting up
+        to wait_s of vehicle time for one; '' if none comes."""
+        def new_texts() -> int:
+            return self.statustext_count - self._request_mark
+
+        if new_texts() == 0 and self.time_boot_ms is not None:
+            end_ms = self.time_boot_ms + wait_s * 1000.0
+            try:
+                self.wait("the reason for a refusal", lambda: new_texts() > 0 or self.time_boot_ms >= end_ms,
+                          wait_s + 1.0)
+            except ScriptError:
+                return ""
+        count = min(new_texts(), len(self.statustexts))
+        return f" (vehicle says: {self.statustexts[-count]!r})" if count > 0 else ""
+
     def command_long(self, command: int, params: tuple[float, ...], what: str, timeout_s: float = 5.0) -> int:
         """Send COMMAND_LONG (params = param1..param7), resend each vehicle second until acknowledged.
 
@@ -267,6 +293,7 @@ class Vehicle:
         if len(params) != 7:
             raise ValueError(f"COMMAND_LONG takes 7 parameters, got {len(params)}")
         self.acks.clear()
+        self.mark_request()
         confirmation = 0
         sent_ms: list[int | None] = [None]
 

@@ -52,7 +52,7 @@ def main() -> None:
     params = (float(UNITS[args.unit]), float(TYPES[args.type]), float(args.instance), 0.0, 0.0, 0.0, 0.0)
     result = vehicle.command_long(MAV.MAV_CMD_INJECT_FAILURE, params, f"the {what} failure")
     if result != MAV.MAV_RESULT_ACCEPTED:
-        raise ScriptError(f"the vehicle answered {result_name(result)} to {what}")
+        raise ScriptError(f"the vehicle answered {result_name(result)} to {what}{vehicle.refusal_reason()}")
     print(f"{what}: ACCEPTED", flush=True)
 
 

@@ -85,8 +85,7 @@ def _start_mission(vehicle: Vehicle) -> None:
                                    0,     # param2: last item (0: to the end)
                                    0, 0, 0, 0, 0), "mission start")
     if result != MAV.MAV_RESULT_ACCEPTED:
-        reason = f" ({vehicle.statustexts[-1]})" if vehicle.statustexts else ""
-        raise ScriptError(f"mission start refused: {result_name(result)}{reason}")
+        raise ScriptError(f"mission start refused: {result_name(result)}{vehicle.refusal_reason()}")
 
 
 def _mission_complete(vehicle: Vehicle) -> bool:

@@ -40,6 +40,7 @@ def _run_upload(vehicle: Vehicle, items: list[PlanItem], mission_type: int, got:
     def send_count() -> None:
         vehicle.conn.mav.mission_count_send(vehicle.sysid, vehicle.compid, len(items), mission_type)
 
+    vehicle.mark_request()
     send_count()
     last_ms = [vehicle.time_boot_ms]
     requested = [False]
@@ -66,8 +67,7 @@ def _run_upload(vehicle: Vehicle, items: list[PlanItem], mission_type: int, got:
 
     result = _wait_result(vehicle, answer, name)
     if result != MAV.MAV_MISSION_ACCEPTED:
-        raise ScriptError(f"{name} upload refused: {mission_result_name(result)}"
-                          + (f" ({vehicle.statustexts[-1]})" if vehicle.statustexts else ""))
+        raise ScriptError(f"{name} upload refused: {mission_result_name(result)}{vehicle.refusal_reason()}")
 
 
 def _wait_result(vehicle: Vehicle, answer, name: str) -> int:
