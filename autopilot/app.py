@@ -76,7 +76,7 @@ class AutopilotApp:
         self._motor_channels = wiring.motor_channels(self.airframe)
         self.faults = FailureInjection(len(self._motor_channels))   # MAV_CMD_INJECT_FAILURE (SYS_FAILURE_EN)
         self._sensor_faults = SensorFaults(self.faults)
-        wiring.route_fault_changes(self.faults, self.battery)
+        wiring.route_fault_changes(self.faults, self.battery, self.commander)
         self.gps = None
         start_unix_s = time.time()
         self.iface = MavlinkInterface(self, config.endpoints, system_id=self.system_id,
@@ -241,7 +241,7 @@ class AutopilotApp:
         t1 = time.perf_counter()
         cmd.update(t_us)
         t2 = time.perf_counter()
-        armed = cmd.armed
+        armed = cmd.outputs_enabled      # armed and not terminated
         core.control(t_us, cmd.setpoint, armed, self._controls)
         if self.faults.any_active:
             for motor in self.faults.stopped_motors():    # an injected motor failure: its output stops

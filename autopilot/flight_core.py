@@ -162,6 +162,17 @@ class FlightCore:
         cheap read for the land detector and VFR_HUD."""
         return self._cascade.collective_thrust
 
+    def set_failed_motors(self, rotors) -> None:
+        """Remove these rotors (0-based) from the allocation's effectiveness (PX4 CA_FAILURE_MODE 1);
+        () puts every rotor back."""
+        self._allocator.set_failed_rotors(rotors)
+
+    @property
+    def allocator(self) -> Allocator:
+        """The control allocation (its effectiveness and last thrust fractions, for the motor
+        failure detector); read only."""
+        return self._allocator
+
     def reset_control(self) -> None:
         """Zero the integrators and filters of the cascade (call on arming)."""
         self._cascade.reset()

@@ -116,9 +116,17 @@ def route_param_changes(params: ParamStore, core, battery: Battery) -> None:
     params.subscribe(on_param_change)
 
 
-def route_fault_changes(faults: FailureInjection, battery: Battery) -> None:
-    """An injected battery failure makes the pack read empty until it is cleared."""
+def route_fault_changes(faults: FailureInjection, battery: Battery, commander=None) -> None:
+    """An injected battery failure makes the pack read empty until it is cleared; an injected motor
+    failure reaches the commander as the ESC report of a stopped motor (PX4 FailureDetector)."""
     faults.subscribe(lambda: setattr(battery, "forced_empty", faults.kind(BATTERY) == OFF))
+    if commander is not None:
+        faults.subscribe(lambda: commander.note_motor_failures(stopped_motor_mask(faults)))
+
+
+def stopped_motor_mask(faults: FailureInjection) -> int:
+    """Bit i set for each motor i (0-based) an injected failure stopped."""
+    return sum(1 << i for i in faults.stopped_motors())
 
 
 def make_telemetry(config: AppConfig) -> AutopilotTelemetry | None:

@@ -173,6 +173,16 @@ LAND_DETECTOR_PARAMS: tuple[ParamDef, ...] = (
              "(PX4 land_detector_params_mc.c default 0.3 s)"),
 )
 
+# Motor failure actions, COM_ACT_FAIL_ACT values (PX4 commander_params.yaml, actuator_failure_failsafe_mode)
+ACT_FAIL_WARN = 0
+ACT_FAIL_HOLD = 1
+ACT_FAIL_LAND = 2
+ACT_FAIL_RETURN = 3
+ACT_FAIL_TERMINATE = 4
+CA_FAILURE_IGNORE = 0           # CA_FAILURE_MODE (PX4 control_allocator module.yaml)
+CA_FAILURE_REMOVE_MOTOR = 1
+CBRK_FLIGHTTERM_KEY = 121212    # PX4 circuit_breaker.h CBRK_FLIGHTTERM_KEY: this value blocks termination
+
 # The attitude limits of PX4's failure detector, which also block arming ("Preflight Fail:
 # Attitude failure (roll)", PX4 HealthAndArmingChecks failureDetectorCheck).
 FAILURE_DETECTOR_PARAMS: tuple[ParamDef, ...] = (
@@ -182,10 +192,42 @@ FAILURE_DETECTOR_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("FD_FAIL_P", 60, "deg", 0, 180,
              "Maximum pitch angle: beyond it arming is refused (attitude failure); 0 disables the "
              "check (PX4 failure_detector_params.c default 60 deg)", is_int=True),
+    ParamDef("FD_FAIL_R_TTRI", 0.3, "s", 0.02, 5.0,
+             "Roll failure trigger time: |roll| beyond FD_FAIL_R this long in flight is an attitude "
+             "failure (PX4 failure_detector_params.c default 0.3 s, range 0.02..5)"),
+    ParamDef("FD_FAIL_P_TTRI", 0.3, "s", 0.02, 5.0,
+             "Pitch failure trigger time: |pitch| beyond FD_FAIL_P this long in flight is an attitude "
+             "failure (PX4 failure_detector_params.c default 0.3 s, range 0.02..5)"),
+    ParamDef("CBRK_FLIGHTTERM", CBRK_FLIGHTTERM_KEY, "", 0, CBRK_FLIGHTTERM_KEY,
+             "Circuit breaker for flight termination: 121212 (the default) blocks the termination an "
+             "attitude failure asks for (a warning only); any other value allows it (PX4 "
+             "circuit_breaker_params.c default 121212; failsafe.cpp)", is_int=True),
+    ParamDef("FD_ACT_EN", 1, "", 0, 1,
+             "Enable the actuator (motor) failure check: the motors reported stopped and those the "
+             "model-based detector names (PX4 failure_detector_params.c default 1)", is_int=True),
+    ParamDef("FD_MOT_RES_THR", 0.2, "norm", 0.05, 1.0,
+             "Model-based motor failure detector (not a PX4 parameter; PX4 uses the ESC current): the "
+             "thrust fraction of a motor the gyro says is missing, beyond which the motor is suspect "
+             "(commander/motor_failure_detector.py)"),
+    ParamDef("FD_MOT_RES_TTRI", 0.2, "s", 0.02, 5.0,
+             "Model-based motor failure detector (not a PX4 parameter): how long a motor must stay "
+             "suspect before it is named failed"),
+)
+
+FAILSAFE_PARAMS: tuple[ParamDef, ...] = (
+    ParamDef("COM_POS_FS_DELAY", 1, "s", 1, 100,
+             "Delay after the loss of the horizontal position before the position failsafe (Descend) "
+             "is triggered (PX4 commander_params.c default 1 s, range 1..100)", is_int=True),
+    ParamDef("COM_ACT_FAIL_ACT", ACT_FAIL_WARN, "enum", 0, 4,
+             "Motor failure failsafe action: 0 warning only, 1 Hold, 2 Land, 3 Return, 4 Terminate "
+             "(PX4 commander_params.yaml default 0; failsafe.cpp fromActuatorFailureActParam)", is_int=True),
+    ParamDef("CA_FAILURE_MODE", CA_FAILURE_IGNORE, "enum", 0, 1,
+             "Control allocation on a motor failure: 0 ignore, 1 remove the failed motor from the "
+             "effectiveness (PX4 control_allocator module.yaml default 0; ControlAllocator.cpp)", is_int=True),
 )
 
 PARAMS: tuple[ParamDef, ...] = (COMMANDER_PARAMS + NAVIGATOR_PARAMS + MISSION_PARAMS + LAND_DETECTOR_PARAMS
-                                + FAILURE_DETECTOR_PARAMS + ORBIT_PARAMS)
+                                + FAILURE_DETECTOR_PARAMS + FAILSAFE_PARAMS + ORBIT_PARAMS)
 
 # Read by the navigator but defined with the position controller (autopilot/control/params.py).
 BORROWED_PARAM_NAMES: tuple[str, ...] = ("MPC_TKO_SPEED", "MPC_LAND_SPEED", "MPC_XY_VEL_MAX")
@@ -238,6 +280,15 @@ class CommanderConfig:
     lndmc_ffall_ttri: float
     fd_fail_r: int
     fd_fail_p: int
+    fd_fail_r_ttri: float
+    fd_fail_p_ttri: float
+    cbrk_flightterm: int
+    fd_act_en: int
+    fd_mot_res_thr: float
+    fd_mot_res_ttri: float
+    com_pos_fs_delay: int
+    com_act_fail_act: int
+    ca_failure_mode: int
     mc_orbit_rad_max: float
     mc_orbit_yaw_mod: int
     mpc_xy_vel_max: float

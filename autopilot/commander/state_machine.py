@@ -29,11 +29,17 @@ from typing import Callable
 from autopilot import events as ev
 from autopilot.commander import failsafes
 from autopilot.commander.battery_failsafe import FAILSAFE_TEXTS as BATTERY_FAILSAFES, BatteryFailsafe
+from autopilot.commander import position_loss
+from autopilot.commander.failure_detector import FailureDetector
+from autopilot.commander.failure_reaction import (
+    DISARM_EARLY, TERMINATE, WARN_ONLY, attitude_failure_action, motor_failure_response,
+)
+from autopilot.commander.motor_failure_detector import MotorFailureDetector
 from autopilot.commander.checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
 from autopilot.commander.geofence_failsafe import WARN, GeofenceFailsafe, GeofenceResponse
 from autopilot.commander.plan_follower import PlanFollower
 from autopilot.commander.params import (
-    DLL_ACT_DISABLED, DLL_ACT_HOLD, BORROWED_PARAM_NAMES, PARAMS, CommanderConfig,
+    CA_FAILURE_REMOVE_MOTOR, DLL_ACT_DISABLED, DLL_ACT_HOLD, BORROWED_PARAM_NAMES, PARAMS, CommanderConfig,
 )
 from autopilot.commander.status import (
     LANDED_STATE_IN_AIR, LANDED_STATE_LANDING, LANDED_STATE_ON_GROUND, LANDED_STATE_TAKEOFF, Home,
@@ -44,13 +50,14 @@ from autopilot.commander.mission_mode import MISSION_TYPE, MissionMode
 from autopilot.commander.offboard_mode import LOST, OFFBOARD_MODE, REGAINED, SWITCH_REFUSED, OffboardMode
 from autopilot.commander.orbit_request import describe as describe_orbit, resolve_orbit
 from autopilot.commander.px4_modes import (
-    MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_MISSION, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF,
+    MAIN_AUTO, MAIN_MANUAL, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_MISSION, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF,
     SUB_POSCTL_ORBIT,
     mode_name,
 )
 from autopilot.commander.status import OrbitStatus
 from autopilot.commander.takeoff_altitude import takeoff_target
 from autopilot.geofence.plan_items import MISSION_TYPE_RALLY
+from autopilot.navigator.descend import DESCEND
 from autopilot.navigator.cruise_speed import cruise_speed_problem, is_default_request
 from autopilot.navigator.mission import MISSION_TAKEOFF
 from autopilot.navigator.navigator import Navigator
@@ -85,6 +92,8 @@ _LANDED_SINCE_NONE = -1
 GCS_LINK_FAILSAFE = "GCS link lost"            # VehicleStatus.failsafe while the link is lost (armed, flying)
 GEOFENCE_FAILSAFE = "Geofence breach"          # VehicleStatus.failsafe while a geofence action runs
 OFFBOARD_FAILSAFE = "Offboard signal lost"     # ... while the offboard-loss fallback flies
+TERMINATION_FAILSAFE = "Flight termination"    # ... after a termination (it never clears, PX4 framework.cpp)
+MOTOR_FAILSAFE = "Motor failure"               # ... while the COM_ACT_FAIL_ACT action flies
 
 
 class Commander:
@@ -130,6 +139,14 @@ class Commander:
         self._nav.start_hold((math.nan,) * 3, (0.0,) * 3, math.nan)
         self._mission = MissionMode(plans, mission_progress)
         self._offboard = OffboardMode()
+        self._position_loss = position_loss.PositionLossFailsafe()
+        self._fd = FailureDetector()
+        alloc = core.allocator
+        self._motor_detector = MotorFailureDetector(alloc.effectiveness()[0:3, :alloc.n_rotors],
+                                                    core.airframe.inertia_frd_kg_m2)
+        self._reported_motor_mask = 0
+        self._attitude_failed = False
+        self.terminated = False
         if plans is not None:
             plans.subscribe(self._on_plan_change)
         if mission_progress is not None:
@@ -154,6 +171,11 @@ class Commander:
         at the vehicle's time t_us (flight time: it stands still while the simulation does, so a
         stream cannot time out during an outage)."""
         self._offboard.signal.note(setpoint, int(t_us))
+
+    def note_motor_failures(self, mask: int) -> None:
+        """The motors the ESC reports say are stopped (bit i: motor i, 0-based; an injected motor
+        failure is reported so, as PX4's FailureDetector carries it in motor_failure_mask)."""
+        self._reported_motor_mask = int(mask)
 
     def note_gps_fix(self, t_us: int, fix_type: int) -> None:
         """Fix type of each HIL_GPS (for the 'GPS fix' preflight check)."""
@@ -183,11 +205,27 @@ class Commander:
         return self._config
 
     @property
+    def outputs_enabled(self) -> bool:
+        """Whether the motors may run: armed and not terminated (a termination cuts them, PX4
+        actuator_armed.force_failsafe, while the vehicle still counts as armed)."""
+        return self.armed and not self.terminated
+
+    @property
+    def failure_detector(self) -> FailureDetector:
+        return self._fd
+
+    @property
     def landed(self) -> bool:
         return self._land.landed
 
     @property
     def mode_name(self) -> str:
+        """PX4's name of the mode flown; TERMINATION after a flight termination (PX4 sends it as
+        custom main mode MANUAL) and DESCEND while Descend flies (sent as AUTO.LAND)."""
+        if self.terminated:
+            return "TERMINATION"
+        if self._nav.phase == DESCEND and (self.main_mode, self.sub_mode) == (MAIN_AUTO, SUB_AUTO_LAND):
+            return "DESCEND"
         return mode_name(self.main_mode, self.sub_mode)
 
     @property
@@ -215,7 +253,8 @@ class Commander:
                 ground_contact=self._land.ground_contact, maybe_landed=self._land.maybe_landed,
                 landed=self._land.landed, checks=self._checks, home=self._home,
                 failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_link.lost,
-                battery_warning=self._battery_failsafe.level)
+                battery_warning=self._battery_failsafe.level, terminated=self.terminated,
+                motor_failure_mask=self._fd.motor_failure_mask)
         return self._status
 
     # ------------------------------------------------------------------ the iteration
@@ -234,6 +273,14 @@ class Commander:
             self.apply_params()
         est = self._core.state
         self._update_land_detector(t_us, est)
+        self._check_failure_detector(t_us, est)
+        if self.terminated:
+            self._check_auto_disarm(t_us)
+            self._nav.start_idle()
+            self._nav.update(t_us, False, est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad, self._home_ned(), True,
+                             True, True)
+            return
+        self._check_position_loss(t_us, est)
         self._update_home(est)
         self._check_auto_disarm(t_us)
         self._check_gcs_link(t_us, est)
@@ -252,6 +299,8 @@ class Commander:
     def request_arm(self, force: bool = False) -> Result:
         if self.armed:
             return Result(True, "already armed")
+        if self.terminated:
+            return self._refuse("Arming denied: flight terminated (restart required)", ev.CRITICAL)
         if not force:
             mode = (self.main_mode, self.sub_mode)
             if mode in MODES_PREVENTING_ARMING:
@@ -294,6 +343,8 @@ class Commander:
 
     def request_mode(self, main_mode: int, sub_mode: int = 0) -> Result:
         main, sub = int(main_mode), int(sub_mode) if int(main_mode) == MAIN_AUTO else 0
+        if self.terminated:
+            return self._refuse(f"Mode {mode_name(main, sub)} denied: flight terminated", ev.CRITICAL)
         if (main, sub) == (self.main_mode, self.sub_mode):
             return Result(True, f"already in {self.mode_name}")
         name = mode_name(main, sub)
@@ -740,6 +791,86 @@ class Commander:
             result = self.request_hold()
         if not result.ok:  # e.g. no position estimate: the last resort is to descend in place
             self._emit(ev.CRITICAL, f"Failsafe action refused ({result.reason})", "failsafe")
+            if self.armed and not self._land.landed:
+                self._emit(ev.CRITICAL, position_loss.DESCEND_TEXT, "failsafe")
+                self._start_descend()
+
+    def _start_descend(self) -> None:
+        """PX4 Descend (navigator/descend.py), reported as AUTO.LAND as PX4 reports it."""
+        self._nav.start_descend(self._core.state.yaw_rad)
+        self._set_mode(MAIN_AUTO, SUB_AUTO_LAND, " (Descend: no position)")
+
+    def _check_position_loss(self, t_us: int, est) -> None:
+        """No valid horizontal position in a position mode: Descend (position_loss.py)."""
+        mode = None if self._nav.phase == DESCEND else (self.main_mode, self.sub_mode)
+        change = self._position_loss.update(t_us, est.flags, mode, self.armed, not self._land.landed,
+                                            self.config.com_pos_fs_delay)
+        self._end_failsafe((position_loss.FAILSAFE_NAME,), not self._position_loss.active)
+        if change == position_loss.DESCEND:
+            self._start_failsafe(position_loss.FAILSAFE_NAME)
+            self._emit(ev.CRITICAL, position_loss.DESCEND_TEXT, "failsafe")
+            self._start_descend()
+        elif change == position_loss.TERMINATE:
+            self._terminate("no position and no altitude estimate")
+        elif change == position_loss.REGAINED and self._nav.phase == DESCEND:
+            self._emit(ev.INFO, position_loss.REGAINED_TEXT, "failsafe")
+            intended = self._position_loss.intended_mode
+            if intended in position_loss.RESUMED_MODES and intended != (MAIN_AUTO, SUB_AUTO_LOITER):
+                self.request_mode(*intended)
+            else:
+                self._pause()
+
+    def _check_failure_detector(self, t_us: int, est) -> None:
+        """Attitude and motor failures (failure_detector.py) and PX4's reactions (failure_reaction.py)."""
+        cfg = self.config
+        land = self._land
+        flying = self.armed and not (land.landed or land.ground_contact or land.maybe_landed)
+        detected = self._motor_detector.update(t_us, est.omega_frd_rad_s, self._core.allocator.eta, flying,
+                                               cfg.fd_mot_res_thr, cfg.fd_mot_res_ttri)
+        new_motors = self._fd.update_motors(self._reported_motor_mask, detected, cfg.fd_act_en == 1)
+        if new_motors and self.armed and not self.terminated:
+            self._on_motor_failure(new_motors)
+        failed = self._fd.update_attitude(t_us, self.armed and not land.landed, est.roll_rad, est.pitch_rad, cfg)
+        if failed and not self._attitude_failed and not self.terminated:
+            action = attitude_failure_action(t_us - self._armed_at_us, cfg.cbrk_flightterm)
+            text = f"Attitude failure detected ({self._fd.describe()})"
+            if action == TERMINATE:
+                self._terminate(text)
+            elif action == DISARM_EARLY:
+                self._emit(ev.CRITICAL, f"{text} just after arming: disarming", "failsafe")
+                self._disarm("failsafe: attitude failure")
+            else:
+                self._emit(ev.CRITICAL, f"Failsafe warning: {text}; termination blocked (CBRK_FLIGHTTERM)",
+                           "failsafe")
+        self._attitude_failed = failed
+
+    def _on_motor_failure(self, new_mask: int) -> None:
+        motors = [i for i in range(self._motor_detector.n_motors) if (self._fd.motor_failure_mask >> i) & 1]
+        names = ", ".join(str(i + 1) for i in range(self._motor_detector.n_motors) if (new_mask >> i) & 1)
+        self._emit(ev.CRITICAL, f"Motor failure detected: motor {names}", "failsafe")
+        cfg = self.config
+        if cfg.ca_failure_mode == CA_FAILURE_REMOVE_MOTOR:
+            self._core.set_failed_motors(motors)
+        if self._land.landed:
+            return
+        response = motor_failure_response(cfg.com_act_fail_act)
+        if response == WARN_ONLY:
+            return
+        if response == TERMINATE:
+            self._terminate(f"motor {names} failed")
+            return
+        self._start_failsafe(MOTOR_FAILSAFE)
+        self._announce_and_respond(response, "motor failure")
+
+    def _terminate(self, cause: str) -> None:
+        """Flight termination: motors off from now on, the vehicle falls; it never clears (PX4
+        framework.cpp); HEARTBEAT reports MAV_STATE_FLIGHT_TERMINATION (PX4 custom main mode MANUAL)."""
+        self._emit(ev.CRITICAL, f"{cause}: {position_loss.TERMINATE_TEXT}", "failsafe")
+        self.terminated = True
+        self._start_failsafe(TERMINATION_FAILSAFE)
+        self._nav.start_idle()
+        self.main_mode, self.sub_mode = MAIN_MANUAL, 0
+        self._emit(ev.EMERGENCY, "Flight termination active: motors off", "mode")
 
     def _check_geofence(self, est) -> None:
         response = self._geofence.update(est, self._home, self.armed, not self._land.landed,
@@ -807,6 +938,7 @@ class Commander:
 
     def _disarm(self, why: str) -> None:
         self.armed = False
+        self._position_loss.end()
         self._status = None
         self._landed_since_us = _LANDED_SINCE_NONE
         self._emit(ev.INFO, f"Disarmed ({why})", "arming")

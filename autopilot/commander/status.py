@@ -65,6 +65,8 @@ class VehicleStatus:
     gcs_link_lost: bool             # True after COM_DL_LOSS_T without a GCS heartbeat (once one was seen)
     battery_warning: int = 0        # MAV_BATTERY_CHARGE_STATE the commander holds (rises only while armed;
                                     # 0: no battery), commander/battery_failsafe.py
+    terminated: bool = False        # flight termination: motors off, never clears (HEARTBEAT FLIGHT_TERMINATION)
+    motor_failure_mask: int = 0     # bit i: motor i (0-based) failed, reported or detected (failure_detector.py)
 
     @property
     def landed_state_name(self) -> str:

@@ -22,6 +22,12 @@ in priority order roll/pitch > collective thrust > yaw:
   2. add the largest fraction of the yaw demand that keeps every motor in [0, 1].
 Servo changes are clamped to the servo range (that counts as yaw saturation).
 
+A failed motor (PX4 CA_FAILURE_MODE 1, ControlAllocator.cpp: the motor is removed from the
+effectiveness) gets a zero column: the pseudo-inverse spreads the demand over the others and its
+command is 0. When the rest cannot control all four axes (a quad without one motor), yaw is given
+up (its row zeroed, numpy's pseudo-inverse of the rest): roll, pitch and thrust keep the vehicle
+level while it spins, as a quad with a failed motor can only fly.
+
 Motor command for HIL_ACTUATOR_CONTROLS: the simulator maps u linearly to rotor speed
 (w = u w_max) and thrust is kF w^2, so u = sqrt(eta). Servo command: the servo's
 [min, max] angle maps linearly onto [-1, 1].
@@ -74,6 +80,8 @@ class Allocator:
         self._eta_floor = np.zeros(self.n_rotors)    # linearisation floor for tilted rotors
         self.B = np.zeros((self.n_rows, self.n_act))
         self.M = np.zeros((self.n_act, self.n_rows))
+        self.failed_rotors: tuple[int, ...] = ()     # removed from the effectiveness (set_failed_rotors)
+        self.yaw_given_up = False
         self._matrices_ready = False
         self.achieved = np.zeros(self.n_rows)        # [torque (3), thrust, in-plane forces] as allocated
         self.force_frd_n = np.zeros(3)               # total rotor force of the last allocation, body FRD
@@ -90,14 +98,29 @@ class Allocator:
         self._update_matrices()
         return self.B.copy()
 
+    def set_failed_rotors(self, rotors) -> None:
+        """Remove these rotors (0-based) from the effectiveness from now on (() restores all)."""
+        failed = tuple(sorted({int(i) for i in rotors if 0 <= int(i) < self.n_rotors}))
+        if failed != self.failed_rotors:
+            self.failed_rotors = failed
+            self._update_matrices()
+
     def _update_matrices(self) -> None:
         np.maximum(self.eta, self._eta_floor, out=self._eta_lin)
         _effectiveness_into(self.B, self._pos, self._axis0, self._drag_arm, self.thrust_max_per_rotor_n,
                             self._rotor_servo, self._tilt_axis, self.tilt_rad, self._servo_rotor, self._eta_lin,
                             self._force_rows)
+        self.yaw_given_up = False
+        if self.failed_rotors:
+            self.B[:, list(self.failed_rotors)] = 0.0
         if not _right_pinv_into(self.B, self.M):
-            raise ValueError("effectiveness matrix is rank deficient: the airframe cannot control "
-                             "roll, pitch, yaw and thrust independently")
+            if not self.failed_rotors:
+                raise ValueError("effectiveness matrix is rank deficient: the airframe cannot control "
+                                 "roll, pitch, yaw and thrust independently")
+            without_yaw = self.B.copy()
+            without_yaw[2, :] = 0.0
+            self.M[:, :] = np.linalg.pinv(without_yaw)
+            self.yaw_given_up = True
         self._matrices_ready = True
 
     def _trim(self, hover_thrust_n: float) -> None:

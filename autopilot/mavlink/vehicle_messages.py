@@ -62,7 +62,10 @@ GPS_FIX_3D = 3   # GPS_FIX_TYPE_3D_FIX
 def system_status(status) -> int:
     """HEARTBEAT.system_status (MAV_STATE) of a VehicleStatus: STANDBY disarmed, ACTIVE armed, CRITICAL
     armed with a failsafe active (PX4 mavlink/streams/HEARTBEAT.hpp), and EMERGENCY while that failsafe
-    stands on an emergency battery level (PX4 keeps CRITICAL there: this stack tells the two apart)."""
+    stands on an emergency battery level (PX4 keeps CRITICAL there: this stack tells the two apart);
+    FLIGHT_TERMINATION after a flight termination (PX4 HEARTBEAT.hpp: vehicle_status.nav_state TERMINATION)."""
+    if status.terminated:
+        return S.MAV_STATE_FLIGHT_TERMINATION
     if not status.armed:
         return S.MAV_STATE_STANDBY
     if status.failsafe is None:

@@ -5,6 +5,7 @@ Tasks, started by the commander on mode entry (one module each):
 - hold        hold.py: the stopping point reached when the task started (AUTO.LOITER, RC-less POSCTL).
 - takeoff     takeoff.py: climb to the takeoff altitude above home; `takeoff_done` near it.
 - land        land.py: descend (PX4 MPC_LAND_ALT1/ALT2 profile), idle at ground contact.
+- descend     descend.py: level, down at MPC_LAND_SPEED without a horizontal position (PX4 Descend).
 - rtl         rtl.py: climb, fly home (or to the closest rally point, rally.py), descend, wait, land.
 - reposition  reposition.py: fly to a point, then hold it.
 - mission     mission.py: the uploaded mission, item by item (AUTO.MISSION).
@@ -29,6 +30,7 @@ import math
 from autopilot.commander.params import CommanderConfig
 from autopilot.navigator.carrot import stopping_point
 from autopilot.navigator.cruise_speed import is_default_request
+from autopilot.navigator.descend import DESCEND, DescendTask
 from autopilot.navigator.hold import HOLD, HoldTask
 from autopilot.navigator.land import LAND, LandTask
 from autopilot.navigator.mission import MISSION_LAND, MissionTask
@@ -46,7 +48,7 @@ from autopilot.setpoint import Setpoint
 IDLE = "idle"
 MAX_DT_S = 0.1                 # a carrot never moves by more than this much time per update, s
 
-_LANDING_PHASES = (LAND, RTL_LAND, MISSION_LAND)
+_LANDING_PHASES = (LAND, RTL_LAND, MISSION_LAND, DESCEND)
 # Tasks whose fixed target is the point a reposition without a location keeps (PX4 keeps the
 # current position setpoint's latitude and longitude).
 _HELD_POINT_PHASES = (HOLD, REPOSITION, TAKEOFF)
@@ -68,6 +70,7 @@ class Navigator:
                                     PathSmoother(PathLimits.from_config(self._cfg)))
         self._orbit = OrbitTask(self._track, self._out)
         self._offboard = OffboardTask(self._track, self._out)
+        self._descend = DescendTask(self._track, self._out)
         self._task = None              # None: idle
         self._cruise_override_m_s = math.nan   # NaN: MPC_XY_CRUISE
         self._t_us = -1
@@ -175,6 +178,11 @@ class Navigator:
         self._land.start(pos_ned_m, vel_ned_m_s, yaw_rad, self._cfg.mpc_acc_hor)
         self._task = self._land
 
+    def start_descend(self, yaw_rad: float) -> None:
+        """Descend level where the vehicle is, without a horizontal position (descend.py)."""
+        self._descend.start(yaw_rad)
+        self._task = self._descend
+
     def start_rtl(self, pos_ned_m, vel_ned_m_s, yaw_rad: float, home_ned_m) -> ReturnDestination:
         """Return to home, or to the closest rally point when it is nearer than home (PX4 RTL_TYPE 0)."""
         dest = return_destination(pos_ned_m, home_ned_m, self._rally)
@@ -244,6 +252,8 @@ class Navigator:
             return self._out.idle()
         if task is self._offboard:     # the commander checks the estimate each kind of setpoint needs
             return self._offboard.fly(pos_ned_m, landed)
+        if task is self._descend:      # needs no position: the vertical velocity only
+            return self._descend.fly(cfg.mpc_land_speed, vel_ned_m_s[2], ground_contact, maybe_landed)
         if not (math.isfinite(pos_ned_m[0]) and math.isfinite(pos_ned_m[2])):
             return self._no_position(landed)
         if task is self._hold:

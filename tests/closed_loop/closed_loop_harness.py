@@ -4,6 +4,11 @@ No sockets: each 4 ms sensor step samples HIL_SENSOR (and HIL_GPS when due) from
 hands them to FlightCore, runs FlightCore.control, maps the 16 controls through the
 simulator's actuator map and integrates four 1 ms physics steps with the commands held,
 the same order as the lockstep loop (sensors for step k -> actuators -> integrate to k+1).
+
+Faults both ways: `sim_fault(spec)` schedules a simulator fault the autopilot is not told about
+(sitl/faults: motor, prop, gps-jam, gps-spoof, gust; the `sitl run --fault` language), and
+`injection` is the autopilot's MAV_CMD_INJECT_FAILURE state (autopilot/faults), applied to the
+samples, the fixes and the motor outputs as autopilot/app.py applies it.
 """
 from __future__ import annotations
 
@@ -14,12 +19,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from autopilot.airframe import load_autopilot_airframe
+from autopilot.faults.injection import FailureInjection
+from autopilot.faults.sensor_path import SensorFaults
 from autopilot.flight_core import FlightCore
+from autopilot.hil.messages import GpsFix
+from autopilot.wiring import motor_channels
 from autopilot.setpoint import Setpoint
 from sitl.actuators import ActuatorMap
 from sitl.airframe import load_airframe
 from sitl.dynamics import Vehicle
 from sitl.environment.wind import Wind
+from sitl.faults.injector import FaultInjector
+from sitl.faults.spec import parse_fault_spec
 from sitl.geo import DEFAULT_HOME
 from sitl.sensors import SensorSuite
 
@@ -55,7 +66,12 @@ class ClosedLoop:
         self._wind_start_us = 0
         self._wind_ramp_us = 1
         self._wind_now = np.zeros(3)
-        self.core = FlightCore(load_autopilot_airframe(airframe), params or {})
+        ap_airframe = load_autopilot_airframe(airframe)
+        self.core = FlightCore(ap_airframe, params or {})
+        self.sim_faults = FaultInjector(self.vehicle, self.sensors.gps.interference)
+        self._motor_channels = motor_channels(ap_airframe)
+        self.injection = FailureInjection(len(self._motor_channels))
+        self._sensor_faults = SensorFaults(self.injection)
         self.t_us = 0
         self.controls = np.zeros(16)
         self.w_cmd, self.servo_cmd = self.actuators.new_outputs()
@@ -72,26 +88,53 @@ class ClosedLoop:
         self._wind_start_us = self.t_us
         self._wind_ramp_us = max(1, int(ramp_s * 1e6))
 
+    def sim_fault(self, spec: str) -> None:
+        """Schedule a simulator fault (docs/faults.md spec language, times in sim time)."""
+        self.sim_faults.add(parse_fault_spec(spec, self.vehicle.n_rotors), self.t_us)
+
     def step(self, setpoint: Setpoint) -> None:
         start = time.perf_counter()
+        self.sim_faults.step(self.t_us)
         truth = self.vehicle.truth()
         s = self.sensors.sample_hil_sensor(self.t_us, truth)
-        self.core.on_sensor(self.t_us, (s.xacc, s.yacc, s.zacc), (s.xgyro, s.ygyro, s.zgyro),
-                            (s.xmag, s.ymag, s.zmag), s.abs_pressure, s.temperature, s.fields_updated)
+        self._on_sensor((s.xacc, s.yacc, s.zacc), (s.xgyro, s.ygyro, s.zgyro), (s.xmag, s.ymag, s.zmag),
+                        s.abs_pressure, s.temperature, s.fields_updated)
         fix = self.sensors.sample_gps(self.t_us, truth)
         if fix is not None:
-            self.core.on_gps(self.t_us, fix.lat_deg, fix.lon_deg, fix.alt_m, fix.vel_ned_m_s, fix.eph_m,
-                             fix.epv_m, fix.fix_type, fix.satellites_visible)
+            self._on_gps(GpsFix(self.t_us, fix.fix_type, fix.lat_deg, fix.lon_deg, fix.alt_m,
+                                tuple(fix.vel_ned_m_s), fix.eph_m, fix.epv_m, fix.satellites_visible))
         self.core.control(self.t_us, setpoint, self.armed, self.controls)
+        if self.injection.any_active:
+            for motor in self.injection.stopped_motors():     # an injected motor failure: its output stops
+                self.controls[self._motor_channels[motor]] = 0.0
         self.actuators.apply(self.controls, self.armed, self.w_cmd, self.servo_cmd)
         ramp = min(1.0, max(0.0, (self.t_us - self._wind_start_us) / self._wind_ramp_us))
         np.multiply(self._wind_mean, ramp, out=self._wind_now)
         self._wind_now += self.wind.advance(SUBSTEPS * PHYSICS_DT_S)
-        self.vehicle.step_n(SUBSTEPS, PHYSICS_DT_S, self.w_cmd, self.servo_cmd, self._wind_now)
+        wind = self.sim_faults.wind_ned_m_s(self._wind_now)
+        self.vehicle.step_n(SUBSTEPS, PHYSICS_DT_S, self.w_cmd, self.servo_cmd, wind)
         self.t_us += SENSOR_PERIOD_US
         self.wall_s += time.perf_counter() - start
         self.steps += 1
         self._record(truth)
+
+    def _on_sensor(self, accel, gyro, mag, abs_pressure_hpa, temperature_c, fields_updated) -> None:
+        """core.on_sensor, through the injected sensor failures when some are active."""
+        if self.injection.any_active:
+            f = self._sensor_faults
+            f.sample(accel, gyro, mag, abs_pressure_hpa, fields_updated)
+            accel, gyro, mag = f.accel_frd_m_s2, f.gyro_frd_rad_s, f.mag_frd_gauss
+            abs_pressure_hpa, fields_updated = float(f.abs_pressure_hpa[0]), f.fields_updated
+        self.core.on_sensor(self.t_us, accel, gyro, mag, abs_pressure_hpa, temperature_c, fields_updated)
+
+    def _on_gps(self, fix: GpsFix) -> None:
+        """core.on_gps, through the injected GPS failure when one is active (None: dropped)."""
+        if self.injection.any_active:
+            fix = self._sensor_faults.fix(fix)
+            if fix is None:
+                return
+        self.core.on_gps(self.t_us, fix.lat_deg, fix.lon_deg, fix.alt_m, fix.vel_ned_m_s, fix.eph_m, fix.epv_m,
+                         fix.fix_type, fix.satellites)
 
     def _record(self, truth) -> None:
         log = self.log

@@ -8,7 +8,7 @@ to (a mission needs both)."""
 from __future__ import annotations
 
 from autopilot.airframe import load_autopilot_airframe
-from autopilot.wiring import make_battery
+from autopilot.wiring import make_battery, route_fault_changes
 from autopilot.commander.state_machine import Commander
 from autopilot.events import EventBus
 from autopilot.params.definitions import all_param_defs
@@ -34,6 +34,7 @@ class Flight:
         self.params.subscribe(lambda name, value: self.battery.apply_params(self.params))
         self.cmd = Commander(self.loop.core, self.params, Navigator(), self.events, plans, mission_progress,
                              battery=self.battery)
+        route_fault_changes(self.loop.injection, self.battery, self.cmd)   # as autopilot/app.py
 
     @property
     def t_s(self) -> float:
@@ -50,10 +51,10 @@ class Flight:
         cmd.update(loop.t_us)
         if loop.t_us % 100_000 == 0:
             cmd.note_gps_fix(loop.t_us, 3)
-        loop.armed = cmd.armed
+        loop.armed = cmd.outputs_enabled
         t_us = loop.t_us
         loop.step(cmd.setpoint if setpoint is None else setpoint)
-        self.battery.maybe_update(t_us, loop.controls, cmd.armed, loop.core.state.alt_m)
+        self.battery.maybe_update(t_us, loop.controls, loop.armed, loop.core.state.alt_m)
 
     def until(self, predicate, max_s: float, what: str) -> float:
         t0 = self.t_s

@@ -1,0 +1,95 @@
+"""A model-based motor-failure detector: a stopped motor the autopilot is not told about (no ESC
+report; the simulator's `motor:I` fault), found from the gyro.
+
+PX4 has no such detector (it learns a motor failure from the ESC current: FailureDetector
+FD_ACT_MOT_THR / FD_ACT_MOT_TOUT); this one is ours. At each commander step (50 Hz):
+
+    tau_measured = I dw/dt + w x (I w)            body FRD, N m; w the estimated body rates
+    tau_expected = B_tau eta                      the allocation's torque rows times the thrust
+                                                  fractions it commanded over the interval
+    r            = tau_measured - tau_expected    low-passed with RESIDUAL_TAU_S
+
+A motor k that gives no thrust leaves r = -B_tau[:, k] eta_k: the residual lies along motor k's
+column, pointing against it. Its missing thrust fraction is s_k = -(r . b_k) / |b_k|^2; motor k
+is named failed when s_k is at least FD_MOT_RES_THR (a fraction of its maximum thrust), the
+column explains at least EXPLAINED_SHARE of the residual's length, and both held for
+FD_MOT_RES_TTRI seconds. The verdict latches (a stopped motor is removed from the allocation and
+stays removed). Only while flying: on the ground the contact forces make torques the model has
+not got. NaN rates (a failed gyro) skip the step: no verdict, nothing kept.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+RESIDUAL_TAU_S = 0.06          # low-pass of the residual torque, s (our choice: three 50 Hz steps)
+EXPLAINED_SHARE = 0.8          # |r projected on b_k| / |r| needed to name motor k (our choice)
+MAX_STEP_S = 0.1               # a longer gap between steps restarts the derivative
+
+
+class MotorFailureDetector:
+    """See the module docstring. torque_columns: (3, n) N m per unit thrust fraction (body FRD, the
+    allocation's B[0:3, :n_rotors]); inertia_frd_kg_m2: (3, 3)."""
+
+    def __init__(self, torque_columns, inertia_frd_kg_m2) -> None:
+        self._b = np.array(torque_columns, dtype=float)
+        self._inertia = np.array(inertia_frd_kg_m2, dtype=float)
+        self._b_norm2 = np.maximum(np.einsum("ij,ij->j", self._b, self._b), 1e-12)
+        self.n_motors = self._b.shape[1]
+        self._prev_omega = np.full(3, math.nan)
+        self._prev_t_us = -1
+        self._prev_eta = np.zeros(self.n_motors)
+        self.residual_frd_nm = np.zeros(3)
+        self.missing_fraction = np.zeros(self.n_motors)   # s_k of the last step
+        self._suspect = -1
+        self._suspect_since_us = -1
+        self.failed_mask = 0                # latched: bit k = motor k named failed
+
+    def reset(self) -> None:
+        """Forget the derivative and the suspect (landed, disarmed, a gap); the verdict stays."""
+        self._prev_omega[:] = math.nan
+        self._prev_t_us = -1
+        self.residual_frd_nm[:] = 0.0
+        self._suspect = -1
+
+    def update(self, t_us: int, omega_frd_rad_s, eta, flying: bool, threshold: float, trigger_s: float) -> int:
+        """One step; eta: the thrust fractions commanded now (used for the next interval).
+        Returns failed_mask."""
+        omega = np.asarray(omega_frd_rad_s, dtype=float)
+        if not flying or not np.all(np.isfinite(omega)) or not np.all(np.isfinite(eta)):
+            self.reset()
+            return self.failed_mask
+        dt_s = (t_us - self._prev_t_us) * 1e-6
+        if self._prev_t_us < 0 or not 0.0 < dt_s <= MAX_STEP_S or not np.all(np.isfinite(self._prev_omega)):
+            self._remember(t_us, omega, eta)
+            return self.failed_mask
+        alpha = (omega - self._prev_omega) / dt_s
+        i_w = self._inertia @ omega
+        measured = self._inertia @ alpha + np.cross(omega, i_w)
+        expected = self._b @ self._prev_eta
+        k = 1.0 - math.exp(-dt_s / RESIDUAL_TAU_S)
+        self.residual_frd_nm += k * (measured - expected - self.residual_frd_nm)
+        self._remember(t_us, omega, eta)
+        self._judge(t_us, threshold, trigger_s)
+        return self.failed_mask
+
+    def _remember(self, t_us: int, omega: np.ndarray, eta) -> None:
+        self._prev_omega[:] = omega
+        self._prev_t_us = int(t_us)
+        self._prev_eta[:] = eta
+
+    def _judge(self, t_us: int, threshold: float, trigger_s: float) -> None:
+        r = self.residual_frd_nm
+        self.missing_fraction[:] = -(r @ self._b) / self._b_norm2
+        k = int(np.argmax(self.missing_fraction))
+        s = float(self.missing_fraction[k])
+        r_norm = float(np.linalg.norm(r))
+        explained = s * math.sqrt(self._b_norm2[k]) / r_norm if r_norm > 0.0 else 0.0
+        if s < threshold or explained < EXPLAINED_SHARE or (self.failed_mask >> k) & 1:
+            self._suspect = -1
+            return
+        if k != self._suspect:
+            self._suspect, self._suspect_since_us = k, int(t_us)
+        if t_us - self._suspect_since_us >= trigger_s * 1_000_000:
+            self.failed_mask |= 1 << k
