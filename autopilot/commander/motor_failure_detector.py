@@ -14,7 +14,9 @@ column, pointing against it. Its missing thrust fraction is s_k = -(r . b_k) / |
 is named failed when s_k is at least FD_MOT_RES_THR (a fraction of its maximum thrust), the
 column explains at least EXPLAINED_SHARE of the residual's length, and both held for
 FD_MOT_RES_TTRI seconds. The verdict latches (a stopped motor is removed from the allocation and
-stays removed). Only while flying: on the ground the contact forces make torques the model has
+stays removed), and it names one motor only: after a failure the vehicle may spin (a quad gives up
+yaw) and the model (no rotor gyroscopics, no aerodynamic torques) no longer holds, so a second
+verdict would be a false one; PX4's CA_FAILURE_MODE 1 also removes the first failed motor only. Only while flying: on the ground the contact forces make torques the model has
 not got. NaN rates (a failed gyro) skip the step: no verdict, nothing kept.
 """
 from __future__ import annotations
@@ -86,7 +88,7 @@ class MotorFailureDetector:
         s = float(self.missing_fraction[k])
         r_norm = float(np.linalg.norm(r))
         explained = s * math.sqrt(self._b_norm2[k]) / r_norm if r_norm > 0.0 else 0.0
-        if s < threshold or explained < EXPLAINED_SHARE or (self.failed_mask >> k) & 1:
+        if self.failed_mask or s < threshold or explained < EXPLAINED_SHARE:
             self._suspect = -1
             return
         if k != self._suspect:

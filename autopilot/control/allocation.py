@@ -24,9 +24,13 @@ Servo changes are clamped to the servo range (that counts as yaw saturation).
 
 A failed motor (PX4 CA_FAILURE_MODE 1, ControlAllocator.cpp: the motor is removed from the
 effectiveness) gets a zero column: the pseudo-inverse spreads the demand over the others and its
-command is 0. When the rest cannot control all four axes (a quad without one motor), yaw is given
-up (its row zeroed, numpy's pseudo-inverse of the rest): roll, pitch and thrust keep the vehicle
-level while it spins, as a quad with a failed motor can only fly.
+command is 0. When the rest cannot control all four axes (a quad without one motor), or can only
+hover without yaw torque by running a rotor near zero (a PNPNPN hexacopter: the rotor opposite the
+failed one), yaw is given up (its row zeroed, numpy's pseudo-inverse of the rest; where the rotors
+can still make a yaw torque, the exact inverse's yaw column fills what is left, step 2 above): roll,
+pitch and thrust keep the vehicle level while it turns, the way a multirotor with a failed motor can fly
+(Mueller and D'Andrea, "Stability and control of a quadrocopter despite the complete loss of one,
+two, or three propellers", ICRA 2014).
 
 Motor command for HIL_ACTUATOR_CONTROLS: the simulator maps u linearly to rotor speed
 (w = u w_max) and thrust is kF w^2, so u = sqrt(eta). Servo command: the servo's
@@ -43,6 +47,7 @@ from autopilot.airframe import STANDARD_GRAVITY_M_S2, AutopilotAirframe
 
 N_AXES = 4  # roll torque, pitch torque, yaw torque (N m), collective thrust (N)
 _BISECTION_STEPS = 12  # roll/pitch scale resolution 2^-12
+HOVER_SHARE_MARGIN = 0.5   # with a failed rotor: below this fraction of the mean hover share, yaw is given up
 
 
 class Allocator:
@@ -113,15 +118,26 @@ class Allocator:
         self.yaw_given_up = False
         if self.failed_rotors:
             self.B[:, list(self.failed_rotors)] = 0.0
-        if not _right_pinv_into(self.B, self.M):
-            if not self.failed_rotors:
-                raise ValueError("effectiveness matrix is rank deficient: the airframe cannot control "
-                                 "roll, pitch, yaw and thrust independently")
+        full_rank = _right_pinv_into(self.B, self.M)
+        if not full_rank and not self.failed_rotors:
+            raise ValueError("effectiveness matrix is rank deficient: the airframe cannot control "
+                             "roll, pitch, yaw and thrust independently")
+        if self.failed_rotors and (not full_rank or self._hover_leaves_no_margin()):
+            yaw_column = self.M[:, 2].copy() if full_rank else np.zeros(self.n_act)
             without_yaw = self.B.copy()
             without_yaw[2, :] = 0.0
             self.M[:, :] = np.linalg.pinv(without_yaw)
+            self.M[:, 2] = yaw_column    # yaw fills what roll, pitch and thrust leave (desaturation step 2)
             self.yaw_given_up = True
         self._matrices_ready = True
+
+    def _hover_leaves_no_margin(self) -> bool:
+        """Whether the torque-free hover of the rotors left gives a working rotor less than
+        HOVER_SHARE_MARGIN of the mean share: it could not slow down to make a torque (a PNPNPN
+        hexacopter without one rotor runs the opposite rotor at 0 to cancel the yaw)."""
+        working = [i for i in range(self.n_rotors) if i not in self.failed_rotors]
+        share = self.M[working, 3]
+        return bool(np.min(share) < HOVER_SHARE_MARGIN * np.mean(share))
 
     def _trim(self, hover_thrust_n: float) -> None:
         """Hover solution (zero torque, weight-sized thrust): the servos' trim tilt and a floor for

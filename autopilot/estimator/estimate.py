@@ -24,7 +24,7 @@ class EstimatorFlags:
     gps_ok: bool        # 3D fix, eph/epv/satellites within EKF2_REQ_* for EKF2_REQ_GPS_H seconds
     attitude_ok: bool   # tilt aligned (tilt std below 0.05 rad) and heading aligned by the mag
     velocity_ok: bool   # horizontal and vertical velocity aided (GPS velocity fused recently)
-    position_xy_ok: bool  # horizontal position aided by GPS within EKF2_NOAID_TOUT
+    position_xy_ok: bool  # GPS position or velocity fused within EKF2_NOAID_TOUT (PX4 dead-reckoning limit)
     position_z_ok: bool   # height aided by baro or GPS
     position_ok: bool   # position_xy_ok and position_z_ok
     converged: bool     # all of the above and the covariances below their thresholds

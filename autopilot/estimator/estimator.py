@@ -426,11 +426,16 @@ class Estimator:
         self._publish()
 
     def _check_gps_resets(self) -> None:
-        """GPS rejected for longer than RESET_TIMEOUT_US: reset position/height to it."""
+        """GPS rejected for longer than RESET_TIMEOUT_US: reset position/height to it. The horizontal
+        reset needs the GPS velocity rejected as long too (PX4 EKF2 gps_control.cpp
+        shouldResetGpsFusion: horizontal aiding timed out, position and velocity), so a position
+        jump with a consistent velocity (a spoofer's step) stays rejected, the position carried by
+        the fused velocity."""
         st, x, P, gps = self.status, self.x_horizon, self.pos_cov, self.gps
         horizon_us = st[ST_T_HORIZON_US]
         meas, var = gps[GPS_MEAS:GPS_MEAS + 6], gps[GPS_VAR:GPS_VAR + 6]
-        if st[ST_T_POS_REJECT_US] >= 0.0 and horizon_us - st[ST_T_POS_REJECT_US] > RESET_TIMEOUT_US:
+        if (st[ST_T_POS_REJECT_US] >= 0.0 and horizon_us - st[ST_T_POS_REJECT_US] > RESET_TIMEOUT_US
+                and horizon_us - st[ST_T_VEL_FUSED_US] > RESET_TIMEOUT_US):
             for i in range(2):
                 p_i, v_i = POS_NED_M + i, VEL_NED_M_S + i
                 x[p_i] = meas[G_POS_N_M + i]
@@ -479,7 +484,8 @@ class Estimator:
         xy_aided = self.params[K_XY_AIDED] > 0.5
         noaid = p["EKF2_NOAID_TOUT"]
         velocity_ok = xy_aided and horizon - st[ST_T_VEL_FUSED_US] <= noaid
-        pos_xy_ok = xy_aided and horizon - st[ST_T_POS_FUSED_US] <= noaid
+        # PX4 EKF2 updateDeadReckoningStatus: GPS position or velocity fused within EKF2_NOAID_TOUT
+        pos_xy_ok = xy_aided and horizon - max(st[ST_T_POS_FUSED_US], st[ST_T_VEL_FUSED_US]) <= noaid
         pos_z_ok = horizon - max(st[ST_T_BARO_FUSED_US], st[ST_T_GPS_HGT_FUSED_US]) <= HGT_FUSION_TIMEOUT_US
         P = self.pos_cov
         pv, vv = POS_NED_M, VEL_NED_M_S
