@@ -920,6 +920,8 @@ class Commander:
         self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER, " (landed)")
 
     def _position_refusal(self, name: str, need_home: bool = False) -> Result | None:
+        if self.terminated:
+            return self._refuse(f"Mode {name} denied: flight terminated", ev.CRITICAL)
         est = self._core.state
         if not est.flags.position_ok or not math.isfinite(est.pos_ned_m[0]):
             return self._refuse(f"Mode {name} denied: no valid position estimate", ev.WARNING)

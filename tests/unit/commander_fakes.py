@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from autopilot.airframe import load_autopilot_airframe
+from autopilot.control.allocation import Allocator
 from autopilot.estimator.estimate import Estimate, EstimatorFlags, TestRatios
 from autopilot.estimator.local_frame import LocalOrigin
 
@@ -118,6 +120,13 @@ class FakeCore:
         self.outputs = FakeOutputs()
         self.params = {"MPC_THR_HOVER": THR_HOVER, "MPC_THR_MIN": THR_MIN}
         self.reset_count = 0
+        self.airframe = load_autopilot_airframe("quad_x")   # the motor-failure detector's geometry
+        self.allocator = Allocator(self.airframe)
+        self.failed_motors: tuple[int, ...] = ()
+
+    def set_failed_motors(self, rotors) -> None:
+        """FlightCore.set_failed_motors (CA_FAILURE_MODE 1), recorded."""
+        self.failed_motors = tuple(rotors)
 
     @property
     def estimate(self) -> Estimate:
