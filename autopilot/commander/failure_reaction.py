@@ -5,6 +5,9 @@
   Disarm (the vehicle has not really left the ground: PX4 "Handle fails during the early takeoff
   phase"); later Terminate, unless the CBRK_FLIGHTTERM circuit breaker (121212) blocks it: then
   a warning only (PX4's default);
+- the gyro or the accelerometer lost (a single IMU here): no mode can run, not even Descend
+  (mode_requirements.cpp: every mode but Termination needs the angular velocity and the attitude),
+  and getSelectedAction's fallback chain ends in Terminate;
 - a motor failure (fd_motor_failure): COM_ACT_FAIL_ACT, 0 warning only, 1 Hold, 2 Land,
   3 Return, 4 Terminate. Hold, Land and Return are the failsafes.py responses the commander
   carries out (a Land without a position descends, position_loss.py).
@@ -36,3 +39,8 @@ def motor_failure_response(action: int) -> str:
     """WARN_ONLY, TERMINATE or a failsafes.py response (HOLD, LAND, RETURN) for COM_ACT_FAIL_ACT."""
     return {ACT_FAIL_HOLD: failsafes.HOLD, ACT_FAIL_LAND: failsafes.LAND, ACT_FAIL_RETURN: failsafes.RETURN,
             ACT_FAIL_TERMINATE: TERMINATE}.get(int(action), WARN_ONLY)
+
+
+def imu_lost(flags) -> bool:
+    """The estimator has no healthy gyro or accelerometer data (EstimatorFlags)."""
+    return not (flags.gyro_ok and flags.accel_ok)

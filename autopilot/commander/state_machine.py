@@ -32,7 +32,7 @@ from autopilot.commander.battery_failsafe import FAILSAFE_TEXTS as BATTERY_FAILS
 from autopilot.commander import position_loss
 from autopilot.commander.failure_detector import FailureDetector
 from autopilot.commander.failure_reaction import (
-    DISARM_EARLY, TERMINATE, WARN_ONLY, attitude_failure_action, motor_failure_response,
+    DISARM_EARLY, TERMINATE, WARN_ONLY, attitude_failure_action, imu_lost, motor_failure_response,
 )
 from autopilot.commander.motor_failure_detector import MotorFailureDetector
 from autopilot.commander.checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
@@ -830,6 +830,9 @@ class Commander:
         new_motors = self._fd.update_motors(self._reported_motor_mask, detected, cfg.fd_act_en == 1)
         if new_motors and self.armed and not self.terminated:
             self._on_motor_failure(new_motors)
+        if flying and not self.terminated and imu_lost(est.flags):
+            self._terminate("Gyro or accelerometer data lost")
+            return
         failed = self._fd.update_attitude(t_us, self.armed and not land.landed, est.roll_rad, est.pitch_rad, cfg)
         if failed and not self._attitude_failed and not self.terminated:
             action = attitude_failure_action(t_us - self._armed_at_us, cfg.cbrk_flightterm)

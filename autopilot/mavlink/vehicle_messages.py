@@ -144,6 +144,8 @@ class VehicleMessages:
             health &= ~S.MAV_SYS_STATUS_SENSOR_GPS
         if not est.flags.attitude_ok:
             health &= ~S.MAV_SYS_STATUS_AHRS
+        if st.motor_failure_mask:    # PX4 failureDetectorCheck: health component motors_escs
+            health &= ~S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
         if not all_ok:
             health &= ~PREARM
         return present, enabled, health

@@ -29,7 +29,9 @@ class Flight:
                                sensor_params=sensor_params)
         self.events = EventBus() if events is None else events
         self.log: list[tuple[float, str]] = []
+        self.events_seen: list[tuple[float, object]] = []       # (t_s, Event): severity and kind too
         self.events.subscribe(lambda e: self.log.append((self.t_s, e.text)))
+        self.events.subscribe(lambda e: self.events_seen.append((self.t_s, e)))
         self.battery = make_battery(airframe, self.params)
         self.params.subscribe(lambda name, value: self.battery.apply_params(self.params))
         self.cmd = Commander(self.loop.core, self.params, Navigator(), self.events, plans, mission_progress,
