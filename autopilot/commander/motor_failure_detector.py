@@ -16,8 +16,9 @@ column explains at least EXPLAINED_SHARE of the residual's length, and both held
 FD_MOT_RES_TTRI seconds. The verdict latches (a stopped motor is removed from the allocation and
 stays removed), and it names one motor only: after a failure the vehicle may spin (a quad gives up
 yaw) and the model (no rotor gyroscopics, no aerodynamic torques) no longer holds, so a second
-verdict would be a false one; PX4's CA_FAILURE_MODE 1 also removes the first failed motor only. Only while flying: on the ground the contact forces make torques the model has
-not got. NaN rates (a failed gyro) skip the step: no verdict, nothing kept.
+verdict would be a false one; PX4's CA_FAILURE_MODE 1 also removes the first failed motor only. Only while flying at least MIN_HEIGHT_M above home: on the ground, and in the
+last moments of a landing in wind, when a leg touches before the land detector sees the contact,
+the ground makes torques the model has not got. NaN rates (a failed gyro) skip the step: no verdict, nothing kept.
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ import numpy as np
 RESIDUAL_TAU_S = 0.06          # low-pass of the residual torque, s (our choice: three 50 Hz steps)
 EXPLAINED_SHARE = 0.8          # |r projected on b_k| / |r| needed to name motor k (our choice)
 MAX_STEP_S = 0.1               # a longer gap between steps restarts the derivative
+MIN_HEIGHT_M = 1.0             # above home; lower, no verdict (our choice: legs touch in a windy landing)
 
 
 class MotorFailureDetector:

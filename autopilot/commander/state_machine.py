@@ -34,7 +34,7 @@ from autopilot.commander.failure_detector import FailureDetector
 from autopilot.commander.failure_reaction import (
     DISARM_EARLY, TERMINATE, WARN_ONLY, attitude_failure_action, imu_lost, motor_failure_response,
 )
-from autopilot.commander.motor_failure_detector import MotorFailureDetector
+from autopilot.commander.motor_failure_detector import MIN_HEIGHT_M as MOTOR_DETECTOR_MIN_HEIGHT_M, MotorFailureDetector
 from autopilot.commander.checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
 from autopilot.commander.geofence_failsafe import WARN, GeofenceFailsafe, GeofenceResponse
 from autopilot.commander.plan_follower import PlanFollower
@@ -213,6 +213,11 @@ class Commander:
     @property
     def failure_detector(self) -> FailureDetector:
         return self._fd
+
+    @property
+    def motor_failure_detector(self) -> MotorFailureDetector:
+        """The model-based detector (its residual and missing fractions, for telemetry and tests)."""
+        return self._motor_detector
 
     @property
     def landed(self) -> bool:
@@ -824,8 +829,10 @@ class Commander:
         """Attitude and motor failures (failure_detector.py) and PX4's reactions (failure_reaction.py)."""
         cfg = self.config
         land = self._land
+        height_m = self._home.pos_ned_m[2] - est.pos_ned_m[2] if self._home is not None else math.nan
         flying = self.armed and not (land.landed or land.ground_contact or land.maybe_landed)
-        detected = self._motor_detector.update(t_us, est.omega_frd_rad_s, self._core.allocator.eta, flying,
+        clear_of_ground = flying and height_m >= MOTOR_DETECTOR_MIN_HEIGHT_M     # NaN: False
+        detected = self._motor_detector.update(t_us, est.omega_frd_rad_s, self._core.allocator.eta, clear_of_ground,
                                                cfg.fd_mot_res_thr, cfg.fd_mot_res_ttri)
         new_motors = self._fd.update_motors(self._reported_motor_mask, detected, cfg.fd_act_en == 1)
         if new_motors and self.armed and not self.terminated:

@@ -150,3 +150,30 @@ def test_table():
     rows = [flown(c).row() for c in CASES]
     print("\n" + TABLE_HEADER + "\n" + "\n".join(rows))
     assert len(rows) == len(CASES)
+
+
+def test_no_false_motor_or_attitude_alarm_in_normal_flight():
+    """Takeoff, a 20 m reposition at cruise speed in a 6 m/s wind with 1 m/s turbulence, a hold, a
+    landing: neither the motor detector nor the attitude check fires; the largest missing thrust
+    fraction the detector saw stays well under FD_MOT_RES_THR."""
+    f = Flight({}, airframe_name="quad_x")
+    f.loop.set_wind((0.0, 6.0, 0.0), 1.0, ramp_s=5.0)
+    n_events = len(f.events_seen)
+    f.take_off(TAKEOFF_M)
+    worst = 0.0
+    target = f.loop.core.estimate.pos_ned_m + np.array([20.0, 0.0, 0.0])
+    lat, lon, _ = f.loop.core.estimate.origin.to_geodetic(target)
+    assert f.cmd.request_reposition(lat, lon).ok
+    for what in ("reposition", "land"):
+        t0 = f.t_s
+        while (f.cmd.status.nav_phase != "hold" if what == "reposition" else f.cmd.armed):
+            assert f.t_s - t0 < 60.0, f"{what} not done in 60 s: {f.log[-5:]}"
+            f.step()
+            worst = max(worst, float(f.cmd.motor_failure_detector.missing_fraction.max()))
+        if what == "reposition":
+            f.run(3.0)
+            assert f.cmd.request_land().ok
+    alarms = [e.text for _, e in f.events_seen[n_events:] if e.kind == "failsafe"]
+    print(f"\nlargest missing thrust fraction in flight {worst:.3f} (FD_MOT_RES_THR 0.2); alarms {alarms}")
+    assert alarms == [], alarms
+    assert worst < 0.5 * 0.2, f"missing fraction {worst:.3f} comes near the threshold"
