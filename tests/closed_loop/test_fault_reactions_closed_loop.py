@@ -50,8 +50,10 @@ class Case:
 
 
 CASES = (
-    Case("GPS jam (sim)", "sim:gps-jam", reaction="DESCEND", delay_s=GPS_LOSS_DELAY_S, end_m=5.0, max_m=5.0),
-    Case("GPS off (inj)", f"inj:{GPS}:{OFF}:0", reaction="DESCEND", delay_s=GPS_LOSS_DELAY_S, end_m=5.0, max_m=5.0),
+    # Descend is level by the estimate without horizontal control (PX4): the vehicle keeps the velocity the
+    # dead reckoning left it and drifts with the tilt estimate's error: 1.7-7.6 m over seeds 0-5 (8 m takeoff)
+    Case("GPS jam (sim)", "sim:gps-jam", reaction="DESCEND", delay_s=GPS_LOSS_DELAY_S, end_m=10.0, max_m=10.0),
+    Case("GPS off (inj)", f"inj:{GPS}:{OFF}:0", reaction="DESCEND", delay_s=GPS_LOSS_DELAY_S, end_m=10.0, max_m=10.0),
     # the innovation gate rejects the step while the velocity-aided position is sure of itself; the
     # position's uncertainty grows without position fusion and the gate lets the offset in after ~15 s
     Case("GPS spoof 5 m step (sim)", "sim:gps-spoof:5,0,0", end_m=5.5, max_m=5.5, stays_s=10.0),

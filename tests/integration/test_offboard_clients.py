@@ -2,7 +2,9 @@
 truth (sitl/0/truth over Zenoh): MAVSDK's offboard plugin (set_position_ned, set_position_global,
 set_velocity_ned, set_velocity_body, set_acceleration_ned, set_attitude, set_attitude_rate, start,
 stop) on the API link; a pymavlink raw SET_POSITION_TARGET_LOCAL_NED stream and its loss
-(COM_OBL_RC_ACT Land) on the API link; gcs_scripts/offboard_square.py on the GCS link.
+(COM_OBL_RC_ACT Land) on the API link; gcs_scripts/offboard_square.py on the GCS link; last, on the
+same stack, MAVSDK's failure plugin switching the GPS off in a hover (the position-loss failsafe:
+Descend, landed near the point, docs/faults.md).
 
 MAVSDK sends its setpoints at 20 Hz of wall time; at --speed 0 the simulation runs 10-30x faster,
 so a setpoint reaches the vehicle every 0.5-1.5 s of simulation time, around PX4's default
@@ -282,3 +284,46 @@ def test_offboard_square_script(stack):
         print(f"corner ({north}, {east}) at 3 m: closest truth approach {closest:.3f} m")
         assert closest <= SQUARE_CORNER_TRUTH_M, (corner, closest)
     assert rows[-1][5], "on the ground at the end"
+
+
+GPS_OFF_TAKEOFF_M = 8.0
+# Descend is level by the estimate, with no horizontal control (PX4 FlightTaskDescend): the vehicle keeps the
+# velocity the dead reckoning left it and drifts with the attitude estimate's tilt error; in process, seeds 0-5,
+# it landed 1.7-7.6 m from the point (docs/faults.md "Reactions"); 10 m bounds it against a fly-away
+GPS_OFF_LANDING_M = 10.0
+GPS_OFF_DESCEND_S = (5.5, 8.0)    # EKF2_NOAID_TOUT 5 s + COM_POS_FS_DELAY 1 s, and the client's wall time at --speed 0
+
+
+def test_mavsdk_failure_plugin_gps_off_descends_and_lands_near_the_point(stack):
+    from mavsdk.plugins.action import Action
+    from mavsdk.plugins.failure import Failure, FailureType, FailureUnit
+    from mavsdk.plugins.param import Param
+    from mavsdk.plugins.telemetry import FlightMode, Telemetry
+
+    running, truth = stack
+    with mavsdk_system(running.config.ports.api_base) as system:
+        telemetry, action, param = Telemetry(system), Action(system), Param(system)
+        wait_for("MAVSDK health all ok", telemetry.health_all_ok, status=lambda: str(telemetry.health()))
+        param.set_param_int("SYS_FAILURE_EN", 1)
+        failure = Failure(system)         # after the parameter: the plugin reads SYS_FAILURE_EN when it starts
+        action.set_takeoff_altitude(GPS_OFF_TAKEOFF_M)
+        action.arm()
+        action.takeoff()
+        wait_for("hold after takeoff", lambda: telemetry.flight_mode() == FlightMode.HOLD
+                 and -truth.pos_ned_m[2] > GPS_OFF_TAKEOFF_M - 0.5, status=lambda: f"at {truth.pos_ned_m}")
+        sleep_sim(truth, 2.0)
+        point, t_fault = truth.pos_ned_m.copy(), truth.t_s
+        failure.inject(FailureUnit.SENSOR_GPS, FailureType.OFF, 0)
+        wait_for("Descend (AUTO.LAND) after the GPS loss", lambda: telemetry.flight_mode() == FlightMode.LAND,
+                 status=lambda: f"{telemetry.flight_mode()} at {truth.pos_ned_m}")
+        descend_s = truth.t_s - t_fault
+        wait_for("disarmed after the Descend", lambda: not telemetry.armed(), status=lambda: f"at {truth.pos_ned_m}")
+        end = truth.pos_ned_m.copy()
+        off_m = float(np.hypot(*(end - point)[:2]))
+        print(f"GPS off: Descend {descend_s:.2f} s of simulation time after the injection; landed {off_m:.2f} m "
+              f"from the point of the failure (truth), at {end}")
+        failure.inject(FailureUnit.SENSOR_GPS, FailureType.OK, 0)
+        param.set_param_int("SYS_FAILURE_EN", 0)
+        assert GPS_OFF_DESCEND_S[0] <= descend_s <= GPS_OFF_DESCEND_S[1], descend_s
+        assert off_m <= GPS_OFF_LANDING_M, (point, end)
+        assert -end[2] < 0.5, f"not on the ground: {end}"
