@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from autopilot.events import CRITICAL
-from autopilot.faults.injection import BARO, GPS, GYRO, MAG, MOTOR, OFF, STUCK
+from autopilot.faults.injection import ACCEL, BARO, GPS, GYRO, MAG, MOTOR, OFF, STUCK
 from commander_flight import Flight
 
 TAKEOFF_M = 10.0
@@ -69,6 +69,13 @@ CASES = (
     Case("gust 8 m/s, 1 s rise, 5 s (sim)", "sim:gust:8,0,0:rise=1@+5", end_m=1.0, max_m=3.0),
     Case("baro stuck (inj)", f"inj:{BARO}:{STUCK}:0", end_m=1.0, max_m=1.0),
     Case("mag off (inj)", f"inj:{MAG}:{OFF}:0", end_m=1.0, max_m=1.0),
+    Case("baro off (inj)", f"inj:{BARO}:{OFF}:0", end_m=1.0, max_m=1.0),
+    Case("accel off (inj)", f"inj:{ACCEL}:{OFF}:0", overrides=TERMINATION_ALLOWED, reaction="TERMINATION",
+         delay_s=(0.0, 0.05), end_m=3.0, max_m=3.0),
+    # a stuck gyro on the one IMU cannot be told from a still vehicle (PX4 neither): control is lost, the
+    # vehicle hits the ground, and the impact's out-of-range accelerometer sample terminates
+    Case("gyro stuck (inj)", f"inj:{GYRO}:{STUCK}:0", reaction="TERMINATION", delay_s=(0.0, 5.0), end_m=10.0,
+         max_m=10.0),
     Case("gyro off (inj)", f"inj:{GYRO}:{OFF}:0", overrides=TERMINATION_ALLOWED, reaction="TERMINATION",
          delay_s=(0.0, 0.05), end_m=3.0, max_m=3.0),
 )
@@ -144,7 +151,8 @@ def test_fault_reaction_delay_and_end_point(case):
     assert out.end_m <= case.end_m, f"{out.row()}: ended {out.end_m:.2f} m from the fault point, bound {case.end_m}"
     assert not out.drift_s < case.stays_s, f"{out.row()}: {DRIFT_M} m away after {out.drift_s:.1f} s, want >= {case.stays_s}"
     assert out.max_m <= case.max_m, f"{out.row()}: went {out.max_m:.2f} m from the fault point, bound {case.max_m}"
-    if case.reaction in ("DESCEND", "AUTO.LAND", "TERMINATION"):   # PX4 disarms once landed
+    if case.reaction in ("DESCEND", "AUTO.LAND", "TERMINATION") and case.fault != f"inj:{GYRO}:{STUCK}:0":
+        # PX4 disarms once landed; the vehicle lying upside down after a crash is never "landed"
         assert out.disarmed, f"{out.row()}: still armed {out.flown_s:.0f} s after the fault"
 
 
