@@ -5,7 +5,7 @@
   Disarm (the vehicle has not really left the ground: PX4 "Handle fails during the early takeoff
   phase"); later Terminate, unless the CBRK_FLIGHTTERM circuit breaker (121212) blocks it: then
   a warning only (PX4's default);
-- the gyro or the accelerometer lost (a single IMU here): no mode can run, not even Descend
+- the gyro or the accelerometer lost for IMU_LOSS_TIMEOUT_US (a single IMU here): no mode can run, not even Descend
   (mode_requirements.cpp: every mode but Termination needs the angular velocity and the attitude),
   and getSelectedAction's fallback chain ends in Terminate;
 - a motor failure (fd_motor_failure): COM_ACT_FAIL_ACT, 0 warning only, 1 Hold, 2 Land,
@@ -41,6 +41,21 @@ def motor_failure_response(action: int) -> str:
             ACT_FAIL_TERMINATE: TERMINATE}.get(int(action), WARN_ONLY)
 
 
-def imu_lost(flags) -> bool:
-    """The estimator has no healthy gyro or accelerometer data (EstimatorFlags)."""
-    return not (flags.gyro_ok and flags.accel_ok)
+IMU_LOSS_TIMEOUT_US = 1_000_000   # no healthy IMU data this long: lost (the 1 s of this stack's sensor checks,
+                                  # estimator SENSOR_TIMEOUT_US; a single out-of-range sample, a hard touchdown, is not)
+
+
+class ImuLossWatch:
+    """Whether the estimator has had no healthy gyro or accelerometer data for IMU_LOSS_TIMEOUT_US."""
+
+    def __init__(self) -> None:
+        self._bad_since_us = -1
+
+    def lost(self, t_us: int, flags) -> bool:
+        """flags: EstimatorFlags at sim time t_us (us)."""
+        if flags.gyro_ok and flags.accel_ok:
+            self._bad_since_us = -1
+            return False
+        if self._bad_since_us < 0:
+            self._bad_since_us = int(t_us)
+        return t_us - self._bad_since_us >= IMU_LOSS_TIMEOUT_US

@@ -32,7 +32,7 @@ from autopilot.commander.battery_failsafe import FAILSAFE_TEXTS as BATTERY_FAILS
 from autopilot.commander import position_loss
 from autopilot.commander.failure_detector import FailureDetector
 from autopilot.commander.failure_reaction import (
-    DISARM_EARLY, TERMINATE, WARN_ONLY, attitude_failure_action, imu_lost, motor_failure_response,
+    DISARM_EARLY, TERMINATE, WARN_ONLY, ImuLossWatch, attitude_failure_action, motor_failure_response,
 )
 from autopilot.commander.motor_failure_detector import MIN_HEIGHT_M as MOTOR_DETECTOR_MIN_HEIGHT_M, MotorFailureDetector
 from autopilot.commander.checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
@@ -146,6 +146,7 @@ class Commander:
                                                     core.airframe.inertia_frd_kg_m2)
         self._reported_motor_mask = 0
         self._attitude_failed = False
+        self._imu_loss = ImuLossWatch()
         self.terminated = False
         if plans is not None:
             plans.subscribe(self._on_plan_change)
@@ -837,7 +838,7 @@ class Commander:
         new_motors = self._fd.update_motors(self._reported_motor_mask, detected, cfg.fd_act_en == 1)
         if new_motors and self.armed and not self.terminated:
             self._on_motor_failure(new_motors)
-        if flying and not self.terminated and imu_lost(est.flags):
+        if self._imu_loss.lost(t_us, est.flags) and flying and not self.terminated:
             self._terminate("Gyro or accelerometer data lost")
             return
         failed = self._fd.update_attitude(t_us, self.armed and not land.landed, est.roll_rad, est.pitch_rad, cfg)

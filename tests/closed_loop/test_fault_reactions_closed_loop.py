@@ -33,6 +33,7 @@ TERMINATION_ALLOWED = (("CBRK_FLIGHTTERM", 0),)
 # Descend after a GPS loss: EKF2_NOAID_TOUT (5 s) of dead reckoning, then COM_POS_FS_DELAY (1 s),
 # the commander steps at 50 Hz
 GPS_LOSS_DELAY_S = (5.9, 6.1)
+IMU_LOSS_DELAY_S = (1.0, 1.05)   # no healthy IMU sample for 1 s, then the next 50 Hz commander step
 DRIFT_M = 1.0               # the "1 m away after" column: when the vehicle first was this far from the fault point
 
 
@@ -70,14 +71,15 @@ CASES = (
     Case("baro stuck (inj)", f"inj:{BARO}:{STUCK}:0", end_m=1.0, max_m=1.0),
     Case("mag off (inj)", f"inj:{MAG}:{OFF}:0", end_m=1.0, max_m=1.0),
     Case("baro off (inj)", f"inj:{BARO}:{OFF}:0", end_m=1.0, max_m=1.0),
-    Case("accel off (inj)", f"inj:{ACCEL}:{OFF}:0", overrides=TERMINATION_ALLOWED, reaction="TERMINATION",
-         delay_s=(0.0, 0.05), end_m=3.0, max_m=3.0),
+    Case("accel off (inj)", f"inj:{ACCEL}:{OFF}:0", reaction="TERMINATION", delay_s=IMU_LOSS_DELAY_S,
+         end_m=3.0, max_m=3.0),
     # a stuck gyro on the one IMU cannot be told from a still vehicle (PX4 neither): control is lost, the
-    # vehicle hits the ground, and the impact's out-of-range accelerometer sample terminates
-    Case("gyro stuck (inj)", f"inj:{GYRO}:{STUCK}:0", reaction="TERMINATION", delay_s=(0.0, 5.0), end_m=10.0,
+    # vehicle tumbles to the ground in ~3 s; upside down there, motors running, its accelerometer reads out
+    # of range for more than a second and it terminates
+    Case("gyro stuck (inj)", f"inj:{GYRO}:{STUCK}:0", reaction="TERMINATION", delay_s=(0.0, 20.0), end_m=10.0,
          max_m=10.0),
-    Case("gyro off (inj)", f"inj:{GYRO}:{OFF}:0", overrides=TERMINATION_ALLOWED, reaction="TERMINATION",
-         delay_s=(0.0, 0.05), end_m=3.0, max_m=3.0),
+    Case("gyro off (inj)", f"inj:{GYRO}:{OFF}:0", reaction="TERMINATION", delay_s=IMU_LOSS_DELAY_S,
+         end_m=3.0, max_m=3.0),
 )
 
 
