@@ -239,3 +239,12 @@ def test_absurd_values_are_outside_the_ranges(name):
     for bad in (math.nan, -1.0, d.maximum + 1.0, math.inf):
         assert not (d.minimum <= bad <= d.maximum), f"{name} accepts {bad}"
     assert d.minimum <= d.default <= d.maximum
+
+
+def test_imu_loss_needs_a_second_without_a_healthy_sample():
+    from autopilot.commander.failure_reaction import IMU_LOSS_TIMEOUT_US, ImuLossWatch
+    watch, bad = ImuLossWatch(), healthy_flags(gyro_ok=False, accel_ok=False)
+    assert not watch.lost(0, bad) and not watch.lost(20_000, healthy_flags()), "one bad sample is not a loss"
+    for t in range(40_000, 40_000 + IMU_LOSS_TIMEOUT_US, STEP_US):
+        assert not watch.lost(t, bad), t
+    assert watch.lost(40_000 + IMU_LOSS_TIMEOUT_US, bad)
