@@ -162,3 +162,26 @@ def test_time_restart_restarts_streams(bench):
     bench.app.t_us = 0                       # the simulator restarted
     hbs = of_type(bench.step(250), "HEARTBEAT")
     assert len(hbs) == 1, len(hbs)
+
+
+def test_failure_reactions_on_the_wire_termination_descend_and_motor_health(bench):
+    """HEARTBEAT during a termination (FLIGHT_TERMINATION, PX4's main mode MANUAL) and a Descend
+    (CRITICAL, AUTO.LAND as PX4 encodes NAVIGATION_STATE_DESCEND); SYS_STATUS MOTOR_OUTPUTS
+    unhealthy while a motor failed."""
+    from autopilot.commander.px4_modes import MAIN_MANUAL, SUB_AUTO_LAND
+    st = bench.app.commander.status
+    bench.app.commander.status = replace(st, armed=True, main_mode=MAIN_AUTO, sub_mode=SUB_AUTO_LAND,
+                                         mode_name="DESCEND", failsafe="Position lost", motor_failure_mask=0b10)
+    msgs = bench.step(250)
+    hb, s = of_type(msgs, "HEARTBEAT")[-1], of_type(msgs, "SYS_STATUS")[-1]
+    assert hb.system_status == mavlink.MAV_STATE_CRITICAL
+    assert hb.custom_mode == (MAIN_AUTO << 16) | (SUB_AUTO_LAND << 24), hex(hb.custom_mode)
+    motors = mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    assert s.onboard_control_sensors_present & motors and not s.onboard_control_sensors_health & motors
+    bench.app.commander.status = replace(st, armed=True, main_mode=MAIN_MANUAL, sub_mode=0, mode_name="TERMINATION",
+                                         failsafe="Flight termination", terminated=True)
+    msgs = bench.step(250)
+    hb, s = of_type(msgs, "HEARTBEAT")[-1], of_type(msgs, "SYS_STATUS")[-1]
+    assert hb.system_status == mavlink.MAV_STATE_FLIGHT_TERMINATION and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert hb.custom_mode == MAIN_MANUAL << 16, hex(hb.custom_mode)
+    assert s.onboard_control_sensors_health & motors
