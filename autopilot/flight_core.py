@@ -162,6 +162,12 @@ class FlightCore:
         cheap read for the land detector and VFR_HUD."""
         return self._cascade.collective_thrust
 
+    def set_in_air(self, in_air: bool) -> None:
+        """The land detector's verdict for the estimator (PX4 EKF2 reads vehicle_land_detected): its
+        in-flight GPS checks (estimator/gps_data_checks.py) apply only in the air."""
+        if hasattr(self._estimator, "in_air"):
+            self._estimator.in_air = bool(in_air)
+
     def set_failed_motors(self, rotors) -> None:
         """Remove these rotors (0-based) from the allocation's effectiveness (PX4 CA_FAILURE_MODE 1);
         () puts every rotor back."""

@@ -279,6 +279,7 @@ class Commander:
             self.apply_params()
         est = self._core.state
         self._update_land_detector(t_us, est)
+        self._core.set_in_air(self.armed and not self._land.landed)
         self._check_failure_detector(t_us, est)
         if self.terminated:
             self._check_auto_disarm(t_us)

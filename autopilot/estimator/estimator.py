@@ -9,6 +9,7 @@ NAV_*); snapshot() copies it with the covariances into an Estimate. GroundTruthE
 """
 from __future__ import annotations
 
+import logging
 import math
 from typing import Mapping
 
@@ -39,9 +40,11 @@ from autopilot.estimator.layout import (ATT_ERR_GYRO_BIAS_FRD_RAD_S, ATT_ERR_ROT
                                         ST_T_GPS_HGT_FUSED_US, ST_T_HGT_REJECT_US, ST_T_HORIZON_US,
                                         ST_T_POS_FUSED_US, ST_T_POS_REJECT_US, ST_T_VEL_FUSED_US, V_POS_NED_M,
                                         V_TILT_STD_RAD, V_YAW_STD_RAD, VEL_NED_M_S)
+from autopilot.estimator.gps_data_checks import GpsDataChecks
 from autopilot.estimator.local_frame import LocalOrigin, geodetic_to_local
 from autopilot.estimator.snapshot import estimate_from_snapshot, pack_snapshot
 
+_log = logging.getLogger("autopilot.estimator")
 GRAVITY_M_S2 = af.STANDARD_GRAVITY_M_S2
 NOMINAL_IMU_PERIOD_S = 0.004        # 250 Hz HIL_SENSOR (PX4 Gazebo classic lockstep rate)
 MAX_IMU_PERIOD_S = 0.02             # longer gaps are integrated as 20 ms (and flagged by timing)
@@ -183,6 +186,9 @@ class Estimator:
         self._gps_checks_since_us: int | None = None
         self._t_gps_us = -SENSOR_TIMEOUT_US
         self._gps_pass = False
+        self.gps_data_checks = GpsDataChecks()
+        self._gps_problem: str | None = None
+        self.in_air = False                # told by the commander's land detector (PX4 EKF2 in_air)
         for array in (self.pos_state, self.ring_index, self.status):
             array[:] = 0
         self.gps[GPS_USE_POS:GPS_PENDING + 1] = 0.0
@@ -380,6 +386,9 @@ class Estimator:
         if not ok:
             self._gps_checks_since_us = None
             return
+        if self.origin is not None and not self._gps_data_consistent(t_us, lat, lon, alt, vn, ve, vd):
+            self._gps_pass = False       # not fused; the healthy time (EKF2_REQ_GPS_H) is not restarted
+            return
         self._t_gps_us = t_us
         if self._gps_checks_since_us is None:
             self._gps_checks_since_us = t_us
@@ -400,6 +409,15 @@ class Estimator:
         var[G_VEL_N_M_S] = var[G_VEL_E_M_S] = var[G_VEL_D_M_S] = p["EKF2_GPS_V_NOISE"] ** 2
         gps[GPS_T_US] = t_us - self._gps_delay_us
         gps[GPS_USE_POS] = gps[GPS_USE_VEL] = gps[GPS_USE_HGT] = gps[GPS_PENDING] = 1.0
+
+    def _gps_data_consistent(self, t_us: int, lat, lon, alt, vn, ve, vd) -> bool:
+        """gps_data_checks.py: a stale fix in the air, or positions that do not move as the velocity says."""
+        north, east = (float(v) for v in geodetic_to_local(self.origin, lat, lon, alt)[:2])
+        passed = self.gps_data_checks.check(t_us, (lat, lon, alt, vn, ve, vd), north, east, vn, ve, self.in_air)
+        if not passed and self._gps_problem is None:          # once per failing stretch
+            _log.warning("GPS fix not used: %s", self.gps_data_checks.problem)
+        self._gps_problem = self.gps_data_checks.problem
+        return passed
 
     def _start_gps_aiding(self, lat, lon, alt, vn, ve, vd, eph, t_us) -> None:
         """First good fix: it becomes the local origin (its lat/lon, the baro datum's altitude)."""

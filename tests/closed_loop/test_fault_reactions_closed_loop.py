@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from autopilot.events import CRITICAL
-from autopilot.faults.injection import ACCEL, BARO, GPS, GYRO, MAG, MOTOR, OFF, STUCK
+from autopilot.faults.injection import ACCEL, BARO, GPS, GYRO, MAG, MOTOR, OFF, STUCK, WRONG
 from commander_flight import Flight
 
 TAKEOFF_M = 10.0
@@ -58,6 +58,11 @@ CASES = (
     # the innovation gate rejects the step while the velocity-aided position is sure of itself; the
     # position's uncertainty grows without position fusion and the gate lets the offset in after ~15 s
     Case("GPS spoof 5 m step (sim)", "sim:gps-spoof:5,0,0", end_m=5.5, max_m=5.5, stays_s=10.0),
+    # the estimator's own GPS data checks (estimator/gps_data_checks.py): a stuck fix is stale after 1 s, a
+    # wrong velocity (PX4's +5 / -8 m/s) disagrees with the positions; neither is fused, the position is lost
+    Case("GPS stuck (inj)", f"inj:{GPS}:{STUCK}:0", reaction="DESCEND", delay_s=(6.5, 7.2), end_m=10.0, max_m=10.0),
+    Case("GPS wrong (inj)", f"inj:{GPS}:{WRONG}:0", reaction="DESCEND", delay_s=GPS_LOSS_DELAY_S, end_m=10.0,
+         max_m=10.0),
     Case("GPS spoof 20 m over 20 s (sim)", "sim:gps-spoof:20,0,0:ramp=20", end_m=21.0, max_m=21.0),
     *(Case(f"motor {i} stopped, hex_x (sim)", f"sim:motor:{i}", "hex_x", MOTOR_LAND, "AUTO.LAND", (0.0, 0.5), 1.0, 6.0)
       for i in range(6)),

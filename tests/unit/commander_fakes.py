@@ -128,6 +128,10 @@ class FakeCore:
         """FlightCore.set_failed_motors (CA_FAILURE_MODE 1), recorded."""
         self.failed_motors = tuple(rotors)
 
+    def set_in_air(self, in_air: bool) -> None:
+        """FlightCore.set_in_air (the estimator's in-flight checks), recorded."""
+        self.in_air = bool(in_air)
+
     @property
     def estimate(self) -> Estimate:
         v = self.vehicle
