@@ -31,15 +31,14 @@ from autopilot.commander import failsafes
 from autopilot.commander.battery_failsafe import FAILSAFE_TEXTS as BATTERY_FAILSAFES, BatteryFailsafe
 from autopilot.commander import position_loss
 from autopilot.commander.failure_detector import FailureDetector
-from autopilot.commander.failure_reaction import (
-    DISARM_EARLY, TERMINATE, WARN_ONLY, ImuLossWatch, attitude_failure_action, motor_failure_response,
-)
-from autopilot.commander.motor_failure_detector import MIN_HEIGHT_M as MOTOR_DETECTOR_MIN_HEIGHT_M, MotorFailureDetector
+from autopilot.commander.failure_handling import MOTOR_FAILSAFE, FailureReactions
+from autopilot.commander.failure_reaction import ImuLossWatch
+from autopilot.commander.motor_failure_detector import MotorFailureDetector
 from autopilot.commander.checks import AttitudeLimits, first_failure, preflight_checks, refusal_text
 from autopilot.commander.geofence_failsafe import WARN, GeofenceFailsafe, GeofenceResponse
 from autopilot.commander.plan_follower import PlanFollower
 from autopilot.commander.params import (
-    CA_FAILURE_REMOVE_MOTOR, DLL_ACT_DISABLED, DLL_ACT_HOLD, BORROWED_PARAM_NAMES, PARAMS, CommanderConfig,
+    DLL_ACT_DISABLED, DLL_ACT_HOLD, BORROWED_PARAM_NAMES, PARAMS, CommanderConfig,
 )
 from autopilot.commander.status import (
     LANDED_STATE_IN_AIR, LANDED_STATE_LANDING, LANDED_STATE_ON_GROUND, LANDED_STATE_TAKEOFF, Home,
@@ -50,7 +49,7 @@ from autopilot.commander.mission_mode import MISSION_TYPE, MissionMode
 from autopilot.commander.offboard_mode import LOST, OFFBOARD_MODE, REGAINED, SWITCH_REFUSED, OffboardMode
 from autopilot.commander.orbit_request import describe as describe_orbit, resolve_orbit
 from autopilot.commander.px4_modes import (
-    MAIN_AUTO, MAIN_MANUAL, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_MISSION, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF,
+    MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_MISSION, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF,
     SUB_POSCTL_ORBIT,
     mode_name,
 )
@@ -92,11 +91,9 @@ _LANDED_SINCE_NONE = -1
 GCS_LINK_FAILSAFE = "GCS link lost"            # VehicleStatus.failsafe while the link is lost (armed, flying)
 GEOFENCE_FAILSAFE = "Geofence breach"          # VehicleStatus.failsafe while a geofence action runs
 OFFBOARD_FAILSAFE = "Offboard signal lost"     # ... while the offboard-loss fallback flies
-TERMINATION_FAILSAFE = "Flight termination"    # ... after a termination (it never clears, PX4 framework.cpp)
-MOTOR_FAILSAFE = "Motor failure"               # ... while the COM_ACT_FAIL_ACT action flies
 
 
-class Commander:
+class Commander(FailureReactions):
     def __init__(self, core, params, navigator: Navigator, events: ev.EventBus, plans=None,
                  mission_progress=None, wall_clock: Callable[[], float] = time.monotonic,
                  battery=None) -> None:
@@ -802,88 +799,6 @@ class Commander:
                 self._emit(ev.CRITICAL, position_loss.DESCEND_TEXT, "failsafe")
                 self._start_descend()
 
-    def _start_descend(self) -> None:
-        """PX4 Descend (navigator/descend.py), reported as AUTO.LAND as PX4 reports it."""
-        self._nav.start_descend(self._core.state.yaw_rad)
-        self._set_mode(MAIN_AUTO, SUB_AUTO_LAND, " (Descend: no position)")
-
-    def _check_position_loss(self, t_us: int, est) -> None:
-        """No valid horizontal position in a position mode: Descend (position_loss.py)."""
-        mode = None if self._nav.phase == DESCEND else (self.main_mode, self.sub_mode)
-        change = self._position_loss.update(t_us, est.flags, mode, self.armed, not self._land.landed,
-                                            self.config.com_pos_fs_delay)
-        self._end_failsafe((position_loss.FAILSAFE_NAME,), not self._position_loss.active)
-        if change == position_loss.DESCEND:
-            self._start_failsafe(position_loss.FAILSAFE_NAME)
-            self._emit(ev.CRITICAL, position_loss.DESCEND_TEXT, "failsafe")
-            self._start_descend()
-        elif change == position_loss.TERMINATE:
-            self._terminate("no position and no altitude estimate")
-        elif change == position_loss.REGAINED and self._nav.phase == DESCEND:
-            self._emit(ev.INFO, position_loss.REGAINED_TEXT, "failsafe")
-            intended = self._position_loss.intended_mode
-            if intended in position_loss.RESUMED_MODES and intended != (MAIN_AUTO, SUB_AUTO_LOITER):
-                self.request_mode(*intended)
-            else:
-                self._pause()
-
-    def _check_failure_detector(self, t_us: int, est) -> None:
-        """Attitude and motor failures (failure_detector.py) and PX4's reactions (failure_reaction.py)."""
-        cfg = self.config
-        land = self._land
-        height_m = self._home.pos_ned_m[2] - est.pos_ned_m[2] if self._home is not None else math.nan
-        flying = self.armed and not (land.landed or land.ground_contact or land.maybe_landed)
-        clear_of_ground = flying and height_m >= MOTOR_DETECTOR_MIN_HEIGHT_M     # NaN: False
-        detected = self._motor_detector.update(t_us, est.omega_frd_rad_s, self._core.allocator.eta, clear_of_ground,
-                                               cfg.fd_mot_res_thr, cfg.fd_mot_res_ttri)
-        new_motors = self._fd.update_motors(self._reported_motor_mask, detected, cfg.fd_act_en == 1)
-        if new_motors and self.armed and not self.terminated:
-            self._on_motor_failure(new_motors)
-        if self._imu_loss.lost(t_us, est.flags) and flying and not self.terminated:
-            self._terminate("Gyro or accelerometer data lost")
-            return
-        failed = self._fd.update_attitude(t_us, self.armed and not land.landed, est.roll_rad, est.pitch_rad, cfg)
-        if failed and not self._attitude_failed and not self.terminated:
-            action = attitude_failure_action(t_us - self._armed_at_us, cfg.cbrk_flightterm)
-            text = f"Attitude failure detected ({self._fd.describe()})"
-            if action == TERMINATE:
-                self._terminate(text)
-            elif action == DISARM_EARLY:
-                self._emit(ev.CRITICAL, f"{text} just after arming: disarming", "failsafe")
-                self._disarm("failsafe: attitude failure")
-            else:
-                self._emit(ev.CRITICAL, f"Failsafe warning: {text}; termination blocked (CBRK_FLIGHTTERM)",
-                           "failsafe")
-        self._attitude_failed = failed
-
-    def _on_motor_failure(self, new_mask: int) -> None:
-        motors = [i for i in range(self._motor_detector.n_motors) if (self._fd.motor_failure_mask >> i) & 1]
-        names = ", ".join(str(i + 1) for i in range(self._motor_detector.n_motors) if (new_mask >> i) & 1)
-        self._emit(ev.CRITICAL, f"Motor failure detected: motor {names}", "failsafe")
-        cfg = self.config
-        if cfg.ca_failure_mode == CA_FAILURE_REMOVE_MOTOR:
-            self._core.set_failed_motors(motors)
-        if self._land.landed:
-            return
-        response = motor_failure_response(cfg.com_act_fail_act)
-        if response == WARN_ONLY:
-            return
-        if response == TERMINATE:
-            self._terminate(f"motor {names} failed")
-            return
-        self._start_failsafe(MOTOR_FAILSAFE)
-        self._announce_and_respond(response, "motor failure")
-
-    def _terminate(self, cause: str) -> None:
-        """Flight termination: motors off from now on, the vehicle falls; it never clears (PX4
-        framework.cpp); HEARTBEAT reports MAV_STATE_FLIGHT_TERMINATION (PX4 custom main mode MANUAL)."""
-        self._emit(ev.CRITICAL, f"{cause}: {position_loss.TERMINATE_TEXT}", "failsafe")
-        self.terminated = True
-        self._start_failsafe(TERMINATION_FAILSAFE)
-        self._nav.start_idle()
-        self.main_mode, self.sub_mode = MAIN_MANUAL, 0
-        self._emit(ev.EMERGENCY, "Flight termination active: motors off", "mode")
-
     def _check_geofence(self, est) -> None:
         response = self._geofence.update(est, self._home, self.armed, not self._land.landed,
                                          (self.main_mode, self.sub_mode))
@@ -953,6 +868,7 @@ class Commander:
     def _disarm(self, why: str) -> None:
         self.armed = False
         self._position_loss.end()
+        self._end_failsafe((MOTOR_FAILSAFE,), True)     # its action is over; the motor stays marked failed
         self._status = None
         self._landed_since_us = _LANDED_SINCE_NONE
         self._emit(ev.INFO, f"Disarmed ({why})", "arming")
