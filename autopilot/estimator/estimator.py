@@ -41,6 +41,7 @@ from autopilot.estimator.layout import (ATT_ERR_GYRO_BIAS_FRD_RAD_S, ATT_ERR_ROT
                                         ST_T_POS_FUSED_US, ST_T_POS_REJECT_US, ST_T_VEL_FUSED_US, V_POS_NED_M,
                                         V_TILT_STD_RAD, V_YAW_STD_RAD, VEL_NED_M_S)
 from autopilot.estimator.gps_data_checks import GpsDataChecks
+from autopilot.estimator.stale_data import StaleWatch
 from autopilot.estimator.local_frame import LocalOrigin, geodetic_to_local
 from autopilot.estimator.snapshot import estimate_from_snapshot, pack_snapshot
 
@@ -189,6 +190,9 @@ class Estimator:
         self.gps_data_checks = GpsDataChecks()
         self._gps_problem: str | None = None
         self.in_air = False                # told by the commander's land detector (PX4 EKF2 in_air)
+        self._mag_stale, self._baro_stale = StaleWatch(3), StaleWatch(1)
+        self._baro_one = np.zeros(1)
+        self._mag_in = self.inputs[IN_MAG_FRD_GAUSS:IN_MAG_FRD_GAUSS + 3]   # a view: the sample just loaded
         for array in (self.pos_state, self.ring_index, self.status):
             array[:] = 0
         self.gps[GPS_USE_POS:GPS_PENDING + 1] = 0.0
@@ -232,10 +236,10 @@ class Estimator:
             return
         mag_mode = ims.MAG_NONE
         if mag is not None:
-            if load_vector(mag, inputs, IN_MAG_FRD_GAUSS):
-                mag_mode = ims.MAG_FUSE if self.mag_aligned else ims.MAG_CHECK
-            else:
+            if not load_vector(mag, inputs, IN_MAG_FRD_GAUSS):
                 self._have_mag = False
+            elif not self._mag_stale.is_stale(self._mag_in, self.in_air):     # stale_data.py: not fused
+                mag_mode = ims.MAG_FUSE if self.mag_aligned else ims.MAG_CHECK
         inputs[IN_T_US] = t_us
         inputs[IN_DT_S] = dt
         inputs[IN_MAG_MODE] = mag_mode
@@ -278,9 +282,13 @@ class Estimator:
         if abs_pressure_hpa is None:
             return math.nan
         try:
-            h = pressure_altitude_m(float(abs_pressure_hpa))
+            pressure = float(abs_pressure_hpa)
+            h = pressure_altitude_m(pressure)
         except (TypeError, ValueError):
             return math.nan
+        self._baro_one[0] = pressure
+        if self._baro_stale.is_stale(self._baro_one, self.in_air):
+            return math.nan                      # stale (stale_data.py): not fused
         if not math.isfinite(h):
             return math.nan
         if math.isnan(self._h_ref_baro_m):

@@ -74,6 +74,7 @@ CASES = (
     Case("prop 0 loses 50 %, hex_x (sim)", "sim:prop:0:0.5", "hex_x", MOTOR_LAND, end_m=1.0, max_m=5.0),
     Case("gust 8 m/s, 1 s rise, 5 s (sim)", "sim:gust:8,0,0:rise=1@+5", end_m=1.0, max_m=3.0),
     Case("baro stuck (inj)", f"inj:{BARO}:{STUCK}:0", end_m=1.0, max_m=1.0),
+    Case("mag stuck (inj)", f"inj:{MAG}:{STUCK}:0", end_m=1.0, max_m=1.0),
     Case("mag off (inj)", f"inj:{MAG}:{OFF}:0", end_m=1.0, max_m=1.0),
     Case("baro off (inj)", f"inj:{BARO}:{OFF}:0", end_m=1.0, max_m=1.0),
     Case("accel off (inj)", f"inj:{ACCEL}:{OFF}:0", reaction="TERMINATION", delay_s=IMU_LOSS_DELAY_S,
@@ -194,3 +195,18 @@ def test_no_false_motor_or_attitude_alarm_in_normal_flight():
     print(f"\nlargest missing thrust fraction in flight {worst:.3f} (FD_MOT_RES_THR 0.2); alarms {alarms}")
     assert alarms == [], alarms
     assert worst < 0.5 * 0.2, f"missing fraction {worst:.3f} comes near the threshold"
+
+
+def test_stuck_baro_and_mag_are_reported_unhealthy():
+    """A stuck barometer or magnetometer in a hover reads right but never changes: stale after PX4's
+    DataValidator count (estimator/stale_data.py), not fused, its check (SYS_STATUS health) off
+    after the 1 s sensor timeout."""
+    for unit, check in ((BARO, "baro"), (MAG, "mag")):
+        f = Flight({"SYS_FAILURE_EN": 1})
+        f.take_off(TAKEOFF_M)
+        f.run(HOLD_BEFORE_S)
+        t0 = f.t_s
+        assert f.loop.injection.request(True, unit, STUCK, 0).result == 0
+        f.until(lambda: not next(c.ok for c in f.cmd.status.checks if c.name == check), 3.0, f"{check} unhealthy")
+        print(f"\n{check} stuck: check off {f.t_s - t0:.2f} s after the failure")
+        assert f.t_s - t0 <= 1.0 + 0.41 + 0.12, f"{check} check off {f.t_s - t0:.2f} s after the failure"
