@@ -11,6 +11,7 @@
     request_orbit(radius, speed, yaw_behaviour, lat, lon, alt) -> Result
     cmd.note_gcs_heartbeat(t_us); cmd.note_gps_fix(t_us, fix_type); cmd.status; cmd.orbit_status
     cmd.note_offboard_setpoint(setpoint, t_us)   # each offboard setpoint, its arrival (OFFBOARD: offboard_mode.py)
+    cmd.note_manual_control(sticks, t_us, source) -> bool   # each MANUAL_CONTROL (the manual modes: manual_mode.py)
 
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
 time behaves exactly like one at 1x. Every mode change, refusal and failsafe goes to the
@@ -40,6 +41,8 @@ from autopilot.commander.status import (
     Result, VehicleStatus,
 )
 from autopilot.commander.landing_detector import LandDetector, ThrustModel
+from autopilot.commander import manual_mode
+from autopilot.commander.manual_mode import MANUAL_MODES, ManualMode
 from autopilot.commander.mission_mode import MISSION_TYPE, MissionMode
 from autopilot.commander.offboard_mode import LOST, OFFBOARD_MODE, REGAINED, SWITCH_REFUSED, OffboardMode
 from autopilot.commander.orbit_request import describe as describe_orbit, resolve_orbit
@@ -68,7 +71,7 @@ SUPPORTED_MODES = frozenset({
     (MAIN_AUTO, SUB_AUTO_LAND),
     (MAIN_AUTO, SUB_AUTO_MISSION),
     OFFBOARD_MODE,
-})
+}) | MANUAL_MODES
 MISSION_MODE = (MAIN_AUTO, SUB_AUTO_MISSION)
 ORBIT_MODE = (MAIN_POSCTL, SUB_POSCTL_ORBIT)   # entered by MAV_CMD_DO_ORBIT only (PX4 NAVIGATION_STATE_ORBIT)
 # Modes that refuse arming ("Mode prevents arming", PX4 docs for Land and Return modes).
@@ -85,6 +88,7 @@ _LANDED_SINCE_NONE = -1
 GCS_LINK_FAILSAFE = "GCS link lost"            # VehicleStatus.failsafe while the link is lost (armed, flying)
 GEOFENCE_FAILSAFE = "Geofence breach"          # VehicleStatus.failsafe while a geofence action runs
 OFFBOARD_FAILSAFE = "Offboard signal lost"     # ... while the offboard-loss fallback flies
+MANUAL_CONTROL_FAILSAFE = "Manual control lost"  # ... while the manual control signal is lost (armed, flying)
 
 
 class Commander:
@@ -130,6 +134,7 @@ class Commander:
         self._nav.start_hold((math.nan,) * 3, (0.0,) * 3, math.nan)
         self._mission = MissionMode(plans, mission_progress)
         self._offboard = OffboardMode()
+        self._manual = ManualMode(params, wall_clock)
         if plans is not None:
             plans.subscribe(self._on_plan_change)
         if mission_progress is not None:
@@ -154,6 +159,11 @@ class Commander:
         at the vehicle's time t_us (flight time: it stands still while the simulation does, so a
         stream cannot time out during an outage)."""
         self._offboard.signal.note(setpoint, int(t_us))
+
+    def note_manual_control(self, sticks, t_us: int, source) -> bool:
+        """Sticks (commander/manual_signal.ManualSticks) from a MANUAL_CONTROL at the vehicle's time t_us;
+        source names the sender (link and ids). False when COM_RC_IN_MODE does not take them."""
+        return self._manual.note(sticks, int(t_us), source)
 
     def note_gps_fix(self, t_us: int, fix_type: int) -> None:
         """Fix type of each HIL_GPS (for the 'GPS fix' preflight check)."""
@@ -238,6 +248,7 @@ class Commander:
         self._check_auto_disarm(t_us)
         self._check_gcs_link(t_us, est)
         self._check_offboard(t_us, est)
+        self._check_manual_control(t_us, est)
         self._refresh_rally_points(est)
         self._check_geofence(est)
         self._check_battery()
@@ -268,6 +279,10 @@ class Commander:
             if mode == OFFBOARD_MODE:
                 refusal = self._offboard.unavailable_reason(self._t_us, self.config.com_of_loss_t,
                                                             self._core.state.flags)
+                if refusal is not None:
+                    return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
+            if mode in MANUAL_MODES:
+                refusal = self._manual.arming_refusal(self.main_mode, self._core.state.flags, self._t_us)
                 if refusal is not None:
                     return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
         est = self._core.state
@@ -309,13 +324,35 @@ class Commander:
             return self.request_mission()
         if (main, sub) == OFFBOARD_MODE:
             return self._request_offboard()
+        if (main, sub) in MANUAL_MODES and main != MAIN_POSCTL:
+            return self._request_manual(main)
         refusal = self._position_refusal(name)
         if refusal is not None:
             return refusal
         est = self._core.state
-        self._nav.start_hold(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
+        if main == MAIN_POSCTL and self._manual.present(self._t_us):
+            self._start_manual_task(main, est)
+        else:
+            self._nav.start_hold(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
         self._set_mode(main, sub)
         return Result(True, f"mode {name}")
+
+    def _request_manual(self, main: int) -> Result:
+        """ALTCTL, STABILIZED, MANUAL, ACRO: armed, only while the mode can fly (manual_mode.py); the
+        refusal is PX4's, a temporary one. Disarmed always (arming then checks)."""
+        est = self._core.state
+        if self.armed:
+            reason = self._manual.unavailable_reason(main, est.flags, self._t_us)
+            if reason is not None:
+                text = f"{manual_mode.switch_refused_text(main)}: {reason}"
+                self._emit(ev.CRITICAL, text, "refusal")
+                return Result(False, text, temporary=True)
+        self._start_manual_task(main, est)
+        self._set_mode(main, 0)
+        return Result(True, f"mode {mode_name(main, 0)}")
+
+    def _start_manual_task(self, main: int, est) -> None:
+        self._nav.start_manual(manual_mode.SPECS[main].kind, self._manual, est.yaw_rad)
 
     def _request_offboard(self) -> Result:
         """OFFBOARD: armed, only while the offboard setpoint stream is available (offboard_mode.py);
@@ -698,6 +735,48 @@ class Commander:
             self._end_failsafe((OFFBOARD_FAILSAFE,), True)
             self._enter_offboard(est, " (offboard signal regained)")
         self._end_failsafe((OFFBOARD_FAILSAFE,), self._offboard.fallback_mode is None)
+
+    def _check_manual_control(self, t_us: int, est) -> None:
+        """The manual control signal (manual_mode.py): NAV_RCL_ACT at a loss, the way back when it returns,
+        the stick override to POSCTL; and POSCTL flies the sticks from the first sample in it."""
+        mode = (self.main_mode, self.sub_mode)
+        blocked = self._failsafe in BATTERY_FAILSAFES or self._failsafe == GEOFENCE_FAILSAFE
+        change = self._manual.update(t_us, mode, self.armed, self._land.landed, blocked)
+        if change == manual_mode.LOST:
+            self._on_manual_control_lost(mode)
+        elif change == manual_mode.REGAINED:
+            self._status = None
+            self._emit(ev.INFO, "Manual control regained", "failsafe")
+            self._end_failsafe((MANUAL_CONTROL_FAILSAFE,), True)
+            back = self._manual.return_mode((self.main_mode, self.sub_mode))
+            if back is not None:
+                self.request_mode(*back)
+        elif change == manual_mode.OVERRIDE:
+            self._emit(ev.INFO, manual_mode.TAKEOVER, "mode")
+            self._end_failsafe((GCS_LINK_FAILSAFE, OFFBOARD_FAILSAFE, MANUAL_CONTROL_FAILSAFE), True)
+            self.request_mode(MAIN_POSCTL, 0)
+        if (self.main_mode, self.sub_mode) == (MAIN_POSCTL, 0) and self._nav.manual_kind is None \
+                and self._manual.present(t_us):
+            self._start_manual_task(MAIN_POSCTL, est)
+
+    def _on_manual_control_lost(self, mode) -> None:
+        """NAV_RCL_ACT in the air (PX4 failsafe.cpp fromNavDllOrRclActParam: the NAV_DLL_ACT values);
+        0 reports only, except in a mode that needs the sticks, which holds (PX4's mode fallback)."""
+        self._status = None
+        action = self._manual.config.nav_rcl_act
+        needs_sticks = mode in MANUAL_MODES and manual_mode.SPECS[mode[0]].needs_sticks
+        if self._land.landed:
+            self._emit(ev.WARNING, "Manual control lost (on the ground: no action)", "failsafe")
+            return
+        if action == DLL_ACT_DISABLED and not needs_sticks:
+            self._emit(ev.WARNING, "Manual control lost (NAV_RCL_ACT 0: no action)", "failsafe")
+            return
+        response = failsafes.HOLD if action == DLL_ACT_DISABLED else failsafes.link_loss_response(
+            action, self._home is not None)
+        self._start_failsafe(MANUAL_CONTROL_FAILSAFE)
+        self._announce_and_respond(response, "manual control lost")
+        if response == failsafes.HOLD and (self.main_mode, self.sub_mode) != mode:
+            self._manual.fell_back(mode, (self.main_mode, self.sub_mode))
 
     def _run_failsafe_action(self, action: int, cause: str) -> None:
         response = failsafes.link_loss_response(action, self._home is not None)

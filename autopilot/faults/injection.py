@@ -11,7 +11,9 @@ answers UNSUPPORTED, as PX4 does:
 - motor: OK, OFF (the motor's output stops: HIL_ACTUATOR_CONTROLS carries 0 for it);
 - battery (instance 0 only): OK, OFF (the pack reads empty, PX4's "battery empty");
 - MAVLink signal: OK, OFF (every message from the ground links is dropped, except the
-  INJECT_FAILURE command that ends it, so a test can restore the link).
+  INJECT_FAILURE command that ends it, so a test can restore the link);
+- RC signal: OK, OFF (PX4's `failure rc_signal` unit; with no RC receiver here the manual control
+  input is MANUAL_CONTROL, and every one is dropped, so the signal is lost after COM_RC_LOSS_T).
 SYS_FAILURE_EN 0 answers DENIED (PX4 mavlink_receiver.cpp).
 """
 from __future__ import annotations
@@ -36,18 +38,20 @@ GPS = mavlink.FAILURE_UNIT_SENSOR_GPS
 BATTERY = mavlink.FAILURE_UNIT_SYSTEM_BATTERY
 MOTOR = mavlink.FAILURE_UNIT_SYSTEM_MOTOR
 MAVLINK_SIGNAL = mavlink.FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL
+RC_SIGNAL = mavlink.FAILURE_UNIT_SYSTEM_RC_SIGNAL
 UNIT_NAMES = {GYRO: "gyro", ACCEL: "accel", MAG: "mag", BARO: "baro", GPS: "GPS",
               mavlink.FAILURE_UNIT_SENSOR_OPTICAL_FLOW: "optical flow", mavlink.FAILURE_UNIT_SENSOR_VIO: "VIO",
               mavlink.FAILURE_UNIT_SENSOR_DISTANCE_SENSOR: "distance sensor",
               mavlink.FAILURE_UNIT_SENSOR_AIRSPEED: "airspeed", BATTERY: "battery", MOTOR: "motor",
               mavlink.FAILURE_UNIT_SYSTEM_SERVO: "servo", mavlink.FAILURE_UNIT_SYSTEM_AVOIDANCE: "avoidance",
-              mavlink.FAILURE_UNIT_SYSTEM_RC_SIGNAL: "RC signal", MAVLINK_SIGNAL: "MAVLink signal"}
+              RC_SIGNAL: "RC signal", MAVLINK_SIGNAL: "MAVLink signal"}
 SUPPORTED = {
     GYRO: (OK, OFF, STUCK), ACCEL: (OK, OFF, STUCK), MAG: (OK, OFF, STUCK), BARO: (OK, OFF, STUCK),
     GPS: (OK, OFF, STUCK, WRONG), MOTOR: (OK, OFF), BATTERY: (OK, OFF), MAVLINK_SIGNAL: (OK, OFF),
+    RC_SIGNAL: (OK, OFF),
 }
 MAX_MOTORS = 8          # PX4 esc_status_s::CONNECTED_ESC_MAX; instances 1..8
-SINGLE_INSTANCE_UNITS = (GPS, BATTERY, MAVLINK_SIGNAL)   # PX4 ignores the instance of GPS; battery: only 0
+SINGLE_INSTANCE_UNITS = (GPS, BATTERY, MAVLINK_SIGNAL, RC_SIGNAL)   # PX4 ignores the instance of GPS; battery: only 0
 
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 DENIED = mavlink.MAV_RESULT_DENIED

@@ -6,7 +6,8 @@ vehicle's time, which every message carries, stands still). A poll reads every e
 (non-blocking; at most MAX_DATAGRAMS_PER_POLL each), handles what arrived, sends the streams
 that are due in sim time, continues any parameter list in progress, runs the mission protocol's
 timers (mission_protocol.py: re-requests, MISSION_CURRENT on a change, MISSION_ITEM_REACHED),
-hands offboard setpoints to the commander (offboard_receiver.py), turns pending events into STATUSTEXT and saves changed parameters. With nothing to do it costs one recv per socket
+hands offboard setpoints and MANUAL_CONTROL sticks to the commander (offboard_receiver.py,
+manual_control_receiver.py), turns pending events into STATUSTEXT and saves changed parameters. With nothing to do it costs one recv per socket
 and a few integer comparisons.
 """
 from __future__ import annotations
@@ -25,6 +26,7 @@ from autopilot.mavlink.framing import RxCounters, decode_datagram
 from autopilot.mavlink.ftp import nak_payload
 from autopilot.mavlink.mission_protocol import HANDLED as MISSION_MESSAGES, MissionProtocol
 from autopilot.mavlink.offboard_receiver import HANDLED as OFFBOARD_MESSAGES, OffboardReceiver
+from autopilot.mavlink.manual_control_receiver import HANDLED as MANUAL_MESSAGES, ManualControlReceiver
 from autopilot.mavlink.param_protocol import ParamProtocol
 from autopilot.commander.px4_modes import decode_custom_mode
 from autopilot.mavlink.streams import STREAM_PROFILES, StreamScheduler
@@ -121,6 +123,7 @@ class MavlinkInterface:
         self._missions = MissionProtocol(app.plans, app.mission_progress, app.events,
                                          lambda: self._vm.mission_current(self._now_us))
         self._offboard = OffboardReceiver(app)
+        self._manual_control = ManualControlReceiver(app, system_id)
         self._pending_events: list[Event] = []
         self._statustext_id = 0
         self._now_us = 0
@@ -142,6 +145,8 @@ class MavlinkInterface:
             self._handlers[name] = self._on_mission
         for name in OFFBOARD_MESSAGES:
             self._handlers[name] = self._offboard.handle
+        for name in MANUAL_MESSAGES:
+            self._handlers[name] = self._manual_control.handle
         self._event_subscriber = self._pending_events.append
         app.events.subscribe(self._event_subscriber)
 
@@ -206,6 +211,7 @@ class MavlinkInterface:
             "param_reads_unknown": self._param_protocol.unknown_requests,
             "missions": self._missions.stats(),
             "offboard": self._offboard.stats(),
+            "manual_control": self._manual_control.stats(),
             "links": {l.name: {"sent": l.sent_messages, "rx_datagrams": l.endpoint.rx_datagrams,
                                "tx_errors": l.endpoint.tx_errors} for l in self.links},
         }

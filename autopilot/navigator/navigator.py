@@ -10,6 +10,7 @@ Tasks, started by the commander on mode entry (one module each):
 - mission     mission.py: the uploaded mission, item by item (AUTO.MISSION).
 - orbit       orbit.py: fly a circle around a centre (POSCTL.ORBIT, MAV_CMD_DO_ORBIT).
 - offboard    offboard.py: the setpoints a companion computer streams (OFFBOARD), as PX4 flies them.
+- manual      manual.py: the sticks (POSCTL with a joystick, ALTCTL, STABILIZED / MANUAL, ACRO).
 
 The auto tasks' horizontal speed is `cruise_speed_m_s` (cruise_speed.py): MPC_XY_CRUISE unless
 DO_CHANGE_SPEED (`set_cruise_speed`) or a reposition's speed set another.
@@ -31,6 +32,7 @@ from autopilot.navigator.carrot import stopping_point
 from autopilot.navigator.cruise_speed import is_default_request
 from autopilot.navigator.hold import HOLD, HoldTask
 from autopilot.navigator.land import LAND, LandTask
+from autopilot.navigator.manual import ManualTask
 from autopilot.navigator.mission import MISSION_LAND, MissionTask
 from autopilot.navigator.offboard import OffboardTask
 from autopilot.navigator.path_smoothing import PathLimits, PathSmoother
@@ -68,6 +70,7 @@ class Navigator:
                                     PathSmoother(PathLimits.from_config(self._cfg)))
         self._orbit = OrbitTask(self._track, self._out)
         self._offboard = OffboardTask(self._track, self._out)
+        self._manual = ManualTask(self._track, self._out)
         self._task = None              # None: idle
         self._cruise_override_m_s = math.nan   # NaN: MPC_XY_CRUISE
         self._t_us = -1
@@ -233,6 +236,17 @@ class Navigator:
         self._offboard.start(signal, yaw_rad)
         self._task = self._offboard
 
+    def start_manual(self, kind: str, source, yaw_rad: float) -> None:
+        """Fly the sticks of source (commander/manual_mode.ManualMode) as manual.py's `kind`
+        (POSITION, ALTITUDE, STABILIZED, ACRO); yaw_rad is the heading held until the yaw stick moves."""
+        self._manual.start(kind, source, yaw_rad)
+        self._task = self._manual
+
+    @property
+    def manual_kind(self) -> str | None:
+        """What the manual task flies (manual.py's kinds), None when another task flies."""
+        return self._manual.kind if self._task is self._manual else None
+
     # ------------------------------------------------------------------ update
     def update(self, t_us: int, armed: bool, pos_ned_m, vel_ned_m_s, yaw_rad: float,
                home_ned_m, landed: bool, ground_contact: bool, maybe_landed: bool) -> Setpoint:
@@ -244,6 +258,8 @@ class Navigator:
             return self._out.idle()
         if task is self._offboard:     # the commander checks the estimate each kind of setpoint needs
             return self._offboard.fly(pos_ned_m, landed)
+        if task is self._manual:       # likewise for each manual mode (commander/manual_mode.py)
+            return self._manual.fly(t_us, dt_s, pos_ned_m, vel_ned_m_s, yaw_rad, landed)
         if not (math.isfinite(pos_ned_m[0]) and math.isfinite(pos_ned_m[2])):
             return self._no_position(landed)
         if task is self._hold:

@@ -20,6 +20,7 @@ PARAM_SOURCES: tuple[str, ...] = (
     "autopilot.control.params:CONTROL_PARAMS",       # control cascade
     "autopilot.estimator.params:ESTIMATOR_PARAMS",   # estimator
     "autopilot.commander.params:PARAMS",             # commander, navigator, land detector
+    "autopilot.commander.manual_params:PARAMS",      # manual control: sticks, their loss, manual modes
     "autopilot.geofence.params:PARAMS",              # geofence and its breach prediction
     "autopilot.battery:PARAMS",
     "autopilot.mavlink.link_params:PARAMS",

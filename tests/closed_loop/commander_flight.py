@@ -22,7 +22,9 @@ STEPS_PER_S = 250          # HIL_SENSOR rate
 class Flight:
     def __init__(self, overrides: dict | None = None, airframe_name: str = "quad_x",
                  wind_ned_m_s=(0.0, 0.0, 0.0), seed: int = 1, plans=None, mission_progress=None,
-                 events: EventBus | None = None, sensor_params=None) -> None:
+                 events: EventBus | None = None, sensor_params=None, wall_clock=None) -> None:
+        """wall_clock: the commander's wall clock (monotonic s; None: the real one); a test of a
+        timeout on both clocks passes one that follows the simulation (sim_wall_clock)."""
         airframe = load_autopilot_airframe(airframe_name)
         self.params = ParamStore(all_param_defs(), None, {**airframe.param_overrides, **(overrides or {})})
         self.loop = ClosedLoop(airframe_name, seed=seed, wind_ned_m_s=wind_ned_m_s, params=self.params.as_dict(),
@@ -32,8 +34,9 @@ class Flight:
         self.events.subscribe(lambda e: self.log.append((self.t_s, e.text)))
         self.battery = make_battery(airframe, self.params)
         self.params.subscribe(lambda name, value: self.battery.apply_params(self.params))
+        clock = {} if wall_clock is None else {"wall_clock": wall_clock}
         self.cmd = Commander(self.loop.core, self.params, Navigator(), self.events, plans, mission_progress,
-                             battery=self.battery)
+                             battery=self.battery, **clock)
 
     @property
     def t_s(self) -> float:
