@@ -126,6 +126,8 @@ class FakeCommander:
         self.refuse: dict[str, str] = {}
         self.gcs_heartbeats: list[int] = []
         self.offboard_setpoints: list = []   # every OffboardSetpoint handed over
+        self.manual_inputs: list = []        # every (ManualSticks, t_us, source) handed over
+        self.manual_taken = True             # what note_manual_control answers
         self.setpoint = Setpoint.on_ground_idle()
         self.orbit_status = None         # an OrbitStatus while "orbiting" (ORBIT_EXECUTION_STATUS)
         self.status = VehicleStatus(
@@ -193,6 +195,10 @@ class FakeCommander:
 
     def note_offboard_setpoint(self, setpoint, t_us):
         self.offboard_setpoints.append((setpoint, t_us))
+
+    def note_manual_control(self, sticks, t_us, source):
+        self.manual_inputs.append((sticks, t_us, source))
+        return self.manual_taken
 
 
 class FakeApp:
