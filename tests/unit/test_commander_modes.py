@@ -9,7 +9,8 @@ from autopilot.commander.status import (
     LANDED_STATE_IN_AIR, LANDED_STATE_LANDING, LANDED_STATE_ON_GROUND, LANDED_STATE_TAKEOFF,
 )
 from autopilot.commander.px4_modes import (
-    MAIN_ACRO, MAIN_ALTCTL, MAIN_AUTO, MAIN_MANUAL, MAIN_OFFBOARD, MAIN_POSCTL, MAIN_STABILIZED,
+    MAIN_ACRO, MAIN_ALTCTL, MAIN_AUTO, MAIN_MANUAL, MAIN_OFFBOARD, MAIN_POSCTL, MAIN_RATTITUDE_LEGACY,
+    MAIN_STABILIZED, MAIN_TERMINATION,
     SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_MISSION, SUB_AUTO_READY, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF,
 )
 from autopilot.params.definitions import all_param_defs
@@ -31,8 +32,7 @@ def test_boots_in_hold():
 
 
 @pytest.mark.parametrize("main, sub, name", [
-    (MAIN_MANUAL, 0, "MANUAL"), (MAIN_ALTCTL, 0, "ALTCTL"), (MAIN_ACRO, 0, "ACRO"),
-    (MAIN_STABILIZED, 0, "STABILIZED"),
+    (MAIN_RATTITUDE_LEGACY, 0, "RATTITUDE"), (MAIN_TERMINATION, 0, "TERMINATION"),
     (MAIN_AUTO, SUB_AUTO_READY, "AUTO.READY"),
 ])
 def test_unsupported_modes_refused_by_name(main, sub, name):
