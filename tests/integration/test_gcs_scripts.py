@@ -120,6 +120,22 @@ def test_takeoff_hover_land(stack):
     assert all(p >= 0 for p in positions) and positions == sorted(positions), (steps, positions, out)
 
 
+def test_manual_fly_arms_in_posctl_flies_the_sticks_and_lands(stack):
+    """pymavlink's raw MANUAL_CONTROL on wall time at --speed 0 (10-30x): the signal is never lost
+    (both clocks), POSCTL flies the pitch stick, centred sticks stop it."""
+    done = run_script("manual_fly", "--url", gcs_url(stack), "--alt", "5", "--forward", "3", timeout_s=120.0)
+    assert done.returncode == 0, done.stderr
+    out = done.stdout
+    steps = ["Mode POSCTL", "] armed", "throttle up to 5 m", "holding", "pitch stick forward", "sticks centred\n",
+             "] landing", "on the ground", "] disarmed", "done:"]
+    positions = [out.find(step) for step in steps]
+    assert all(p >= 0 for p in positions) and positions == sorted(positions), (steps, positions, out)
+    assert "Manual control lost" not in out, out
+    forward = next(line for line in out.splitlines() if "forward at" in line)
+    speed = float(forward.split("forward at", 1)[1].split("m/s", 1)[0])
+    assert speed >= 5.0, f"3 s of full pitch stick in POSCTL (MPC_VEL_MANUAL 10 m/s): {forward}"
+
+
 def test_no_vehicle_on_the_port_is_a_clear_timeout():
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
         probe.bind(("127.0.0.1", 0))
