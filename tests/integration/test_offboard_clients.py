@@ -259,6 +259,9 @@ def test_pymavlink_raw_stream_and_its_loss_as_com_obl_rc_act(stack):
                    and link.heartbeat.system_status == M.MAV_STATE_CRITICAL)
         link.until("disarm after the landing", lambda: not link.heartbeat.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED,
                    lambda: f"at {truth.pos_ned_m}")
+        disarmed_s = link.time_boot_ms / 1e3      # the truth stream over Zenoh may trail the MAVLink link
+        link.until("ground truth up to the disarm", lambda: truth.t_s >= disarmed_s,
+                   lambda: f"truth at {truth.t_s:.2f} s, disarmed at {disarmed_s:.2f} s")
         assert truth.pos_ned_m[2] > -0.3 and np.hypot(*(truth.pos_ned_m[:2] - (0.0, 3.0))) < 0.5, truth.pos_ned_m
     finally:
         link.conn.close()
