@@ -111,8 +111,7 @@ def run_sitl_command(*args: str, timeout_s: float = 60.0) -> subprocess.Complete
                           timeout=timeout_s)
 
 
-@pytest.fixture
-def sitl_process():
+def _sitl_factory():
     """Factory: start `sitl run ARGS`, wait for its ready line; every child is stopped at the end."""
     started: list[SitlProcess] = []
 
@@ -126,3 +125,8 @@ def sitl_process():
     yield start
     for sim in started:
         sim.clean_up()
+
+
+sitl_process = pytest.fixture(_sitl_factory)
+sitl_process.__doc__ = _sitl_factory.__doc__
+module_sitl_process = pytest.fixture(scope="module")(_sitl_factory)   # for a module-scoped stack

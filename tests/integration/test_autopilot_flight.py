@@ -42,13 +42,14 @@ class Gcs:
         self.acks: dict[int, int] = {}
         self.params: dict[str, float] = {}
         self.send_heartbeats = True
-        self._last_hb = 0.0
+        self.last_hb_wall_s = 0.0           # wall time of the last heartbeat sent
+        self.last_hb_sys_time_ms = 0  # and the vehicle's time then
 
     def pump(self, duration_s: float) -> None:
         deadline = time.monotonic() + duration_s
         while time.monotonic() < deadline:
-            if self.send_heartbeats and self.vehicle and time.monotonic() - self._last_hb > HEARTBEAT_PERIOD_S:
-                self._last_hb = time.monotonic()
+            if self.send_heartbeats and self.vehicle and time.monotonic() - self.last_hb_wall_s > HEARTBEAT_PERIOD_S:
+                self.last_hb_wall_s, self.last_hb_sys_time_ms = time.monotonic(), self.sys_time_ms
                 self._send(self.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0))
             try:
                 data, addr = self.sock.recvfrom(65536)
@@ -156,8 +157,10 @@ def test_takeoff_hold_hil_outage_gcs_loss_failsafe_land_and_auto_disarm():
             assert gcs.armed and gcs.mode == "AUTO.LOITER", (gcs.armed, gcs.mode)
             assert abs(gcs.rel_alt_m - 5.0) < 0.6, f"after the outage holding at {gcs.rel_alt_m:.2f} m"
 
-            t_silent_ms, t_silent_wall_s = gcs.sys_time_ms, time.monotonic()
             gcs.send_heartbeats = False                       # the ground station goes quiet
+            # silence counts from the last heartbeat sent (on a loaded machine this process may
+            # not have run for a while before this line)
+            t_silent_ms, t_silent_wall_s = gcs.last_hb_sys_time_ms, gcs.last_hb_wall_s
             failsafe_text = "Failsafe: GCS link lost, landing"
             gcs.wait(lambda: failsafe_text in gcs.texts, 60.0, "GCS-loss failsafe")
             wall_s = time.monotonic() - t_silent_wall_s

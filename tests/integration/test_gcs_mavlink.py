@@ -99,9 +99,10 @@ class Stack:
         self.gcs.close()
 
 
-@pytest.fixture
-def stack(sitl_process, tmp_path):
-    s = Stack(sitl_process, tmp_path / "state", speed="5")
+@pytest.fixture(scope="module")
+def stack(module_sitl_process, tmp_path_factory):
+    """One sitl + autopilot for the module's tests (each leaves the vehicle landed and disarmed)."""
+    s = Stack(module_sitl_process, tmp_path_factory.mktemp("gcs_mavlink") / "state", speed="5")
     yield s
     s.close()
 
@@ -144,19 +145,23 @@ def test_identity_and_stream_rates_in_sim_time(stack):
     assert gcs.flightmode == "LOITER", gcs.flightmode
 
     def rates(wall_s: float) -> tuple[dict, float]:
+        """Messages counted between the first and the last SYSTEM_TIME of the window, over the
+        vehicle time between those two (messages outside them would count without their time)."""
         counts: dict[str, int] = {}
+        at_last: dict[str, int] = {}      # the counts when the latest SYSTEM_TIME came
         first = last = None
         deadline = time.monotonic() + wall_s
         while time.monotonic() < deadline:
             m = gcs.recv_match(blocking=True, timeout=0.2)
             if m is None:
                 continue
-            counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
             if m.get_type() == "SYSTEM_TIME":
-                first = m.time_boot_ms if first is None else first
-                last = m.time_boot_ms
+                if first is None:
+                    first, counts = m.time_boot_ms, {}
+                last, at_last = m.time_boot_ms, dict(counts)
+            counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
         assert first is not None and last > first, counts
-        return counts, (last - first) / 1000.0
+        return at_last, (last - first) / 1000.0
 
     counts, sim_s = rates(4.0)
     expected_hz = {"ATTITUDE": 15, "ATTITUDE_QUATERNION": 10, "EXTENDED_SYS_STATE": 1, "VFR_HUD": 4,
@@ -203,8 +208,9 @@ def test_refusals_reach_the_ground_station_with_reasons(stack):
     assert ack.result == M.MAV_RESULT_DENIED, (ack, text)
     ack = command(gcs, M.MAV_CMD_COMPONENT_ARM_DISARM, math.nan)
     assert ack.result == M.MAV_RESULT_DENIED, ack
+    before = set_param(gcs, "MIS_TAKEOFF_ALT", 3.0).param_value
     echo = set_param(gcs, "MIS_TAKEOFF_ALT", 1e6)
-    assert echo.param_value == 2.5, echo                         # unchanged default
+    assert echo.param_value == before == 3.0, echo                # unchanged
     recv(gcs, "STATUSTEXT", 10, lambda m: "MIS_TAKEOFF_ALT" in m.text)
     ack = command(gcs, M.MAV_CMD_DO_REPOSITION)                  # param2 NaN: no CHANGE_MODE flag (PX4: UNSUPPORTED)
     text = recv(gcs, "STATUSTEXT", 10, lambda m: "reposition" in m.text)

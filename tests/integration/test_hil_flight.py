@@ -53,6 +53,7 @@ def recorded(ap: ScriptedAutopilot) -> dict[str, list[bytes]]:
 
 
 SLOW_REPLY_S = 0.05   # wall: 12 real-time sensor periods, so that even a loaded simulator freewheels
+FREEWHEEL_ATTEMPTS = 3   # slow-start flights tried until the simulator did freewheel
 
 
 def slow_start(ap: ScriptedAutopilot, t_us: int) -> None:
@@ -68,16 +69,19 @@ FAULTS = ("--fault", "gps-jam@t=1+0.5", "--fault", "gps-spoof:2,0,-1:ramp=1@t=2"
 
 def test_same_seed_same_inputs_bit_identical(sitl_process, free_udp_port):
     args = ("--seed", "7", "--wind", "2,-1,0", "--turbulence", "0.8", *FAULTS)
-    flights = [fly(sitl_process, free_udp_port(), wobble_script(), 3_000_000, *args,
-                   before_reply=hook) for hook in (None, slow_start)]
+    flights = [fly(sitl_process, free_udp_port(), wobble_script(), 3_000_000, *args)]
+    for _ in range(FREEWHEEL_ATTEMPTS):    # a starved simulator may not step at all while we wait
+        slow = fly(sitl_process, free_udp_port(), wobble_script(), 3_000_000, *args, before_reply=slow_start)
+        entered = slow[0].find_line("first actuator message at sim t=")
+        if entered is not None and "t=0.004000 s" not in entered:
+            break
+    assert entered is not None and "t=0.004000 s" not in entered, \
+        f"the slow start did not make the sim freewheel past its first step in {FREEWHEEL_ATTEMPTS} runs: {entered}"
+    flights.append(slow)
     runs = [recorded(ap) for _, ap in flights]
     _, other = fly(sitl_process, free_udp_port(), wobble_script(), 3_000_000,
                    "--seed", "8", "--wind", "2,-1,0", "--turbulence", "0.8", *FAULTS)
     other_seed = recorded(other)
-    slow_sim = flights[1][0]
-    entered = slow_sim.find_line("first actuator message at sim t=")
-    assert entered is not None and "t=0.004000 s" not in entered, \
-        f"the slow start did not make the sim freewheel past its first step: {entered}"
     for kind in runs[0]:
         a, b = runs[0][kind], runs[1][kind]
         assert len(a) == len(b) > 0, f"{kind}: {len(a)} vs {len(b)} messages"

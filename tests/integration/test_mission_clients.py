@@ -34,8 +34,14 @@ def wait_for(what: str, condition, timeout_s: float = CLIENT_WALL_S, status=lamb
     return client_waits.wait_for(what, condition, timeout_s, status)
 
 
-def closest_approach_m(truth: TruthRecorder, north_m: float, east_m: float, up_m: float) -> float:
-    _, pos, _ = truth.arrays()
+def closest_approach_m(truth: TruthRecorder, north_m: float, east_m: float, up_m: float,
+                       since_s: float = -math.inf) -> float:
+    """Closest ground-truth distance to the point (m) at or after simulation time since_s (NaN: all)."""
+    t, pos, _ = truth.arrays()
+    if math.isfinite(since_s):
+        pos = pos[t >= since_s]
+    if len(pos) == 0:
+        return math.inf
     return float(np.min(np.linalg.norm(pos - np.array([north_m, east_m, -up_m]), axis=1)))
 
 
@@ -53,9 +59,11 @@ def speed_m_s(truth: TruthRecorder, window_s: float = 0.5) -> float:
     return float(np.linalg.norm(p[-1] - p[0]) / (tt[-1] - tt[0]))
 
 
-@pytest.fixture
-def stack(port_slot, tmp_path):
-    with Stack(fast_stack_config(port_slot, tmp_path, airframe="quad_x"), progress=print) as running:
+@pytest.fixture(scope="module")
+def stack(slot_pool, tmp_path_factory):
+    """One stack for the module's flights (each judges only the ground truth of its own flight)."""
+    with slot_pool.lease() as slot, Stack(fast_stack_config(slot, tmp_path_factory.mktemp("mission_clients"),
+                                                            airframe="quad_x"), progress=print) as running:
         truth = TruthRecorder(running.session, 0)
         try:
             yield running, truth
@@ -76,6 +84,7 @@ def test_mavsdk_mission_upload_fly_pause_resume_jump_download_clear(sdk_system):
     from mavsdk.plugins.telemetry import Telemetry
 
     system, truth = sdk_system
+    start_s = sim_time_s(truth)
     telemetry, action, mission = Telemetry(system), Action(system), Mission(system)
     items = []
     for north, east in SQUARE_M:
@@ -108,8 +117,8 @@ def test_mavsdk_mission_upload_fly_pause_resume_jump_download_clear(sdk_system):
     mission.start_mission()
     wait_for("mission finished", mission.is_mission_finished,
              status=lambda: f"{vars(progress())}, sim {sim_time_s(truth):.1f} s")
-    first = closest_approach_m(truth, SQUARE_M[0][0], SQUARE_M[0][1], ALT_M)
-    last = closest_approach_m(truth, SQUARE_M[3][0], SQUARE_M[3][1], ALT_M)
+    first = closest_approach_m(truth, SQUARE_M[0][0], SQUARE_M[0][1], ALT_M, start_s)
+    last = closest_approach_m(truth, SQUARE_M[3][0], SQUARE_M[3][1], ALT_M, start_s)
     print(f"closest approach: item 1 {first:.2f} m, item 4 {last:.2f} m; paused at item {current_when_paused + 1}, "
           f"speed in Hold {held:.2f} m/s")
     assert first < REACH_TOLERANCE_M and last < REACH_TOLERANCE_M, (first, last)
@@ -172,6 +181,7 @@ def test_mavsdk_mission_raw_qgc_plan_and_geofence_round_trip(sdk_system, tmp_pat
 
 def test_mavproxy_wp_load_and_mode_auto_fly_the_waypoints(stack, tmp_path):
     running, truth = stack
+    start_s = sim_time_s(truth)
     wps = tmp_path / "corner.waypoints"
     rows = ["QGC WPL 110"]
     for seq, (north, east) in enumerate(((0.0, 0.0), (15.0, 0.0), (15.0, 10.0))):
@@ -194,9 +204,10 @@ def test_mavproxy_wp_load_and_mode_auto_fly_the_waypoints(stack, tmp_path):
         wait_for("DO_SET_MODE accepted", lambda: console.saw("DO_SET_MODE: ACCEPTED"), status=lambda: console.lines[-5:])
         console.type("arm throttle")
         wait_for("arming accepted", lambda: console.saw("COMPONENT_ARM_DISARM: ACCEPTED"), status=lambda: console.lines[-5:])
-        wait_for("the last waypoint in ground truth", lambda: closest_approach_m(truth, 15.0, 10.0, ALT_M) < REACH_TOLERANCE_M,
-                 status=lambda: f"closest {closest_approach_m(truth, 15.0, 10.0, ALT_M):.2f} m; {console.lines[-3:]}")
+        wait_for("the last waypoint in ground truth", lambda: closest_approach_m(truth, 15.0, 10.0, ALT_M, start_s) < REACH_TOLERANCE_M,
+                 status=lambda: f"closest {closest_approach_m(truth, 15.0, 10.0, ALT_M, start_s):.2f} m; "
+                                f"{console.lines[-3:]}")
         print(f"MAVProxy mission: closest approach to the last waypoint "
-              f"{closest_approach_m(truth, 15.0, 10.0, ALT_M):.2f} m")
+              f"{closest_approach_m(truth, 15.0, 10.0, ALT_M, start_s):.2f} m")
     finally:
         print(console.close()[-3000:])
