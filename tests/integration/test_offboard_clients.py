@@ -1,8 +1,10 @@
-"""OFFBOARD from outside clients on one real stack at --speed 0, judged by the simulator's ground
-truth (sitl/0/truth over Zenoh): MAVSDK's offboard plugin (set_position_ned, set_position_global,
-set_velocity_ned, set_velocity_body, set_acceleration_ned, set_attitude, set_attitude_rate, start,
-stop) on the API link; a pymavlink raw SET_POSITION_TARGET_LOCAL_NED stream and its loss
-(COM_OBL_RC_ACT Land) on the API link; gcs_scripts/offboard_square.py on the GCS link.
+"""OFFBOARD and manual control from outside clients on one real stack at --speed 0, judged by the
+simulator's ground truth (sitl/0/truth over Zenoh): MAVSDK's offboard plugin (set_position_ned,
+set_position_global, set_velocity_ned, set_velocity_body, set_acceleration_ned, set_attitude,
+set_attitude_rate, start, stop) on the API link; a pymavlink raw SET_POSITION_TARGET_LOCAL_NED stream
+and its loss (COM_OBL_RC_ACT Land) on the API link; gcs_scripts/offboard_square.py on the GCS link;
+MAVSDK's manual_control plugin (set_manual_control_input at 10 Hz of wall time,
+start_position_control, start_altitude_control) on the API link.
 
 MAVSDK sends its setpoints at 20 Hz of wall time; at --speed 0 the simulation runs 10-30x faster,
 so a setpoint reaches the vehicle every 0.5-1.5 s of simulation time, around PX4's default
@@ -15,6 +17,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -282,3 +285,120 @@ def test_offboard_square_script(stack):
         print(f"corner ({north}, {east}) at 3 m: closest truth approach {closest:.3f} m")
         assert closest <= SQUARE_CORNER_TRUTH_M, (corner, closest)
     assert rows[-1][5], "on the ground at the end"
+
+
+class StickStream:
+    """A joystick as MAVSDK's manual_control example drives one: set_manual_control_input(x pitch,
+    y roll, z throttle 0..1, r yaw) called every STICK_PERIOD_WALL_S of wall time from a thread,
+    with the latest sticks `set` by the test; counts the calls and keeps the first error."""
+
+    def __init__(self, manual) -> None:
+        self._manual = manual
+        self._lock = threading.Lock()
+        self._sticks = (0.0, 0.0, 0.5, 0.0)          # centred; z 0.5 is mid throttle in MAVSDK's [0, 1]
+        self._stop = threading.Event()
+        self.sent = 0
+        self.error: Exception | None = None
+        self._thread = threading.Thread(target=self._run, name="mavsdk-sticks", daemon=True)
+        self._thread.start()
+
+    def set(self, x: float = 0.0, y: float = 0.0, z: float = 0.5, r: float = 0.0) -> None:
+        with self._lock:
+            self._sticks = (x, y, z, r)
+
+    def _run(self) -> None:
+        while not self._stop.wait(STICK_PERIOD_WALL_S):
+            with self._lock:
+                sticks = self._sticks
+            try:
+                self._manual.set_manual_control_input(*sticks)
+                self.sent += 1
+            except Exception as error:     # noqa: BLE001 - kept and asserted by the test
+                self.error = self.error or error
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+
+
+STICK_PERIOD_WALL_S = 0.1         # MAVSDK-Python examples/manual_control.py: one input every 0.1 s (10 Hz)
+CLIMB_STICK_Z = 0.9               # throttle 0.8 in PX4's [-1, 1]: above the 0.65 takeoff threshold (PX4 _checkTakeoff)
+FORWARD_STICK_X = 0.6
+ALTCTL_CLIMB_Z = 0.75             # throttle 0.5
+MANUAL_SPEED_TOLERANCE = 0.15     # measured truth velocity within 15 % of the shaped stick command
+CENTRED_SPEED_M_S = 0.3           # centred sticks: stopped below 0.3 m/s (MPC_HOLD_MAX_XY 0.8 locks the position)
+ALT_HOLD_M = 0.3                  # centred throttle: height within 0.3 m over the hold window
+
+
+def shaped(stick: float, expo_e: float, dz: float) -> float:
+    """PX4's deadzone-then-expo of one stick (autopilot.navigator.stick_shaping: the same closed form)."""
+    from autopilot.navigator.stick_shaping import expo_deadzone
+    return expo_deadzone(stick, expo_e, dz)
+
+
+def test_mavsdk_manual_control_plugin_position_and_altitude_control(stack):
+    from mavsdk.plugins.action import Action
+    from mavsdk.plugins.manual_control import ManualControl, ManualControlError, ManualControlResult
+    from mavsdk.plugins.param import Param
+    from mavsdk.plugins.telemetry import FlightMode, Telemetry
+
+    running, truth = stack
+    with mavsdk_system(running.config.ports.api_base) as system:
+        telemetry, action, manual, param = Telemetry(system), Action(system), ManualControl(system), Param(system)
+        wait_for("MAVSDK health all ok", telemetry.health_all_ok, status=lambda: str(telemetry.health()))
+        with pytest.raises(ManualControlError) as refused:
+            manual.start_position_control()                  # MAVSDK itself: no input set yet
+        assert refused.value.result == ManualControlResult.INPUT_NOT_SET, refused.value
+        p = {name: param.get_param_float(name) for name in
+             ("MPC_VEL_MANUAL", "MPC_XY_MAN_EXPO", "MPC_Z_MAN_EXPO", "MPC_HOLD_DZ", "MPC_Z_VEL_MAX_UP")}
+        sticks = StickStream(manual)
+        try:
+            wait_for("the first stick inputs sent", lambda: sticks.sent >= 3)
+            manual.start_position_control()                  # disarmed: accepted (PX4)
+            wait_for("POSCTL in MAVSDK", lambda: telemetry.flight_mode() == FlightMode.POSCTL)
+            action.arm()                                     # centred throttle: PX4 allows arming in POSCTL
+            wait_for("armed", telemetry.armed)
+
+            sticks.set(z=CLIMB_STICK_Z)
+            wait_for("4 m climbed on the throttle", lambda: -truth.pos_ned_m[2] > 4.0, lambda: f"at {truth.pos_ned_m}")
+            climb_expected = shaped(2 * CLIMB_STICK_Z - 1, p["MPC_Z_MAN_EXPO"], p["MPC_HOLD_DZ"]) * p["MPC_Z_VEL_MAX_UP"]
+            climb = -mean_velocity(truth, 0.5)[2]
+            print(f"POSCTL throttle {2 * CLIMB_STICK_Z - 1:.1f}: climb {climb:.3f} m/s for {climb_expected:.3f} commanded")
+            assert abs(climb - climb_expected) <= MANUAL_SPEED_TOLERANCE * climb_expected, (climb, climb_expected)
+            sticks.set()
+            sleep_sim(truth, 3.0)
+
+            sticks.set(x=FORWARD_STICK_X)
+            sleep_sim(truth, 6.0)
+            v = mean_velocity(truth, 1.0)
+            v_expected = shaped(FORWARD_STICK_X, p["MPC_XY_MAN_EXPO"], p["MPC_HOLD_DZ"]) * p["MPC_VEL_MANUAL"]
+            print(f"POSCTL pitch stick {FORWARD_STICK_X}: truth velocity {v} for {v_expected:.3f} m/s north (nose north)")
+            assert abs(v[0] - v_expected) <= MANUAL_SPEED_TOLERANCE * v_expected and abs(v[1]) < CENTRED_SPEED_M_S, v
+            sticks.set()
+            sleep_sim(truth, 6.0)
+            v = mean_velocity(truth, 1.0)
+            print(f"POSCTL centred 6 s later: truth velocity {v}")
+            assert np.linalg.norm(v[:2]) < CENTRED_SPEED_M_S, v
+
+            manual.start_altitude_control()
+            wait_for("ALTCTL in MAVSDK", lambda: telemetry.flight_mode() == FlightMode.ALTCTL)
+            sticks.set(z=ALTCTL_CLIMB_Z)
+            sleep_sim(truth, 3.0)
+            climb = -mean_velocity(truth, 1.0)[2]
+            climb_expected = shaped(2 * ALTCTL_CLIMB_Z - 1, p["MPC_Z_MAN_EXPO"], p["MPC_HOLD_DZ"]) * p["MPC_Z_VEL_MAX_UP"]
+            print(f"ALTCTL throttle {2 * ALTCTL_CLIMB_Z - 1:.1f}: climb {climb:.3f} m/s for {climb_expected:.3f} commanded")
+            assert abs(climb - climb_expected) <= MANUAL_SPEED_TOLERANCE * climb_expected, (climb, climb_expected)
+            sticks.set()
+            sleep_sim(truth, 2.0)                            # braking, then the altitude locks
+            sleep_sim(truth, 4.0)
+            heights = [-r.pos_ned_m[2] for r in truth.since(truth.t_s - 4.0)]
+            print(f"ALTCTL centred throttle: height {min(heights):.2f}..{max(heights):.2f} m over 4 s")
+            assert max(heights) - min(heights) <= ALT_HOLD_M, (min(heights), max(heights))
+
+            action.land()
+            wait_for("disarm after landing", lambda: not telemetry.armed(), status=lambda: f"at {truth.pos_ned_m}")
+            assert telemetry.flight_mode() != FlightMode.RETURN_TO_LAUNCH, "the stick stream read as lost"
+        finally:
+            sticks.close()
+        print(f"{sticks.sent} MANUAL_CONTROL sent at {1 / STICK_PERIOD_WALL_S:g} Hz wall")
+        assert sticks.error is None, sticks.error

@@ -98,3 +98,21 @@ def test_a_truncated_manual_control_frame_is_no_traceback(bench):
     bench.client.send_raw(bytes(frame[:8]))            # header and a few payload bytes, no CRC
     bench.step(2)
     assert bench.iface.handler_errors == 0 and bench.app.commander.manual_inputs == []
+
+
+def mavsdk_axis(value: float) -> int:
+    """MAVSDK 4.x ManualControlImpl::set_manual_control_input: static_cast<int16_t>(value * 1000),
+    truncation toward zero, after refusing x, y, r outside [-1, 1] and z outside [0, 1]."""
+    return int(value * 1000)
+
+
+def test_manual_control_as_mavsdk_sends_it_is_read_as_px4_reads_it(bench):
+    # MAVSDK: target = the vehicle's system id, buttons 0, buttons2 0, enabled_extensions 0, s = t = 0
+    # (src/mavsdk/plugins/manual_control/manual_control_impl.cpp), MAVLink 2; z is MAVSDK's [0, 1] throttle
+    x, y, z, r = 0.6, -0.25, 0.9, 0.333
+    bench.exchange(lambda mav: mav.manual_control_send(1, mavsdk_axis(x), mavsdk_axis(y), mavsdk_axis(z), mavsdk_axis(r),
+                                                       0, 0, 0, 0, 0))
+    (sticks, _, _), = bench.app.commander.manual_inputs
+    got = (sticks.pitch, sticks.roll, sticks.throttle, sticks.yaw, sticks.buttons)
+    assert got == pytest.approx((0.6, -0.25, 0.8, 0.333, 0)), f"MAVSDK ({x}, {y}, {z}, {r}) read as {got}"
+    assert bench.iface.stats()["manual_control"] == {"accepted": 1, "clamped": 0, "dropped": {}}
