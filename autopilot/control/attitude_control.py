@@ -13,8 +13,11 @@ added in the body frame, then the limits again (PX4 AttitudeControl::update, yaw
 
 Offboard attitude and body-rate setpoints (SET_ATTITUDE_TARGET) bypass the outer loops: the
 thrust vector is the collective thrust along the body -z axis of the attitude flown
-(`thrust_along_body_z`), and a body-rate setpoint replaces the attitude controller's output,
-within MC_*RATE_MAX (`limit_rates`).
+(`thrust_along_body_z`), and a body-rate setpoint replaces the attitude controller's output as it
+comes (`pass_rates`): PX4 limits only its attitude controller's output to MC_*RATE_MAX
+(mc_att_control AttitudeControl::setRateLimit); its rate controller flies ACRO's stick rates (up to
+MC_ACRO_R_MAX / P_MAX / Y_MAX, mc_rate_control MulticopterRateControl) and an offboard
+vehicle_rates_setpoint (mavlink_receiver SET_ATTITUDE_TARGET) without that limit.
 """
 from __future__ import annotations
 
@@ -181,9 +184,8 @@ def thrust_along_body_z(q, collective, thr_sp):
 
 
 @njit(cache=True)
-def limit_rates(rates_in, a, rate_sp):
-    """rate_sp <- rates_in (body FRD, rad/s) limited per axis to MC_ROLLRATE_MAX / MC_PITCHRATE_MAX /
-    MC_YAWRATE_MAX."""
+def pass_rates(rates_in, rate_sp):
+    """rate_sp <- rates_in (body FRD, rad/s), not limited by MC_*RATE_MAX (module docstring): the
+    navigator bounds ACRO's rates by MC_ACRO_*_MAX; an offboard client's are its own."""
     for i in range(3):
-        lim = a[A_RATE_MAX + i]
-        rate_sp[i] = min(lim, max(-lim, rates_in[i]))
+        rate_sp[i] = rates_in[i]

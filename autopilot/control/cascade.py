@@ -6,7 +6,8 @@
 
 A setpoint with an attitude (offboard SET_ATTITUDE_TARGET) enters at attitude_control with its
 collective thrust along the attitude's body -z axis; one with body rates enters at rate_control
-(thrust along the current body -z axis). The outer loops do not run then (their integrators are
+(thrust along the current body -z axis), not limited by MC_*RATE_MAX, which bounds the attitude
+controller's output only (PX4 mc_att_control; attitude_control.py). The outer loops do not run then (their integrators are
 kept as they were; the yaw hold is released).
 
 All stages are numba kernels called from one compiled step; this module holds their state
@@ -107,7 +108,7 @@ def cascade_step(nav, inputs, params, inertia, memory, out, demand):
     else:
         at_min = _outer_loops(nav, inputs, params, memory, out)
     if math.isnan(q_in[0]) and not math.isnan(rates_in[0]):
-        att.limit_rates(rates_in, ag, rate_sp)
+        att.pass_rates(rates_in, rate_sp)
     else:
         att.attitude_control(q, q_sp, ag, rate_sp)
         att.add_yawspeed_feedforward(q, sp[pos.SP_YAWSPEED], ag, rate_sp)

@@ -35,9 +35,12 @@ CONTROL_PARAMS: tuple[ParamDef, ...] = (
     *_rate_axis("ROLL", "RR", p=20.0, i=20.0, d=0.4, int_lim=30.0),
     *_rate_axis("PITCH", "PR", p=20.0, i=20.0, d=0.4, int_lim=30.0),
     *_rate_axis("YAW", "YR", p=10.0, i=5.0, d=0.0, int_lim=10.0),
-    ParamDef("MC_ROLLRATE_MAX", 220.0, "deg/s", 0.0, 1800.0, "Max roll rate"),
-    ParamDef("MC_PITCHRATE_MAX", 220.0, "deg/s", 0.0, 1800.0, "Max pitch rate"),
-    ParamDef("MC_YAWRATE_MAX", 200.0, "deg/s", 0.0, 1800.0, "Max yaw rate"),
+    ParamDef("MC_ROLLRATE_MAX", 220.0, "deg/s", 0.0, 1800.0, "Max roll rate of the attitude controller's output; ACRO and offboard body rates "
+             "are not limited by it (PX4 mc_att_control AttitudeControl::setRateLimit)"),
+    ParamDef("MC_PITCHRATE_MAX", 220.0, "deg/s", 0.0, 1800.0, "Max pitch rate of the attitude controller's output; ACRO and offboard body rates "
+             "are not limited by it (PX4 mc_att_control AttitudeControl::setRateLimit)"),
+    ParamDef("MC_YAWRATE_MAX", 200.0, "deg/s", 0.0, 1800.0, "Max yaw rate of the attitude controller's output; ACRO and offboard body rates "
+             "are not limited by it (PX4 mc_att_control AttitudeControl::setRateLimit)"),
     ParamDef("IMU_GYRO_CUTOFF", 40.0, "Hz", 0.0, 1000.0,
              "Low pass filter cutoff frequency for the gyro used by the rate controller (0 = off)"),
     ParamDef("IMU_DGYRO_CUTOFF", 30.0, "Hz", 0.0, 1000.0,

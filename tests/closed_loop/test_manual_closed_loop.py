@@ -7,7 +7,8 @@ counts on both clocks; here they are one). Judged by ground truth.
 One flight: arm in POSCTL with the throttle low, take off on the throttle, centred sticks hold the
 position 30 s (issue 10: within 0.3 m RMS), full pitch stick (MPC_VEL_MANUAL), centre and stop;
 ALTCTL with centred throttle holds the altitude; STABILIZED tilts with the pitch stick (half and
-full: MPC_MAN_TILT_MAX); ACRO's roll rate follows the stick; back in POSCTL the stream stops: Return
+full: MPC_MAN_TILT_MAX); ACRO's roll rate follows the stick, and full roll stick reaches MC_ACRO_R_MAX (720 deg/s, beyond
+MC_ROLLRATE_MAX, as PX4) as fast as the airframe's rotors allow; back in POSCTL the stream stops: Return
 (NAV_RCL_ACT 2) within COM_RC_LOSS_T + one commander period. A second flight: AUTO.LOITER after a
 takeoff, the sticks moved: POSCTL (COM_RC_OVERRIDE).
 """
@@ -19,7 +20,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from autopilot.airframe import load_autopilot_airframe
 from autopilot.commander.manual_params import ManualConfig
+from autopilot.control.allocation import Allocator
 from autopilot.commander.px4_modes import MAIN_ACRO, MAIN_ALTCTL, MAIN_POSCTL, MAIN_STABILIZED
 from autopilot.commander.state_machine import MANUAL_CONTROL_FAILSAFE, UPDATE_PERIOD_US
 from autopilot.mavlink.manual_control_receiver import sticks_from_manual_control
@@ -36,6 +39,14 @@ ALT_HOLD_S, ALT_HOLD_LIMIT_M = 10.0, 0.3   # ALTCTL centred throttle: height cha
 TILT_ERROR_LIMIT_DEG = 1.5             # steady pitch against |stick| MPC_MAN_TILT_MAX
 ACRO_STICK = 0.5
 ACRO_RATE_ERROR_FRACTION = 0.1         # mean roll rate within 10 % of the commanded one
+ACRO_FULL_REACH_FRACTION = 0.95        # full roll stick: 95 % of MC_ACRO_R_MAX (720 deg/s, not MC_ROLLRATE_MAX 220)
+ACRO_FULL_CLIMB_S = 3.0                # full throttle in POSCTL first: height for the flip
+ACRO_FLIP_RELEASE_DEG = 285.0          # the stick centred after this much roll: the rate stops near 360
+# reach time against the airframe's least (acro_least_reach_s: no motor lag, all the torque at once):
+# measured 0.216 s for 0.117 s (1.85x: the rotors' lag and the rate loop's rise)
+ACRO_FULL_REACH_WITHIN = 2.5
+ACRO_FLIP_HEIGHT_LOSS_M = 6.0          # the flip's fall (~1 s with the thrust partly downward) plus POSCTL's braking
+ACRO_FULL_OVERSHOOT = 1.05             # peak within 5 % over MC_ACRO_R_MAX (measured 696.6 deg/s: none)
 LOSS_BOUND_S = CFG.com_rc_loss_t + UPDATE_PERIOD_US * 1e-6 + SENSOR_PERIOD_US * 1e-6
 
 
@@ -90,6 +101,10 @@ class ManualFigures:
     tilt_half_deg: float               # truth pitch, mean over 0.5 s after 1 s of half / full stick
     tilt_full_deg: float
     acro_roll_rate_deg_s: float        # truth body roll rate, mean over 0.4 s after 0.2 s of ACRO_STICK
+    acro_full_reach_s: float           # full roll stick -> truth roll rate at ACRO_FULL_REACH_FRACTION MC_ACRO_R_MAX
+    acro_full_peak_deg_s: float        # the highest truth roll rate of that step
+    acro_full_start_alt_m: float       # truth height when the full-stick step began
+    acro_height_lost_m: float          # truth height lost from the full-stick step to level again
     loss_reaction_s: float             # last MANUAL_CONTROL -> AUTO.RTL
     loss_failsafe: str | None
 
@@ -99,7 +114,10 @@ class ManualFigures:
                 f"{self.vel_after_6_s_m_s:.2f} m/s after 6 s; centred: {self.stop_speed_m_s:.3f} m/s 6 s later; "
                 f"ALTCTL height change {self.altctl_alt_change_m:+.3f} m in {ALT_HOLD_S:.0f} s; STABILIZED pitch "
                 f"{self.tilt_half_deg:.2f} deg (half stick) {self.tilt_full_deg:.2f} deg (full); ACRO roll rate "
-                f"{self.acro_roll_rate_deg_s:.1f} deg/s; loss -> AUTO.RTL {self.loss_reaction_s:.3f} s after the "
+                f"{self.acro_roll_rate_deg_s:.1f} deg/s (half stick), full stick {ACRO_FULL_REACH_FRACTION:.0%} of "
+                f"{CFG.mc_acro_r_max:.0f} deg/s in {self.acro_full_reach_s:.3f} s (airframe's least "
+                f"{acro_least_reach_s():.3f} s), peak {self.acro_full_peak_deg_s:.1f} deg/s, "
+                f"{self.acro_height_lost_m:.2f} m lost from {self.acro_full_start_alt_m:.2f} m; loss -> AUTO.RTL {self.loss_reaction_s:.3f} s after the "
                 f"last sample (bound {LOSS_BOUND_S:.3f} s), failsafe {self.loss_failsafe!r}")
 
 
@@ -160,6 +178,7 @@ def manual_flight() -> ManualFigures:
     joy.set()
     assert f.cmd.request_mode(MAIN_STABILIZED).ok, f.log[-3:]   # level again
     joy.run(3.0)
+    full_reach, full_peak, full_start_alt, height_lost = _acro_full_roll_stick(f, joy)
     assert f.cmd.request_mode(MAIN_POSCTL).ok, f.log[-3:]
     joy.run(3.0)
 
@@ -167,7 +186,54 @@ def manual_flight() -> ManualFigures:
     joy.run(5.0, until=lambda: f.cmd.mode_name == "AUTO.RTL")
     reaction = (f.loop.t_us - joy.last_sent_us) * 1e-6
     return ManualFigures(takeoff_alt, hold_rms, reach, vel_6, stop_speed, alt_change, tilts[0], tilts[1],
-                         float(np.mean(rates)), reaction, f.cmd.status.failsafe)
+                         float(np.mean(rates)), full_reach, full_peak, full_start_alt, height_lost, reaction, f.cmd.status.failsafe)
+
+
+def _acro_full_roll_stick(f: Flight, joy: Joystick) -> tuple[float, float, float, float]:
+    """Climb ACRO_FULL_CLIMB_S in POSCTL, then a flip in ACRO: full roll stick until the roll rate
+    reaches ACRO_FULL_REACH_FRACTION of MC_ACRO_R_MAX and on until the vehicle has turned
+    ACRO_FLIP_RELEASE_DEG (at most 1 s more), centred sticks (the rate stops within the rest of the
+    turn), then POSCTL: the time to reach, the peak rate, the height at the step and the most height
+    lost from the step until POSCTL has stopped the descent (truth; STABILIZED's hover throttle would
+    not stop it: only drag slows a descent there)."""
+    assert f.cmd.request_mode(MAIN_POSCTL).ok, f.log[-3:]
+    joy.set(z=1000)
+    joy.run(ACRO_FULL_CLIMB_S)
+    joy.set()
+    joy.run(3.0)
+    alt0 = f.alt_m
+    assert f.cmd.request_mode(MAIN_ACRO).ok, f.log[-3:]
+    joy.set(y=1000)
+    seen = {"peak_deg_s": 0.0, "turned_deg": 0.0}
+
+    def roll_rate_deg_s() -> float:
+        rate = math.degrees(f.loop.truth().omega_frd_rad_s[0])
+        seen["peak_deg_s"] = max(seen["peak_deg_s"], rate)
+        seen["turned_deg"] += rate * SENSOR_PERIOD_US * 1e-6
+        return rate
+    reach = joy.run(1.0, until=lambda: roll_rate_deg_s() >= ACRO_FULL_REACH_FRACTION * CFG.mc_acro_r_max)
+    joy.run(1.0, until=lambda: roll_rate_deg_s() and seen["turned_deg"] >= ACRO_FLIP_RELEASE_DEG)
+    joy.set()
+    joy.run(0.3, until=lambda: roll_rate_deg_s() < 0.0)
+    assert f.cmd.request_mode(MAIN_POSCTL).ok, f.log[-3:]     # brakes the descent the flip built up
+    lowest_m = f.alt_m
+    for _ in range(int(4.0 * STEPS_PER_S)):
+        joy.step()
+        lowest_m = min(lowest_m, f.alt_m)
+    return reach, seen["peak_deg_s"], alt0, alt0 - lowest_m
+
+
+@lru_cache(maxsize=1)
+def acro_least_reach_s() -> float:
+    """The least time quad_x needs from rest to ACRO_FULL_REACH_FRACTION MC_ACRO_R_MAX about its roll
+    axis: the rate over the largest roll acceleration its rotors give at ACRO's centred-throttle
+    collective (0.5: each rotor's thrust fraction can move by 0.5 either way), B row 0 the roll
+    torque per thrust fraction (control/allocation.py), no motor lag."""
+    airframe = load_autopilot_airframe("quad_x")
+    allocator = Allocator(airframe)
+    b_roll_nm = allocator.effectiveness()[0, :allocator.n_rotors]
+    alpha_max_rad_s2 = 0.5 * float(np.sum(np.abs(b_roll_nm))) / airframe.inertia_frd_kg_m2[0][0]
+    return math.radians(ACRO_FULL_REACH_FRACTION * CFG.mc_acro_r_max) / alpha_max_rad_s2
 
 
 def test_posctl_centred_sticks_hold_position_within_0_3_m_rms():
@@ -201,6 +267,14 @@ def test_acro_roll_rate_follows_the_stick():
     expected = superexpo(ACRO_STICK, CFG.mc_acro_expo, CFG.mc_acro_supexpo) * CFG.mc_acro_r_max
     assert abs(figures.acro_roll_rate_deg_s - expected) <= ACRO_RATE_ERROR_FRACTION * expected, \
         f"expected {expected:.1f} deg/s; {figures.report()}"
+
+
+def test_acro_full_roll_stick_reaches_mc_acro_r_max_as_fast_as_the_airframe_allows():
+    figures = manual_flight()
+    print(figures.report())
+    assert figures.acro_full_reach_s <= ACRO_FULL_REACH_WITHIN * acro_least_reach_s(), figures.report()
+    assert figures.acro_full_peak_deg_s <= ACRO_FULL_OVERSHOOT * CFG.mc_acro_r_max, figures.report()
+    assert figures.acro_height_lost_m <= ACRO_FLIP_HEIGHT_LOSS_M, figures.report()
 
 
 def test_rc_loss_runs_nav_rcl_act_within_com_rc_loss_t_and_one_commander_period():

@@ -1,7 +1,7 @@
 """The cascade's offboard paths (autopilot/control/cascade.py): an attitude setpoint enters at
 attitude control with its collective along its body -z axis, a body-rate setpoint at rate control
-(within MC_*RATE_MAX); an axis with only an acceleration flies its feed-forward alone; a NaN
-yaw with a yaw rate turns instead of holding; and what Setpoint refuses."""
+(as given: MC_*RATE_MAX bounds the attitude controller's output only); an axis with only an
+acceleration flies its feed-forward alone; a NaN yaw with a yaw rate turns instead of holding; and what Setpoint refuses."""
 from __future__ import annotations
 
 import math
@@ -60,13 +60,17 @@ def test_an_attitude_setpoints_yaw_rate_is_a_feed_forward():
     assert out.rate_sp_frd_rad_s[2] == pytest.approx(0.4), out.rate_sp_frd_rad_s
 
 
-def test_a_body_rate_setpoint_is_flown_within_the_rate_limits():
+def test_a_body_rate_setpoint_is_flown_as_given_beyond_mc_rate_max():
     out, _ = run(Setpoint(rate_frd_rad_s=np.array([0.2, -0.1, 0.3]), thrust=0.45))
     np.testing.assert_allclose(out.rate_sp_frd_rad_s, [0.2, -0.1, 0.3])
     assert out.collective_thrust == pytest.approx(0.45) and out.q_sp_ned_frd[0] == pytest.approx(1.0)
-    out, _ = run(Setpoint(rate_frd_rad_s=np.array([50.0, 0.0, -50.0]), thrust=0.45))
-    assert out.rate_sp_frd_rad_s[0] == pytest.approx(math.radians(PARAMS["MC_ROLLRATE_MAX"]))
-    assert out.rate_sp_frd_rad_s[2] == pytest.approx(-math.radians(PARAMS["MC_YAWRATE_MAX"]))
+    # PX4: MC_*RATE_MAX limits the attitude controller's output only; ACRO's 720 deg/s and an offboard
+    # client's rates reach the rate controller unlimited (attitude_control.py docstring)
+    fast = np.radians([700.0, -500.0, -530.0])
+    assert np.all(np.abs(fast) > np.radians([PARAMS["MC_ROLLRATE_MAX"], PARAMS["MC_PITCHRATE_MAX"],
+                                             PARAMS["MC_YAWRATE_MAX"]]))
+    out, _ = run(Setpoint(rate_frd_rad_s=fast, thrust=0.45))
+    np.testing.assert_allclose(out.rate_sp_frd_rad_s, fast, err_msg="rates beyond MC_*RATE_MAX passed as given")
     assert out.torque_sp_frd_nm[0] > 0.0, "a positive roll rate error gives a positive roll torque"
 
 
