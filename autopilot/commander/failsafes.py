@@ -6,23 +6,20 @@ asks here is pure logic on simulation time.
   wall time both (counted only after the first heartbeat); regained at the next heartbeat.
 - link_loss_response: what NAV_DLL_ACT asks for (PX4 values; RTL without a home lands, an
   unknown action holds).
-- offboard_loss_response: what COM_OBL_RC_ACT asks for when the offboard setpoints stop.
+(What COM_OBL_RC_ACT asks for when the offboard setpoints stop: offboard_loss.py.)
 """
 from __future__ import annotations
 
 import time
 from typing import Callable
 
-from autopilot.commander.params import (
-    DLL_ACT_DISARM, DLL_ACT_LAND, DLL_ACT_RTL, DLL_ACT_TERMINATE, OBL_ACT_DISARM, OBL_ACT_LAND, OBL_ACT_POSITION,
-    OBL_ACT_RETURN, OBL_ACT_TERMINATE,
-)
+from autopilot.commander.params import DLL_ACT_DISARM, DLL_ACT_LAND, DLL_ACT_RTL, DLL_ACT_TERMINATE
 
 DISARM = "disarm"
 RETURN = "return"
 LAND = "land"
 HOLD = "hold"
-POSITION = "position"      # POSCTL: without RC sticks it holds where the vehicle stops
+POSITION = "position"      # POSCTL on the sticks (offboard_loss.py)
 # how each response is announced ("Failsafe: <cause>, <announcement>")
 ANNOUNCEMENTS = {DISARM: "stopping motors", RETURN: "returning", LAND: "landing", HOLD: "holding",
                  POSITION: "switching to POSCTL"}
@@ -73,24 +70,5 @@ def link_loss_response(action: int, home_set: bool) -> str:
     if action == DLL_ACT_RTL and home_set:
         return RETURN
     if action in (DLL_ACT_RTL, DLL_ACT_LAND):
-        return LAND
-    return HOLD
-
-
-def offboard_loss_response(action: int, home_set: bool, landed: bool) -> str:
-    """DISARM, RETURN, LAND, HOLD or POSITION for a COM_OBL_RC_ACT value (PX4 failsafe.cpp
-    fromOffboardLossActParam, then framework.cpp getSelectedAction's fallback chain to a mode that
-    can run). 0 Position: POSCTL. 1 Altitude, 2 Manual: ALTCTL and STABILIZED are not flown here,
-    the chain goes on (AltCtrl -> Stab -> Hold): HOLD. 3 Return: RETURN, LAND without a home (RTL
-    cannot run). 4 Land: LAND. 5 Hold: HOLD. 6 Terminate, 7 Disarm: DISARM (this stack's
-    termination is motors off, as NAV_DLL_ACT 5). On the ground Return holds instead (PX4's RTL
-    does not take off from the ground: navigator rtl.cpp)."""
-    if action in (OBL_ACT_TERMINATE, OBL_ACT_DISARM):
-        return DISARM
-    if action == OBL_ACT_POSITION:
-        return POSITION
-    if action == OBL_ACT_RETURN:
-        return HOLD if landed else (RETURN if home_set else LAND)
-    if action == OBL_ACT_LAND:
         return LAND
     return HOLD

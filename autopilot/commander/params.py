@@ -59,8 +59,9 @@ COMMANDER_PARAMS: tuple[ParamDef, ...] = (
              "range 0..60)"),
     ParamDef("COM_OBL_RC_ACT", OBL_ACT_POSITION, "enum", 0, 7,
              "Offboard loss failsafe action: 0 Position, 1 Altitude, 2 Manual, 3 Return, 4 Land, 5 Hold, "
-             "6 Terminate (motors off), 7 Disarm; Altitude and Manual (modes this stack does not fly) "
-             "continue PX4's fallback chain to Hold (PX4 commander_params.c default 0, failsafe/framework.cpp)",
+             "6 Terminate (motors off), 7 Disarm; Position, Altitude and Manual fly POSCTL, ALTCTL, STABILIZED "
+             "on the sticks, without them PX4's fallback chain ends in Hold (PX4 commander_params.c default 0, "
+             "failsafe/failsafe.cpp, failsafe/framework.cpp)",
              is_int=True),
     ParamDef("COM_LOW_BAT_ACT", LOW_BAT_ACT_WARNING, "enum", 0, 3,
              "Battery failsafe action: 0 warning, 2 Land mode at the critical level, 3 Return at the "

@@ -44,6 +44,7 @@ from autopilot.commander.landing_detector import LandDetector, ThrustModel
 from autopilot.commander import manual_mode
 from autopilot.commander.manual_mode import MANUAL_MODES, ManualMode
 from autopilot.commander.mission_mode import MISSION_TYPE, MissionMode
+from autopilot.commander import offboard_loss
 from autopilot.commander.offboard_mode import LOST, OFFBOARD_MODE, REGAINED, SWITCH_REFUSED, OffboardMode
 from autopilot.commander.orbit_request import describe as describe_orbit, resolve_orbit
 from autopilot.commander.px4_modes import (
@@ -89,6 +90,7 @@ GCS_LINK_FAILSAFE = "GCS link lost"            # VehicleStatus.failsafe while th
 GEOFENCE_FAILSAFE = "Geofence breach"          # VehicleStatus.failsafe while a geofence action runs
 OFFBOARD_FAILSAFE = "Offboard signal lost"     # ... while the offboard-loss fallback flies
 MANUAL_CONTROL_FAILSAFE = "Manual control lost"  # ... while the manual control signal is lost (armed, flying)
+RESPONSE_ANNOUNCEMENTS = {**failsafes.ANNOUNCEMENTS, **offboard_loss.ANNOUNCEMENTS}   # "Failsafe: <cause>, <this>"
 
 
 class Commander:
@@ -725,8 +727,9 @@ class Commander:
         change = self._offboard.update(t_us, self.config.com_of_loss_t, est.flags, mode, self.armed)
         if change == LOST:
             cause = "offboard signal lost"
-            response = failsafes.offboard_loss_response(self.config.com_obl_rc_act, self._home is not None,
-                                                        self._land.landed)
+            response = offboard_loss.offboard_loss_response(self.config.com_obl_rc_act,
+                                                            self._manual.present(t_us), self._home is not None,
+                                                            self._land.landed)
             self._start_failsafe(OFFBOARD_FAILSAFE)
             self._announce_and_respond(response, cause)
             if self.armed and (self.main_mode, self.sub_mode) != OFFBOARD_MODE:
@@ -786,7 +789,7 @@ class Commander:
 
     def _announce_and_respond(self, response: str, cause: str) -> None:
         """'Failsafe: <cause>, <what it does>' (CRITICAL), then the response carried out."""
-        self._emit(ev.CRITICAL, f"Failsafe: {cause}, {failsafes.ANNOUNCEMENTS[response]}", "failsafe")
+        self._emit(ev.CRITICAL, f"Failsafe: {cause}, {RESPONSE_ANNOUNCEMENTS[response]}", "failsafe")
         self._respond(response, cause)
 
     def _start_failsafe(self, name: str) -> None:
@@ -809,8 +812,10 @@ class Commander:
             result = self.request_rtl()
         elif response == failsafes.LAND:
             result = self.request_land()
-        elif response == failsafes.POSITION:
-            result = self.request_mode(MAIN_POSCTL, 0)
+        elif response in offboard_loss.MANUAL_FALLBACK_MODES:
+            result = self.request_mode(offboard_loss.MANUAL_FALLBACK_MODES[response], 0)
+            if not result.ok:                 # PX4's chain goes on to Hold (offboard_loss.py)
+                result = self.request_hold()
         elif hold_ned_m is not None:
             self._nav.hold_at(hold_ned_m, self._core.state.yaw_rad)
             self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER, f" ({cause})")

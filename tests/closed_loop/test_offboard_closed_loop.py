@@ -10,8 +10,8 @@ integrationtests/python_src/px4_it/mavros/mavros_offboard_posctl_test.py, asks 1
 0.2 m/s RMS in steady state); body-frame velocity with a yaw rate; an attitude setpoint (5 deg of
 roll) held with hover thrust; body rates (a yaw rate); an acceleration setpoint (1 m/s^2 north,
 no velocity feedback: flown as the setpoint less the airframe's drag); then the stream stops: COM_OBL_RC_ACT's
-default, Position (POSCTL, which holds where the vehicle stops without RC), within COM_OF_LOSS_T +
-one commander period. A second flight: a velocity setpoint through
+default, Position, without sticks (PX4's fallback chain: Hold, commander/offboard_loss.py), within
+COM_OF_LOSS_T + one commander period. A second flight: a velocity setpoint through
 GF_MAX_HOR_DIST, the geofence still acting in OFFBOARD. Judged by ground truth (the estimate's
 frame maps onto the truth's by the offset at arming).
 """
@@ -122,8 +122,8 @@ class OffboardFigures:
     yaw_rate_error_deg_s: float         # truth yaw rate error RMS to the rate setpoint, last 1 s of 2 s
     accel_ned_m_s2: tuple[float, ...]   # truth acceleration (velocity slope) at ACCEL_SP_NED_M_S2, after ACCEL_SETTLE_S
     accel_expected_ned_m_s2: tuple[float, ...]   # the setpoint less the airframe's drag at the truth velocity
-    loss_reaction_s: float              # last setpoint -> POSCTL (COM_OBL_RC_ACT 0)
-    drift_after_loss_m: float           # truth horizontal travel during 5 s of POSCTL after the loss
+    loss_reaction_s: float              # last setpoint -> AUTO.LOITER (COM_OBL_RC_ACT 0, no sticks)
+    drift_after_loss_m: float           # truth horizontal travel during 5 s of Hold after the loss
 
     def report(self) -> str:
         return (f"corners reached in {', '.join(f'{t:.2f}' for t in self.reach_s)} s (errors "
@@ -133,7 +133,7 @@ class OffboardFigures:
                 f"{self.attitude_error_deg:.2f} deg; yaw-rate error {self.yaw_rate_error_deg_s:.2f} deg/s; acceleration "
                 f"{_vector(self.accel_ned_m_s2)} m/s^2 for {_vector(self.accel_expected_ned_m_s2)} (error "
                 f"{self.accel_error_m_s2:.3f}); loss -> "
-                f"POSCTL {self.loss_reaction_s:.3f} s after the last setpoint, then {self.drift_after_loss_m:.2f} m drift")
+                f"AUTO.LOITER {self.loss_reaction_s:.3f} s after the last setpoint, then {self.drift_after_loss_m:.2f} m drift")
 
     @property
     def accel_error_m_s2(self) -> float:
@@ -209,7 +209,7 @@ def _fly() -> OffboardFigures:
     accel, accel_expected = _acceleration_tracking(f, companion)
 
     last_s = companion.last_sent_s
-    f.until(lambda: f.cmd.mode_name == "POSCTL", 5.0, "the offboard loss action (Position)")
+    f.until(lambda: f.cmd.mode_name == "AUTO.LOITER", 5.0, "the offboard loss action (Position without sticks: Hold)")
     reaction = f.t_s - last_s
     start = f.loop.truth().pos_ned_m.copy()
     f.run(5.0)

@@ -1,6 +1,7 @@
 """OFFBOARD in the commander (autopilot/commander/offboard_mode.py) on the kinematic vehicle: when the
 switch is accepted (PX4: armed only with a setpoint stream; disarmed always, arming then needs
-it), the loss of the stream after COM_OF_LOSS_T and each COM_OBL_RC_ACT response, the return to
+it), the loss of the stream after COM_OF_LOSS_T and each COM_OBL_RC_ACT response (with and without
+the sticks: PX4's fallback chain, commander/offboard_loss.py), the return to
 OFFBOARD when the stream comes back, and the user's mode change that ends the fallback."""
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import math
 
 import pytest
 
+from autopilot.commander.manual_signal import ManualSticks
 from autopilot.commander.offboard_mode import NO_SIGNAL, SWITCH_REFUSED, OffboardMode
 from autopilot.commander.offboard_signal import OffboardSetpoint
 from autopilot.commander.px4_modes import MAIN_AUTO, MAIN_OFFBOARD, SUB_AUTO_LOITER
@@ -16,6 +18,7 @@ from commander_fakes import Rig, healthy_flags
 from contract.hil_timing import SENSOR_PERIOD_US
 
 STREAM_PERIOD_US = 50_000                    # a companion at 20 Hz (MAVSDK's offboard rate)
+JOYSTICK_PERIOD_US = 40_000                  # QGroundControl's joystick rate, 25 Hz
 ABOVE_5_M = OffboardSetpoint(pos_ned_m=(0.0, 0.0, -5.0), yaw_rad=0.0)
 COMMANDER_PERIOD_S = UPDATE_PERIOD_US * 1e-6
 SENSOR_PERIOD_S = SENSOR_PERIOD_US * 1e-6      # the rig sees a response after the sensor step it came in
@@ -88,7 +91,7 @@ def test_a_position_setpoint_needs_a_position_estimate_an_attitude_setpoint_does
 
 
 @pytest.mark.parametrize("action, fallback", [
-    (0, "POSCTL"), (1, "AUTO.LOITER"), (2, "AUTO.LOITER"), (3, "AUTO.RTL"), (4, "AUTO.LAND"), (5, "AUTO.LOITER"),
+    (0, "AUTO.LOITER"), (1, "AUTO.LOITER"), (2, "AUTO.LOITER"), (3, "AUTO.RTL"), (4, "AUTO.LAND"), (5, "AUTO.LOITER"),
     (6, "disarmed"), (7, "disarmed"),
 ])
 def test_stream_loss_runs_com_obl_rc_act_within_the_timeout_and_one_commander_period(action, fallback):
@@ -102,6 +105,40 @@ def test_stream_loss_runs_com_obl_rc_act_within_the_timeout_and_one_commander_pe
         assert rig.cmd.status.failsafe == OFFBOARD_FAILSAFE and rig.cmd.armed
 
 
+def stream_with_sticks(rig: Rig, setpoint: OffboardSetpoint | None, seconds: float) -> None:
+    """As stream(), with centred sticks arriving every JOYSTICK_PERIOD_US too (None: no setpoints)."""
+    for _ in range(int(round(seconds * 1e6 / SENSOR_PERIOD_US))):
+        if setpoint is not None and rig.t_us % STREAM_PERIOD_US == 0:
+            rig.cmd.note_offboard_setpoint(setpoint, rig.t_us)
+        if rig.t_us % JOYSTICK_PERIOD_US == 0:
+            assert rig.cmd.note_manual_control(ManualSticks(), rig.t_us, ("test", 255, 190))
+        rig.step()
+
+
+@pytest.mark.parametrize("action, fallback", [(0, "POSCTL"), (1, "ALTCTL"), (2, "STABILIZED")])
+def test_with_the_sticks_present_position_altitude_and_manual_fly_their_manual_mode(action, fallback):
+    # PX4 failsafe.cpp fromOffboardLossActParam: FallbackPosCtrl / AltCtrl / Stab, each able to run with
+    # manual control input (offboard_loss.py); without it the chain ends in Hold (the test above)
+    rig = Rig({"COM_OBL_RC_ACT": action}).ready()
+    stream_with_sticks(rig, ABOVE_5_M, 0.2)
+    assert rig.cmd.request_mode(MAIN_OFFBOARD).ok
+    assert rig.cmd.request_arm().ok, rig.recorder.texts()
+    stream_with_sticks(rig, ABOVE_5_M, 12.0)
+    assert rig.cmd.mode_name == "OFFBOARD" and abs(rig.altitude_m - 5.0) < 0.1, rig.recorder.texts()[-3:]
+    last_us = rig.t_us - rig.t_us % STREAM_PERIOD_US
+    t0 = rig.t_us
+    while rig.cmd.mode_name != fallback and rig.t_us - t0 < 5_000_000:
+        stream_with_sticks(rig, None, SENSOR_PERIOD_S)
+    reaction_s = (rig.t_us - last_us) * 1e-6
+    assert rig.cmd.mode_name == fallback, f"COM_OBL_RC_ACT {action}: {rig.cmd.mode_name}, {rig.recorder.texts()[-3:]}"
+    assert 1.0 <= reaction_s <= 1.0 + COMMANDER_PERIOD_S + SENSOR_PERIOD_S, reaction_s
+    assert f"Failsafe: offboard signal lost, switching to {fallback}" in rig.recorder.texts("failsafe")
+    assert rig.cmd.status.failsafe == OFFBOARD_FAILSAFE and rig.cmd.armed
+    stream_with_sticks(rig, None, 2.0)
+    assert rig.cmd.mode_name == fallback and abs(rig.altitude_m - 5.0) < 0.5, \
+        f"{fallback} on centred sticks at {rig.altitude_m:.2f} m: {rig.recorder.texts()[-3:]}"
+
+
 def test_com_of_loss_t_sets_the_timeout():
     rig = in_offboard_at_5_m({"COM_OF_LOSS_T": 3.0, "COM_OBL_RC_ACT": 5})
     reaction_s = loss_reaction_s(rig, "AUTO.LOITER")
@@ -110,7 +147,7 @@ def test_com_of_loss_t_sets_the_timeout():
 
 def test_the_stream_coming_back_returns_to_offboard_and_clears_the_failsafe():
     rig = in_offboard_at_5_m()
-    loss_reaction_s(rig, "POSCTL")
+    loss_reaction_s(rig, "AUTO.LOITER")
     rig.run_s(1.0)
     stream(rig, OffboardSetpoint(pos_ned_m=(3.0, 0.0, -5.0), yaw_rad=0.0), 0.1)
     assert rig.cmd.mode_name == "OFFBOARD" and rig.cmd.status.failsafe is None, rig.recorder.texts()[-3:]
@@ -120,8 +157,8 @@ def test_the_stream_coming_back_returns_to_offboard_and_clears_the_failsafe():
 
 
 def test_a_mode_change_during_the_fallback_ends_it():
-    rig = in_offboard_at_5_m({"COM_OBL_RC_ACT": 0})
-    loss_reaction_s(rig, "POSCTL")
+    rig = in_offboard_at_5_m({"COM_OBL_RC_ACT": 3})
+    loss_reaction_s(rig, "AUTO.RTL")
     assert rig.cmd.request_mode(MAIN_AUTO, SUB_AUTO_LOITER).ok
     rig.run_s(COMMANDER_PERIOD_S)                   # the next commander step sees the fallback ended
     assert rig.cmd.status.failsafe is None
