@@ -8,7 +8,9 @@ every axis to [-1, 1] (math::constrain in Sticks and the controllers). Here the 
 the edge, counted. The MAVLink message definition says INT16_MAX marks an axis as not used: such an
 axis reads as centred (PX4 reads 32.767 and clamps it to full deflection; a centred stick is the safe
 reading). The buttons are kept with the sticks and not acted on (PX4 maps them to switches only
-for an RC source).
+for an RC source). The MAVLink 2 extensions (buttons2, enabled_extensions, s, t, aux1..6; QGroundControl
+fills them from a real joystick) are not flown: PX4 ignores buttons2, s and t and copies aux1..6 only
+for RC_MAP_AUX* outputs, which this stack does not have.
 
 Dropped, changing nothing, counted by category (`stats()`), logged at most once per category per
 interval: another system's message (`other_system`), every message while the RC signal failure is

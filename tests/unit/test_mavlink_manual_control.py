@@ -2,8 +2,12 @@
 read as PX4's receiver reads them (x pitch, y roll, r yaw / 1000; z in [0, 1000] to a throttle in
 [-1, 1], 500 centred), out-of-range values clamped and counted, INT16_MAX axes centred, another
 system's message and every message during an injected RC signal failure dropped, nothing reaching
-the commander then; and a malformed (truncated) frame handled without a traceback."""
+the commander then; a malformed (truncated) frame handled without a traceback; and the message as
+MAVSDK 4.x and QGroundControl build it (virtual joystick; a real joystick's buttons and MAVLink 2
+extension fields)."""
 from __future__ import annotations
+
+import math
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
@@ -116,3 +120,41 @@ def test_manual_control_as_mavsdk_sends_it_is_read_as_px4_reads_it(bench):
     got = (sticks.pitch, sticks.roll, sticks.throttle, sticks.yaw, sticks.buttons)
     assert got == pytest.approx((0.6, -0.25, 0.8, 0.333, 0)), f"MAVSDK ({x}, {y}, {z}, {r}) read as {got}"
     assert bench.iface.stats()["manual_control"] == {"accepted": 1, "clamped": 0, "dropped": {}}
+
+
+def qgc_manual_control(mav, roll, pitch, yaw, thrust, buttons=0, buttons2=0, extensions=(math.nan,) * 8):
+    """MANUAL_CONTROL as QGroundControl's Vehicle::sendJoystickDataThreadSafe packs it: target = the
+    vehicle's system id, x = pitch, y = roll, z = thrust, r = yaw, each x 1000 (float -> int16), the
+    buttons as two 16-bit words, and for each extension value (pitch-only s, roll-only t, aux1..6) that
+    is not NaN its bit in enabled_extensions and its value x 1000 (0 when NaN). The virtual joystick
+    (Vehicle::virtualTabletJoystickValue) passes buttons 0, 0 and all eight extensions NaN."""
+    enabled, values = 0, []
+    for i, value in enumerate(extensions):
+        if not math.isnan(value):
+            enabled |= 1 << i
+        values.append(0 if math.isnan(value) else int(value * 1000))
+    mav.manual_control_send(1, int(pitch * 1000), int(roll * 1000), int(thrust * 1000), int(yaw * 1000),
+                            buttons, buttons2, enabled, *values)
+
+
+def test_qgc_virtual_joystick_sticks_are_read_as_px4_reads_them(bench):
+    # the thumb pads: roll right 0.4, pitch forward 0.7, yaw left 0.2, thrust 0.25 of QGC's [0, 1] for PX4
+    bench.exchange(lambda mav: qgc_manual_control(mav, roll=0.4, pitch=0.7, yaw=-0.2, thrust=0.25))
+    (sticks, _, source), = bench.app.commander.manual_inputs
+    got = (sticks.pitch, sticks.roll, sticks.yaw, sticks.throttle, sticks.buttons)
+    assert got == pytest.approx((0.7, 0.4, -0.2, -0.5, 0)), f"QGC virtual joystick read as {got}"
+    assert bench.iface.stats()["manual_control"] == {"accepted": 1, "clamped": 0, "dropped": {}}
+
+
+def test_qgc_joystick_buttons_and_mavlink2_extensions_are_carried_or_ignored_as_px4_does(bench):
+    # a real joystick through QGC: buttons in both words, all eight extensions set, aux values at the
+    # edges and beyond; PX4 keeps `buttons` only and does not fly s, t or aux: the sticks are unchanged
+    extensions = (0.5, -0.5, 1.0, -1.0, 0.0, 0.3, 32.0, -32.0)
+    bench.exchange(lambda mav: qgc_manual_control(mav, roll=-1.0, pitch=0.0, yaw=1.0, thrust=1.0, buttons=0x8001,
+                                                  buttons2=0xFFFF, extensions=extensions))
+    (sticks, _, _), = bench.app.commander.manual_inputs
+    got = (sticks.pitch, sticks.roll, sticks.yaw, sticks.throttle, sticks.buttons)
+    assert got == pytest.approx((0.0, -1.0, 1.0, 1.0, 0x8001)), f"QGC joystick with extensions read as {got}"
+    assert bench.iface.stats()["manual_control"] == {"accepted": 1, "clamped": 0, "dropped": {}}
+    assert bench.iface.handler_errors == 0
+
