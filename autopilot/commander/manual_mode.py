@@ -40,6 +40,7 @@ from autopilot.commander.manual_params import (
     ManualConfig,
 )
 from autopilot.commander.manual_signal import ManualControlSignal, ManualSticks
+from autopilot.commander.status import MANUAL_SIGNAL_DISABLED, MANUAL_SIGNAL_MISSING, MANUAL_SIGNAL_PRESENT
 from autopilot.commander.px4_modes import (
     MAIN_ACRO, MAIN_ALTCTL, MAIN_AUTO, MAIN_MANUAL, MAIN_OFFBOARD, MAIN_POSCTL, MAIN_STABILIZED, SUB_AUTO_LOITER,
     SUB_AUTO_MISSION, SUB_AUTO_TAKEOFF,
@@ -112,6 +113,12 @@ class ManualMode:
 
     def present(self, t_us: int) -> bool:
         return self.signal.present(t_us, self.config.com_rc_loss_t)
+
+    def signal_state(self, t_us: int) -> str:
+        """VehicleStatus.manual_signal: MANUAL_SIGNAL_DISABLED with COM_RC_IN_MODE 4, else PRESENT or MISSING."""
+        if self.config.com_rc_in_mode == RC_IN_DISABLED:
+            return MANUAL_SIGNAL_DISABLED
+        return MANUAL_SIGNAL_PRESENT if self.present(t_us) else MANUAL_SIGNAL_MISSING
 
     def sticks(self, t_us: int) -> ManualSticks:
         """The sticks the manual task flies: the latest while present, else centred."""

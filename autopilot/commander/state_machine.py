@@ -227,7 +227,7 @@ class Commander:
                 ground_contact=self._land.ground_contact, maybe_landed=self._land.maybe_landed,
                 landed=self._land.landed, checks=self._checks, home=self._home,
                 failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_link.lost,
-                battery_warning=self._battery_failsafe.level)
+                battery_warning=self._battery_failsafe.level, manual_signal=self._manual.signal_state(self._t_us))
         return self._status
 
     # ------------------------------------------------------------------ the iteration

@@ -12,6 +12,10 @@ LANDED_STATE_IN_AIR = 2
 LANDED_STATE_TAKEOFF = 3
 LANDED_STATE_LANDING = 4
 
+# VehicleStatus.manual_signal (ManualMode.signal_state)
+MANUAL_SIGNAL_PRESENT = "present"     # MANUAL_CONTROL within COM_RC_LOSS_T
+MANUAL_SIGNAL_MISSING = "missing"     # none yet, or lost: the modes that need it cannot run
+MANUAL_SIGNAL_DISABLED = "disabled"   # COM_RC_IN_MODE 4: stick input disabled, nothing needs it
 LANDED_STATE_NAMES = {
     LANDED_STATE_UNDEFINED: "undefined",
     LANDED_STATE_ON_GROUND: "on_ground",
@@ -65,6 +69,7 @@ class VehicleStatus:
     gcs_link_lost: bool             # True after COM_DL_LOSS_T without a GCS heartbeat (once one was seen)
     battery_warning: int = 0        # MAV_BATTERY_CHARGE_STATE the commander holds (rises only while armed;
                                     # 0: no battery), commander/battery_failsafe.py
+    manual_signal: str = "missing"  # MANUAL_SIGNAL_*: the manual control signal (commander/manual_mode.py)
 
     @property
     def landed_state_name(self) -> str:

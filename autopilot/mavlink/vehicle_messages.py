@@ -9,7 +9,7 @@ What is read (the contract, see docs/architecture.md "What the MAVLink interface
   app.gps: the last HIL_GPS fix or None, with time_us, fix_type, lat_deg, lon_deg, alt_m,
       vel_ned_m_s, eph_m, epv_m, satellites
   app.commander.status (VehicleStatus): armed, main_mode, sub_mode, landed_state, checks, home, failsafe,
-      battery_warning
+      battery_warning, manual_signal
   app.commander.orbit_status (OrbitStatus or None): radius_m, lat_deg, lon_deg, alt_m
   app.battery (Battery): connected, voltage_v, cell_voltage_v, cell_count, current_a, remaining,
       consumed_mah, energy_consumed_j, time_remaining_s, charge_state
@@ -34,6 +34,7 @@ from autopilot.mavlink import messages as m
 from autopilot.mavlink import mission_messages as mm
 from autopilot.mavlink import setpoint_messages as sm
 from autopilot.commander.px4_modes import MAIN_AUTO, SUB_AUTO_MISSION, base_mode_flags, encode_custom_mode
+from autopilot.commander.status import MANUAL_SIGNAL_MISSING, MANUAL_SIGNAL_PRESENT
 
 S = mavlink
 SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | S.MAV_SYS_STATUS_SENSOR_3D_MAG
@@ -42,6 +43,7 @@ SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | 
 CONTROLS = (S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | S.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
             | S.MAV_SYS_STATUS_SENSOR_YAW_POSITION | S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
             | S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
+RC_RECEIVER = S.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
 PREARM = S.MAV_SYS_STATUS_PREARM_CHECK
 
 # Commander check name (autopilot/commander/checks.py) -> the SYS_STATUS health bit its
@@ -75,6 +77,20 @@ def system_status(status) -> int:
 def _global_valid(est) -> bool:
     return est.flags.position_ok and est.lat_deg == est.lat_deg and est.alt_m == est.alt_m
 
+
+
+def manual_signal_bits(manual_signal: str) -> tuple[int, int, int]:
+    """MAV_SYS_STATUS_SENSOR_RC_RECEIVER in SYS_STATUS (present, enabled, health) as PX4 sets it
+    (streams/SYS_STATUS.hpp fillOutComponent on health_component remote_control, set by
+    commander/HealthAndArmingChecks/rcAndDataLinkCheck.cpp): a present signal is present and healthy;
+    a missing one is an arming-check failure ("No manual control input") for the modes that need
+    it, so not healthy, and enabled ("enabled if present or unhealthy (required, but missing)");
+    with stick input disabled (COM_RC_IN_MODE 4) nothing needs it: no bit."""
+    if manual_signal == MANUAL_SIGNAL_PRESENT:
+        return RC_RECEIVER, RC_RECEIVER, RC_RECEIVER
+    if manual_signal == MANUAL_SIGNAL_MISSING:
+        return 0, RC_RECEIVER, 0
+    return 0, 0, 0
 
 class VehicleMessages:
     """Builds each telemetry message from the app's current state (None: nothing to send)."""
@@ -123,7 +139,8 @@ class VehicleMessages:
                            system_status(st))
 
     def sensor_bits(self) -> tuple[int, int, int]:
-        """SYS_STATUS (present, enabled, health)."""
+        """SYS_STATUS (present, enabled, health); the RC receiver bit from the manual control signal
+        (manual_signal_bits)."""
         app = self._app
         st = app.commander.status
         est = app.core.state
@@ -143,7 +160,8 @@ class VehicleMessages:
             health &= ~S.MAV_SYS_STATUS_AHRS
         if not all_ok:
             health &= ~PREARM
-        return present, enabled, health
+        rc_present, rc_enabled, rc_health = manual_signal_bits(st.manual_signal)
+        return present | rc_present, enabled | rc_enabled, health | rc_health
 
     def sys_status(self, t_us: int):
         present, enabled, health = self.sensor_bits()

@@ -13,6 +13,7 @@ from autopilot.commander.px4_modes import (
     MAIN_ACRO, MAIN_ALTCTL, MAIN_AUTO, MAIN_MANUAL, MAIN_POSCTL, MAIN_STABILIZED, SUB_AUTO_LOITER,
 )
 from autopilot.commander.state_machine import MANUAL_CONTROL_FAILSAFE, UPDATE_PERIOD_US
+from autopilot.commander.status import MANUAL_SIGNAL_DISABLED, MANUAL_SIGNAL_MISSING, MANUAL_SIGNAL_PRESENT
 from autopilot.navigator.manual import PHASES, POSITION
 from autopilot.params.definitions import all_param_defs
 from autopilot.params.store import ParamStore
@@ -196,6 +197,16 @@ def test_com_rc_in_mode_decides_what_is_taken(mode, taken):
     assert rig.cmd.note_manual_control(CENTRE, rig.t_us, SOURCE) is taken
     if mode == 2:
         assert rig.cmd.note_manual_control(LOW, rig.t_us, ("api", 42, 1)), "mode 2: the latest source wins"
+
+
+def test_status_reports_the_signal_missing_present_then_missing_again_and_disabled_with_com_rc_in_mode_4():
+    rig = rig_with()
+    assert rig.cmd.status.manual_signal == MANUAL_SIGNAL_MISSING, "no sticks yet"
+    fly(rig, CENTRE, 0.2)
+    assert rig.cmd.status.manual_signal == MANUAL_SIGNAL_PRESENT
+    rig.run_s(0.5 + 2 * UPDATE_PERIOD_US * 1e-6)           # past COM_RC_LOSS_T on both clocks (the rig's are one)
+    assert rig.cmd.status.manual_signal == MANUAL_SIGNAL_MISSING, "stopped: missing again"
+    assert rig_with({"COM_RC_IN_MODE": 4}).cmd.status.manual_signal == MANUAL_SIGNAL_DISABLED
 
 
 def test_sticks_in_hold_take_over_only_past_com_rc_stick_ov_and_not_with_com_rc_override_0():

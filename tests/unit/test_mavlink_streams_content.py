@@ -7,6 +7,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.commander.checks import Check
 from autopilot.commander.px4_modes import MAIN_AUTO, MAIN_POSCTL, SUB_AUTO_LOITER
+from autopilot.commander.status import MANUAL_SIGNAL_DISABLED, MANUAL_SIGNAL_MISSING, MANUAL_SIGNAL_PRESENT
 from mavlink_fake_app import HOME_ALT_M, HOME_LAT_DEG, Bench, estimate, of_type
 from dataclasses import replace
 
@@ -111,6 +112,21 @@ def test_sys_status_bits_follow_checks_and_prearm(bench):
     s = of_type(bench.step(250), "SYS_STATUS")[-1]
     assert not s.onboard_control_sensors_health & prearm and not s.onboard_control_sensors_health & gyro
     assert s.onboard_control_sensors_health & gps
+
+
+@pytest.mark.parametrize("manual_signal, bits", [
+    (MANUAL_SIGNAL_PRESENT, (True, True, True)),      # PX4 SYS_STATUS.hpp: present, enabled, healthy
+    (MANUAL_SIGNAL_MISSING, (False, True, False)),    # required but missing: enabled, not healthy
+    (MANUAL_SIGNAL_DISABLED, (False, False, False)),  # COM_RC_IN_MODE 4: not required
+])
+def test_sys_status_rc_receiver_bits_follow_the_manual_control_signal(bench, manual_signal, bits):
+    rc = mavlink.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
+    bench.app.commander.status = replace(bench.app.commander.status, manual_signal=manual_signal)
+    s = of_type(bench.step(250), "SYS_STATUS")[-1]
+    got = (bool(s.onboard_control_sensors_present & rc), bool(s.onboard_control_sensors_enabled & rc),
+           bool(s.onboard_control_sensors_health & rc))
+    assert got == bits, f"{manual_signal}: RC receiver (present, enabled, health) {got}"
+    assert s.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO, "the other bits unchanged"
 
 
 def test_extended_sys_state_landed_and_vtol_undefined(bench):
