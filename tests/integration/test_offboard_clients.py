@@ -322,6 +322,9 @@ class StickStream:
 
 
 STICK_PERIOD_WALL_S = 0.1         # MAVSDK-Python examples/manual_control.py: one input every 0.1 s (10 Hz)
+# at --speed 0 (10-30x) an input every 0.1 s of wall time is one every 1-3 s of simulation time: a new
+# stick reaches the vehicle up to 3 s of simulation time after `set`; the climb then settles
+STICK_SETTLE_SIM_S = 4.0
 CLIMB_STICK_Z = 0.9               # throttle 0.8 in PX4's [-1, 1]: above the 0.65 takeoff threshold (PX4 _checkTakeoff)
 FORWARD_STICK_X = 0.6
 ALTCTL_CLIMB_Z = 0.75             # throttle 0.5
@@ -360,9 +363,9 @@ def test_mavsdk_manual_control_plugin_position_and_altitude_control(stack):
             wait_for("armed", telemetry.armed)
 
             sticks.set(z=CLIMB_STICK_Z)
-            wait_for("4 m climbed on the throttle", lambda: -truth.pos_ned_m[2] > 4.0, lambda: f"at {truth.pos_ned_m}")
+            wait_for("6 m climbed on the throttle", lambda: -truth.pos_ned_m[2] > 6.0, lambda: f"at {truth.pos_ned_m}")
             climb_expected = shaped(2 * CLIMB_STICK_Z - 1, p["MPC_Z_MAN_EXPO"], p["MPC_HOLD_DZ"]) * p["MPC_Z_VEL_MAX_UP"]
-            climb = -mean_velocity(truth, 0.5)[2]
+            climb = -mean_velocity(truth, 1.0)[2]                 # steady: the climb began 4 m below
             print(f"POSCTL throttle {2 * CLIMB_STICK_Z - 1:.1f}: climb {climb:.3f} m/s for {climb_expected:.3f} commanded")
             assert abs(climb - climb_expected) <= MANUAL_SPEED_TOLERANCE * climb_expected, (climb, climb_expected)
             sticks.set()
@@ -371,9 +374,13 @@ def test_mavsdk_manual_control_plugin_position_and_altitude_control(stack):
             sticks.set(x=FORWARD_STICK_X)
             sleep_sim(truth, 6.0)
             v = mean_velocity(truth, 1.0)
-            v_expected = shaped(FORWARD_STICK_X, p["MPC_XY_MAN_EXPO"], p["MPC_HOLD_DZ"]) * p["MPC_VEL_MANUAL"]
-            print(f"POSCTL pitch stick {FORWARD_STICK_X}: truth velocity {v} for {v_expected:.3f} m/s north (nose north)")
-            assert abs(v[0] - v_expected) <= MANUAL_SPEED_TOLERANCE * v_expected and abs(v[1]) < CENTRED_SPEED_M_S, v
+            speed = shaped(FORWARD_STICK_X, p["MPC_XY_MAN_EXPO"], p["MPC_HOLD_DZ"]) * p["MPC_VEL_MANUAL"]
+            q = truth.latest().q_wxyz
+            yaw = math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
+            v_expected = speed * np.array([math.cos(yaw), math.sin(yaw)])        # forward: the heading frame
+            print(f"POSCTL pitch stick {FORWARD_STICK_X}: truth velocity {v} for {v_expected} m/s "
+                  f"(heading {math.degrees(yaw):.1f} deg)")
+            assert np.linalg.norm(v[:2] - v_expected) <= MANUAL_SPEED_TOLERANCE * speed, (v, v_expected)
             sticks.set()
             sleep_sim(truth, 6.0)
             v = mean_velocity(truth, 1.0)
@@ -383,8 +390,8 @@ def test_mavsdk_manual_control_plugin_position_and_altitude_control(stack):
             manual.start_altitude_control()
             wait_for("ALTCTL in MAVSDK", lambda: telemetry.flight_mode() == FlightMode.ALTCTL)
             sticks.set(z=ALTCTL_CLIMB_Z)
-            sleep_sim(truth, 3.0)
-            climb = -mean_velocity(truth, 1.0)[2]
+            sleep_sim(truth, STICK_SETTLE_SIM_S + 2.0)
+            climb = -mean_velocity(truth, 2.0)[2]
             climb_expected = shaped(2 * ALTCTL_CLIMB_Z - 1, p["MPC_Z_MAN_EXPO"], p["MPC_HOLD_DZ"]) * p["MPC_Z_VEL_MAX_UP"]
             print(f"ALTCTL throttle {2 * ALTCTL_CLIMB_Z - 1:.1f}: climb {climb:.3f} m/s for {climb_expected:.3f} commanded")
             assert abs(climb - climb_expected) <= MANUAL_SPEED_TOLERANCE * climb_expected, (climb, climb_expected)
