@@ -13,6 +13,7 @@ from gcs_scripts.common import MAV, PX4_MODES, ScriptError, Vehicle, result_name
 
 ARM_RETRY_VEHICLE_S = 1.0  # wait between two arming attempts refused by pre-arm checks
 STATE_CHANGE_TIMEOUT_S = 5.0  # vehicle seconds for an accepted command to show in HEARTBEAT
+AUTO_DISARM_TIMEOUT_S = 15.0  # vehicle seconds from touchdown to auto-disarm (PX4 COM_DISARM_LAND 2 s)
 PARAM_FORCE_ARM_DISARM = 21196.0  # MAV_CMD_COMPONENT_ARM_DISARM param2 magic to force (common.xml)
 
 
@@ -69,6 +70,12 @@ def disarm(vehicle: Vehicle) -> None:
 def wait_disarmed(vehicle: Vehicle, timeout_s: float) -> None:
     vehicle.wait("the armed flag to clear", lambda: not vehicle.armed, timeout_s, lambda: f"mode {vehicle.mode_name}")
     vehicle.step("disarmed")
+
+
+def wait_auto_disarm(vehicle: Vehicle) -> None:
+    """After touchdown: the vehicle disarms itself (COM_DISARM_LAND)."""
+    vehicle.step("waiting for the automatic disarm")
+    wait_disarmed(vehicle, AUTO_DISARM_TIMEOUT_S)
 
 
 def set_mode(vehicle: Vehicle, mode: str) -> None:

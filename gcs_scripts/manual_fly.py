@@ -18,7 +18,7 @@ import math
 import time
 
 from gcs_scripts import actions
-from gcs_scripts.common import MAV, ScriptError, Vehicle, add_connection_arguments, connect, run_script
+from gcs_scripts.common import ScriptError, Vehicle, add_connection_arguments, connect, run_script
 
 STICK_PERIOD_WALL_S = 0.04  # 25 Hz of wall time, as a joystick sends
 THROTTLE_LOW, THROTTLE_CENTRE, THROTTLE_CLIMB = 0, 500, 800  # MANUAL_CONTROL.z for PX4: 0..1000
@@ -27,7 +27,6 @@ CLIMB_TIMEOUT_S = 30.0  # vehicle seconds to reach --alt
 STOP_SPEED_M_S = 0.3  # centred sticks: stopped below this horizontal speed
 STOP_TIMEOUT_S = 15.0
 LAND_TIMEOUT_S = 60.0  # vehicle seconds from the land command to touchdown
-AUTO_DISARM_TIMEOUT_S = 15.0  # vehicle seconds from touchdown to auto-disarm (PX4 COM_DISARM_LAND 2 s)
 
 
 class StickStream:
@@ -103,8 +102,7 @@ def fly(vehicle: Vehicle, alt_m: float, forward_s: float) -> int:
                  lambda: f"{horizontal_speed_m_s(vehicle):.2f} m/s")
     actions.land(vehicle)
     actions.wait_landed(vehicle, LAND_TIMEOUT_S)
-    vehicle.step("waiting for the automatic disarm")
-    actions.wait_disarmed(vehicle, AUTO_DISARM_TIMEOUT_S)
+    actions.wait_auto_disarm(vehicle)
     sticks.stop()                      # disarmed: the stream may end
     return sticks.sent
 

@@ -21,7 +21,6 @@ from gcs_scripts.plan_files import Plan, PlanFileError, load_plan
 
 MISSION_TIMEOUT_S = 1800.0     # vehicle seconds for the whole mission
 LAND_TIMEOUT_S = 120.0         # vehicle seconds from the land command to touchdown
-AUTO_DISARM_TIMEOUT_S = 15.0   # vehicle seconds from touchdown to auto-disarm (PX4 COM_DISARM_LAND 2 s)
 
 
 @dataclass
@@ -71,7 +70,7 @@ def fly_plan(vehicle: Vehicle, plan: Plan) -> MissionRun:
             actions.land(vehicle)
         if vehicle.armed:
             actions.wait_landed(vehicle, LAND_TIMEOUT_S + MISSION_TIMEOUT_S * (vehicle.mode_name == "RTL"))
-            actions.wait_disarmed(vehicle, AUTO_DISARM_TIMEOUT_S)
+            actions.wait_auto_disarm(vehicle)
     finally:
         vehicle.listeners.remove(on_message)
     run.disarmed_s = vehicle.time_s or 0.0

@@ -26,7 +26,6 @@ PRE_STREAM_S = 1.0  # vehicle seconds of setpoints before asking for OFFBOARD
 REACH_TOLERANCE_M = 0.3  # a corner counts as reached this close (3D)
 REACH_TIMEOUT_S = 30.0  # vehicle seconds to reach one corner (PX4's offboard test allows 30 s)
 LAND_TIMEOUT_S = 60.0  # vehicle seconds from the land command to touchdown
-AUTO_DISARM_TIMEOUT_S = 15.0  # vehicle seconds from touchdown to auto-disarm (PX4 COM_DISARM_LAND 2 s)
 POSITION_ONLY = (  # type_mask: position and yaw used; velocity, acceleration, yaw rate ignored
     MAV.POSITION_TARGET_TYPEMASK_VX_IGNORE | MAV.POSITION_TARGET_TYPEMASK_VY_IGNORE
     | MAV.POSITION_TARGET_TYPEMASK_VZ_IGNORE | MAV.POSITION_TARGET_TYPEMASK_AX_IGNORE
@@ -124,8 +123,7 @@ def fly(vehicle: Vehicle, alt_m: float, side_m: float, hold_s: float) -> int:
     actions.land(vehicle)
     stream.stop()                      # AUTO.LAND flies now: the stream may end
     actions.wait_landed(vehicle, LAND_TIMEOUT_S)
-    vehicle.step("waiting for the automatic disarm")
-    actions.wait_disarmed(vehicle, AUTO_DISARM_TIMEOUT_S)
+    actions.wait_auto_disarm(vehicle)
     return stream.sent
 
 

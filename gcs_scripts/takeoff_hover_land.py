@@ -16,7 +16,6 @@ from gcs_scripts.common import ScriptError, Vehicle, add_connection_arguments, c
 
 LAND_SPEED_BOUND_M_S = 0.4  # slowest descent the landing timeout allows for (PX4 MPC_LAND_SPEED is 0.7)
 LAND_MARGIN_S = 20.0  # extra vehicle seconds for the final slow-down, touchdown detection
-AUTO_DISARM_TIMEOUT_S = 15.0  # vehicle seconds from touchdown to auto-disarm (PX4 COM_DISARM_LAND = 2 s)
 
 
 @dataclass
@@ -59,8 +58,7 @@ def fly(vehicle: Vehicle, alt_m: float, hover_s: float) -> FlightTimeline:
     actions.land(vehicle)
     actions.wait_landed(vehicle, alt_m / LAND_SPEED_BOUND_M_S + LAND_MARGIN_S)
     landed_ms = vehicle.time_boot_ms
-    vehicle.step("waiting for the automatic disarm")
-    actions.wait_disarmed(vehicle, AUTO_DISARM_TIMEOUT_S)
+    actions.wait_auto_disarm(vehicle)
     return FlightTimeline(armed_ms, takeoff_command_ms, reached_ms, hover_start_ms, hover_end_ms,
                           land_command_ms, landed_ms, vehicle.time_boot_ms)
 

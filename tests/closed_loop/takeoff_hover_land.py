@@ -16,7 +16,8 @@ import numpy as np
 
 from closed_loop_harness import SENSOR_PERIOD_US
 from commander_flight import Flight
-from gcs_scripts.takeoff_hover_land import AUTO_DISARM_TIMEOUT_S, LAND_MARGIN_S, LAND_SPEED_BOUND_M_S
+from gcs_scripts.actions import AUTO_DISARM_TIMEOUT_S
+from gcs_scripts.takeoff_hover_land import LAND_MARGIN_S, LAND_SPEED_BOUND_M_S
 from fleet.flight_metrics import FlightMetrics, StepTimes, compute_flight_metrics
 
 ALT_M = 10.0
