@@ -18,7 +18,7 @@ from autopilot.commander.failure_reaction import (
 )
 from autopilot.commander.motor_failure_detector import MIN_HEIGHT_M as MOTOR_DETECTOR_MIN_HEIGHT_M
 from autopilot.commander.params import CA_FAILURE_REMOVE_MOTOR
-from autopilot.commander.px4_modes import MAIN_AUTO, MAIN_MANUAL, SUB_AUTO_LAND, SUB_AUTO_LOITER
+from autopilot.commander.px4_modes import MAIN_ALTCTL, MAIN_AUTO, MAIN_MANUAL, SUB_AUTO_LAND, SUB_AUTO_LOITER
 from autopilot.navigator.descend import DESCEND
 
 TERMINATION_FAILSAFE = "Flight termination"    # VehicleStatus.failsafe after a termination (it never clears)
@@ -34,26 +34,38 @@ class FailureReactions:
         self._set_mode(MAIN_AUTO, SUB_AUTO_LAND, " (Descend: no position)")
 
     def _check_position_loss(self, t_us: int, est) -> None:
-        """No valid horizontal position in a position mode: Descend (position_loss.py)."""
-        if self._position_loss.active and self._nav.phase != DESCEND:
-            self._position_loss.end()            # the user chose a mode that can run (an attitude OFFBOARD)
-        mode = None if self._nav.phase == DESCEND else (self.main_mode, self.sub_mode)
-        change = self._position_loss.update(t_us, est.flags, mode, self.armed, not self._land.landed,
-                                            self.config.com_pos_fs_delay)
-        self._end_failsafe((position_loss.FAILSAFE_NAME,), not self._position_loss.active)
-        if change == position_loss.DESCEND:
+        """No valid horizontal position in a position mode: Descend, or ALTCTL in POSCTL on the sticks
+        (position_loss.py); back when the position is."""
+        loss = self._position_loss
+        if loss.active and not self._flying_position_fallback():
+            loss.end()                           # the user chose a mode that can run (an attitude OFFBOARD)
+        mode = None if (loss.active or self._nav.phase == DESCEND) else (self.main_mode, self.sub_mode)
+        change = loss.update(t_us, est.flags, mode, self.armed, not self._land.landed, self.config.com_pos_fs_delay,
+                             self._manual.present(t_us))
+        self._end_failsafe((position_loss.FAILSAFE_NAME,), not loss.active)
+        if change in (position_loss.DESCEND, position_loss.ALTITUDE):
             self._start_failsafe(position_loss.FAILSAFE_NAME)
-            self._emit(ev.CRITICAL, position_loss.DESCEND_TEXT, "failsafe")
-            self._start_descend()
+            if change == position_loss.DESCEND:
+                self._emit(ev.CRITICAL, position_loss.DESCEND_TEXT, "failsafe")
+                self._start_descend()
+            else:
+                self._emit(ev.CRITICAL, position_loss.ALTITUDE_TEXT, "failsafe")
+                self.request_mode(MAIN_ALTCTL, 0)
         elif change == position_loss.TERMINATE:
             self._terminate("no position and no altitude estimate")
-        elif change == position_loss.REGAINED and self._nav.phase == DESCEND:
+        elif change == position_loss.REGAINED:
             self._emit(ev.INFO, position_loss.REGAINED_TEXT, "failsafe")
-            intended = self._position_loss.intended_mode
+            intended = loss.intended_mode
             if intended in position_loss.RESUMED_MODES and intended != (MAIN_AUTO, SUB_AUTO_LOITER):
                 self.request_mode(*intended)
             else:
                 self._pause()
+
+    def _flying_position_fallback(self) -> bool:
+        """Whether the position-loss fallback (Descend or ALTCTL) still flies."""
+        if self._position_loss.fallback == position_loss.ALTITUDE:
+            return self.main_mode == MAIN_ALTCTL
+        return self._nav.phase == DESCEND
 
     def _check_failure_detector(self, t_us: int, est) -> None:
         """Attitude and motor failures (failure_detector.py) and PX4's reactions (failure_reaction.py)."""

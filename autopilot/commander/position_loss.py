@@ -7,11 +7,12 @@ the first mode that can run; notifyUser's texts) and ModeUtil/mode_requirements.
 Mission, Return, Takeoff, Land, Orbit need a local position, Return and Mission a global one too;
 Descend needs only attitude, rates and a local altitude):
 
-- armed and in the air in a mode needing a position (POSCTL included: without RC sticks it holds a
-  position), an invalid horizontal position for COM_POS_FS_DELAY seconds (PX4 commander,
-  "Delay after loss of position before the failsafe is triggered") starts Descend, announced
-  "Failsafe activated: Autopilot disengaged, switching to Descend"; without a valid altitude
-  Descend cannot run either: Terminate ("Failsafe activated: switching to Terminate");
+- armed and in the air in a mode needing a position (POSCTL included), an invalid horizontal
+  position for COM_POS_FS_DELAY seconds (PX4 commander, "Delay after loss of position before the
+  failsafe is triggered") starts Descend, announced "Failsafe activated: Autopilot disengaged,
+  switching to Descend"; POSCTL flown on the sticks (a manual control signal present) falls back
+  to ALTCTL instead ("... switching to Altitude", PX4 checkModeFallback PosCtrl -> AltCtrl); without
+  a valid altitude neither can run: Terminate ("Failsafe activated: switching to Terminate");
 - the fallback clears when its condition does (PX4 ClearCondition WhenConditionClears): once the
   position is valid again the vehicle goes back to the mode it was in, or holds there (a takeoff
   or a Land interrupted holds, then the user chooses);
@@ -27,9 +28,11 @@ from autopilot.commander.px4_modes import (
 )
 
 DESCEND = "descend"
+ALTITUDE = "altitude"          # ALTCTL: POSCTL flown on the sticks falls back to it (PX4 FallbackAltCtrl)
 TERMINATE = "terminate"
 REGAINED = "regained"
 DESCEND_TEXT = "Failsafe activated: Autopilot disengaged, switching to Descend"   # PX4 framework.cpp notifyUser
+ALTITUDE_TEXT = "Failsafe activated: Autopilot disengaged, switching to Altitude"
 TERMINATE_TEXT = "Failsafe activated: switching to Terminate"
 REGAINED_TEXT = "Position estimate valid again: failsafe cleared"
 FAILSAFE_NAME = "Position lost"         # VehicleStatus.failsafe while Descend flies
@@ -50,13 +53,15 @@ class PositionLossFailsafe:
 
     def __init__(self) -> None:
         self._invalid_since_us = _NEVER
-        self.active = False                  # Descend is flying for a position loss
+        self.active = False                  # Descend (or ALTCTL) is flying for a position loss
+        self.fallback = DESCEND              # which one
         self.intended_mode: tuple[int, int] | None = None   # the mode it interrupted
 
-    def update(self, t_us: int, flags, mode: tuple[int, int], armed: bool, flying: bool,
-               delay_s: float) -> str | None:
-        """DESCEND, TERMINATE, REGAINED or None, at one commander step. flags: EstimatorFlags;
-        mode: (main, sub) flown now; delay_s: COM_POS_FS_DELAY."""
+    def update(self, t_us: int, flags, mode: tuple[int, int] | None, armed: bool, flying: bool,
+               delay_s: float, sticks_present: bool = False) -> str | None:
+        """DESCEND, ALTITUDE, TERMINATE, REGAINED or None, at one commander step. flags: EstimatorFlags;
+        mode: (main, sub) flown now (None: a fallback flies already); delay_s: COM_POS_FS_DELAY;
+        sticks_present: a manual control signal (POSCTL then falls back to ALTCTL, PX4 checkModeFallback)."""
         if flags.position_xy_ok:
             self._invalid_since_us = _NEVER
             if self.active:
@@ -74,7 +79,10 @@ class PositionLossFailsafe:
             return None
         self.active = True
         self.intended_mode = mode
-        return DESCEND if flags.position_z_ok and flags.gyro_ok else TERMINATE
+        if not (flags.position_z_ok and flags.gyro_ok):
+            return TERMINATE
+        self.fallback = ALTITUDE if mode == (MAIN_POSCTL, 0) and sticks_present else DESCEND
+        return self.fallback
 
     def end(self) -> None:
         """The vehicle landed or disarmed, or the user chose a mode that can run: no more fallback."""

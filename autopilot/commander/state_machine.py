@@ -11,6 +11,7 @@
     request_orbit(radius, speed, yaw_behaviour, lat, lon, alt) -> Result
     cmd.note_gcs_heartbeat(t_us); cmd.note_gps_fix(t_us, fix_type); cmd.status; cmd.orbit_status
     cmd.note_offboard_setpoint(setpoint, t_us)   # each offboard setpoint, its arrival (OFFBOARD: offboard_mode.py)
+    cmd.note_manual_control(sticks, t_us, source) -> bool   # each MANUAL_CONTROL (the manual modes: manual_mode.py)
 
 All times are simulation time (HIL_SENSOR time_usec, integer microseconds): a run at 50x real
 time behaves exactly like one at 1x. Every mode change, refusal and failsafe goes to the
@@ -45,7 +46,10 @@ from autopilot.commander.status import (
     Result, VehicleStatus,
 )
 from autopilot.commander.landing_detector import LandDetector, ThrustModel
+from autopilot.commander import manual_mode
+from autopilot.commander.manual_mode import MANUAL_MODES, ManualMode
 from autopilot.commander.mission_mode import MISSION_TYPE, MissionMode
+from autopilot.commander import offboard_loss
 from autopilot.commander.offboard_mode import LOST, OFFBOARD_MODE, REGAINED, SWITCH_REFUSED, OffboardMode
 from autopilot.commander.orbit_request import describe as describe_orbit, resolve_orbit
 from autopilot.commander.px4_modes import (
@@ -74,7 +78,7 @@ SUPPORTED_MODES = frozenset({
     (MAIN_AUTO, SUB_AUTO_LAND),
     (MAIN_AUTO, SUB_AUTO_MISSION),
     OFFBOARD_MODE,
-})
+}) | MANUAL_MODES
 MISSION_MODE = (MAIN_AUTO, SUB_AUTO_MISSION)
 ORBIT_MODE = (MAIN_POSCTL, SUB_POSCTL_ORBIT)   # entered by MAV_CMD_DO_ORBIT only (PX4 NAVIGATION_STATE_ORBIT)
 # Modes that refuse arming ("Mode prevents arming", PX4 docs for Land and Return modes).
@@ -91,6 +95,8 @@ _LANDED_SINCE_NONE = -1
 GCS_LINK_FAILSAFE = "GCS link lost"            # VehicleStatus.failsafe while the link is lost (armed, flying)
 GEOFENCE_FAILSAFE = "Geofence breach"          # VehicleStatus.failsafe while a geofence action runs
 OFFBOARD_FAILSAFE = "Offboard signal lost"     # ... while the offboard-loss fallback flies
+MANUAL_CONTROL_FAILSAFE = "Manual control lost"  # ... while the manual control signal is lost (armed, flying)
+RESPONSE_ANNOUNCEMENTS = {**failsafes.ANNOUNCEMENTS, **offboard_loss.ANNOUNCEMENTS}   # "Failsafe: <cause>, <this>"
 
 
 class Commander(FailureReactions):
@@ -145,6 +151,7 @@ class Commander(FailureReactions):
         self._attitude_failed = False
         self._imu_loss = ImuLossWatch()
         self.terminated = False
+        self._manual = ManualMode(params, wall_clock)
         if plans is not None:
             plans.subscribe(self._on_plan_change)
         if mission_progress is not None:
@@ -174,6 +181,10 @@ class Commander(FailureReactions):
         """The motors the ESC reports say are stopped (bit i: motor i, 0-based; an injected motor
         failure is reported so, as PX4's FailureDetector carries it in motor_failure_mask)."""
         self._reported_motor_mask = int(mask)
+    def note_manual_control(self, sticks, t_us: int, source) -> bool:
+        """Sticks (commander/manual_signal.ManualSticks) from a MANUAL_CONTROL at the vehicle's time t_us;
+        source names the sender (link and ids). False when COM_RC_IN_MODE does not take them."""
+        return self._manual.note(sticks, int(t_us), source)
 
     def note_gps_fix(self, t_us: int, fix_type: int) -> None:
         """Fix type of each HIL_GPS (for the 'GPS fix' preflight check)."""
@@ -256,8 +267,8 @@ class Commander(FailureReactions):
                 ground_contact=self._land.ground_contact, maybe_landed=self._land.maybe_landed,
                 landed=self._land.landed, checks=self._checks, home=self._home,
                 failsafe=self._failsafe, nav_phase=self._nav.phase, gcs_link_lost=self._gcs_link.lost,
-                battery_warning=self._battery_failsafe.level, terminated=self.terminated,
-                motor_failure_mask=self._fd.motor_failure_mask)
+                battery_warning=self._battery_failsafe.level, manual_signal=self._manual.signal_state(self._t_us),
+                terminated=self.terminated, motor_failure_mask=self._fd.motor_failure_mask)
         return self._status
 
     # ------------------------------------------------------------------ the iteration
@@ -289,6 +300,7 @@ class Commander(FailureReactions):
         self._check_auto_disarm(t_us)
         self._check_gcs_link(t_us, est)
         self._check_offboard(t_us, est)
+        self._check_manual_control(t_us, est)
         self._refresh_rally_points(est)
         self._check_geofence(est)
         self._check_battery()
@@ -321,6 +333,10 @@ class Commander(FailureReactions):
             if mode == OFFBOARD_MODE:
                 refusal = self._offboard.unavailable_reason(self._t_us, self.config.com_of_loss_t,
                                                             self._core.state.flags)
+                if refusal is not None:
+                    return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
+            if mode in MANUAL_MODES:
+                refusal = self._manual.arming_refusal(self.main_mode, self._core.state.flags, self._t_us)
                 if refusal is not None:
                     return self._refuse(f"Arming denied: {refusal}", ev.CRITICAL)
         est = self._core.state
@@ -364,13 +380,35 @@ class Commander(FailureReactions):
             return self.request_mission()
         if (main, sub) == OFFBOARD_MODE:
             return self._request_offboard()
+        if (main, sub) in MANUAL_MODES and main != MAIN_POSCTL:
+            return self._request_manual(main)
         refusal = self._position_refusal(name)
         if refusal is not None:
             return refusal
         est = self._core.state
-        self._nav.start_hold(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
+        if main == MAIN_POSCTL and self._manual.present(self._t_us):
+            self._start_manual_task(main, est)
+        else:
+            self._nav.start_hold(est.pos_ned_m, est.vel_ned_m_s, est.yaw_rad)
         self._set_mode(main, sub)
         return Result(True, f"mode {name}")
+
+    def _request_manual(self, main: int) -> Result:
+        """ALTCTL, STABILIZED, MANUAL, ACRO: armed, only while the mode can fly (manual_mode.py); the
+        refusal is PX4's, a temporary one. Disarmed always (arming then checks)."""
+        est = self._core.state
+        if self.armed:
+            reason = self._manual.unavailable_reason(main, est.flags, self._t_us)
+            if reason is not None:
+                text = f"{manual_mode.switch_refused_text(main)}: {reason}"
+                self._emit(ev.CRITICAL, text, "refusal")
+                return Result(False, text, temporary=True)
+        self._start_manual_task(main, est)
+        self._set_mode(main, 0)
+        return Result(True, f"mode {mode_name(main, 0)}")
+
+    def _start_manual_task(self, main: int, est) -> None:
+        self._nav.start_manual(manual_mode.SPECS[main].kind, self._manual, est.yaw_rad)
 
     def _request_offboard(self) -> Result:
         """OFFBOARD: armed, only while the offboard setpoint stream is available (offboard_mode.py);
@@ -743,8 +781,9 @@ class Commander(FailureReactions):
         change = self._offboard.update(t_us, self.config.com_of_loss_t, est.flags, mode, self.armed)
         if change == LOST:
             cause = "offboard signal lost"
-            response = failsafes.offboard_loss_response(self.config.com_obl_rc_act, self._home is not None,
-                                                        self._land.landed)
+            response = offboard_loss.offboard_loss_response(self.config.com_obl_rc_act,
+                                                            self._manual.present(t_us), self._home is not None,
+                                                            self._land.landed)
             self._start_failsafe(OFFBOARD_FAILSAFE)
             self._announce_and_respond(response, cause)
             if self.armed and (self.main_mode, self.sub_mode) != OFFBOARD_MODE:
@@ -754,6 +793,48 @@ class Commander(FailureReactions):
             self._enter_offboard(est, " (offboard signal regained)")
         self._end_failsafe((OFFBOARD_FAILSAFE,), self._offboard.fallback_mode is None)
 
+    def _check_manual_control(self, t_us: int, est) -> None:
+        """The manual control signal (manual_mode.py): NAV_RCL_ACT at a loss, the way back when it returns,
+        the stick override to POSCTL; and POSCTL flies the sticks from the first sample in it."""
+        mode = (self.main_mode, self.sub_mode)
+        blocked = self._failsafe in BATTERY_FAILSAFES or self._failsafe == GEOFENCE_FAILSAFE
+        change = self._manual.update(t_us, mode, self.armed, self._land.landed, blocked)
+        if change == manual_mode.LOST:
+            self._on_manual_control_lost(mode)
+        elif change == manual_mode.REGAINED:
+            self._status = None
+            self._emit(ev.INFO, "Manual control regained", "failsafe")
+            self._end_failsafe((MANUAL_CONTROL_FAILSAFE,), True)
+            back = self._manual.return_mode((self.main_mode, self.sub_mode))
+            if back is not None:
+                self.request_mode(*back)
+        elif change == manual_mode.OVERRIDE:
+            self._emit(ev.INFO, manual_mode.TAKEOVER, "mode")
+            self._end_failsafe((GCS_LINK_FAILSAFE, OFFBOARD_FAILSAFE, MANUAL_CONTROL_FAILSAFE), True)
+            self.request_mode(MAIN_POSCTL, 0)
+        if (self.main_mode, self.sub_mode) == (MAIN_POSCTL, 0) and self._nav.manual_kind is None \
+                and self._manual.present(t_us):
+            self._start_manual_task(MAIN_POSCTL, est)
+
+    def _on_manual_control_lost(self, mode) -> None:
+        """NAV_RCL_ACT in the air (PX4 failsafe.cpp fromNavDllOrRclActParam: the NAV_DLL_ACT values);
+        0 reports only, except in a mode that needs the sticks, which holds (PX4's mode fallback)."""
+        self._status = None
+        action = self._manual.config.nav_rcl_act
+        needs_sticks = mode in MANUAL_MODES and manual_mode.SPECS[mode[0]].needs_sticks
+        if self._land.landed:
+            self._emit(ev.WARNING, "Manual control lost (on the ground: no action)", "failsafe")
+            return
+        if action == DLL_ACT_DISABLED and not needs_sticks:
+            self._emit(ev.WARNING, "Manual control lost (NAV_RCL_ACT 0: no action)", "failsafe")
+            return
+        response = failsafes.HOLD if action == DLL_ACT_DISABLED else failsafes.link_loss_response(
+            action, self._home is not None)
+        self._start_failsafe(MANUAL_CONTROL_FAILSAFE)
+        self._announce_and_respond(response, "manual control lost")
+        if response == failsafes.HOLD and (self.main_mode, self.sub_mode) != mode:
+            self._manual.fell_back(mode, (self.main_mode, self.sub_mode))
+
     def _run_failsafe_action(self, action: int, cause: str) -> None:
         response = failsafes.link_loss_response(action, self._home is not None)
         if response == failsafes.HOLD and action != DLL_ACT_HOLD:
@@ -762,7 +843,7 @@ class Commander(FailureReactions):
 
     def _announce_and_respond(self, response: str, cause: str) -> None:
         """'Failsafe: <cause>, <what it does>' (CRITICAL), then the response carried out."""
-        self._emit(ev.CRITICAL, f"Failsafe: {cause}, {failsafes.ANNOUNCEMENTS[response]}", "failsafe")
+        self._emit(ev.CRITICAL, f"Failsafe: {cause}, {RESPONSE_ANNOUNCEMENTS[response]}", "failsafe")
         self._respond(response, cause)
 
     def _start_failsafe(self, name: str) -> None:
@@ -785,8 +866,10 @@ class Commander(FailureReactions):
             result = self.request_rtl()
         elif response == failsafes.LAND:
             result = self.request_land()
-        elif response == failsafes.POSITION:
-            result = self.request_mode(MAIN_POSCTL, 0)
+        elif response in offboard_loss.MANUAL_FALLBACK_MODES:
+            result = self.request_mode(offboard_loss.MANUAL_FALLBACK_MODES[response], 0)
+            if not result.ok:                 # PX4's chain goes on to Hold (offboard_loss.py)
+                result = self.request_hold()
         elif hold_ned_m is not None:
             self._nav.hold_at(hold_ned_m, self._core.state.yaw_rad)
             self._set_mode(MAIN_AUTO, SUB_AUTO_LOITER, f" ({cause})")
