@@ -436,6 +436,12 @@ def test_mavsdk_failure_plugin_gps_off_descends_and_lands_near_the_point(stack):
         wait_for("MAVSDK health all ok", telemetry.health_all_ok, status=lambda: str(telemetry.health()))
         param.set_param_int("SYS_FAILURE_EN", 1)
         failure = Failure(system)         # after the parameter: the plugin reads SYS_FAILURE_EN when it starts
+        # the manual-control test before this one stopped its stick stream: let the vehicle see the signal
+        # lost before arming, so that it is not a loss in flight (PX4: lost at arming, ignored); the signal
+        # counts as present within COM_RC_LOSS_T (0.5 s) on the sim clock or on the wall clock
+        # (commander/manual_signal.py), so wait for both
+        time.sleep(1.0)
+        sleep_sim(truth, 1.0)
         action.set_takeoff_altitude(GPS_OFF_TAKEOFF_M)
         action.arm()
         action.takeoff()
