@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import pytest
+from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.commander.state_machine import UPDATE_PERIOD_US
+from autopilot.mavlink.vehicle_messages import system_status
 from commander_fakes import DT_US, Rig
 
 STEP_S = UPDATE_PERIOD_US / 1e6   # the commander steps at 50 Hz of sim time
@@ -65,10 +67,12 @@ def test_gcs_loss_failsafe_after_timeout_and_not_before(action, mode):
     # heartbeats are stamped at the commander's last step, detection happens at a step: +-1 step each
     assert 5.0 - STEP_S <= waited_s <= 5.0 + 2 * STEP_S, f"loss detected {waited_s:.3f} s after the last heartbeat"
     assert rig.cmd.status.failsafe == "GCS link lost"
+    assert system_status(rig.cmd.status) == mavlink.MAV_STATE_CRITICAL, "HEARTBEAT during the failsafe"
     assert rig.cmd.mode_name == mode, rig.recorder.texts("failsafe")
     assert any(t.startswith("Failsafe: GCS link lost") for t in rig.recorder.texts("failsafe"))
     rig.cmd.note_gcs_heartbeat(rig.t_us)
     assert rig.cmd.status.failsafe is None and not rig.cmd.status.gcs_link_lost
+    assert system_status(rig.cmd.status) == mavlink.MAV_STATE_ACTIVE
     assert "GCS link regained" in rig.recorder.texts("failsafe")
     assert rig.cmd.mode_name == mode, "the failsafe mode stays after the link returns (PX4)"
 

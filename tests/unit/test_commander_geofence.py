@@ -6,8 +6,10 @@ from __future__ import annotations
 import math
 
 import pytest
+from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.geofence.breach import FENCE_TEXT, MAX_ALTITUDE_TEXT, MAX_DISTANCE_TEXT
+from autopilot.mavlink.vehicle_messages import system_status
 from commander_fakes import HOME, Rig
 from plan_fakes import FakePlanSource, circle_item, square_items
 
@@ -78,6 +80,8 @@ def test_return_and_land_actions(action, mode):
     assert geofence_texts(rig) == [f"{FENCE_TEXT}, {words}"], rig.recorder.texts()
     assert rig.recorder.texts("mode")[-1].startswith(f"Mode {mode}"), rig.recorder.texts("mode")
     assert acted_at < EDGE_M + 1.0, acted_at
+    assert rig.cmd.status.failsafe is not None and system_status(rig.cmd.status) == mavlink.MAV_STATE_CRITICAL, \
+        f"HEARTBEAT during the geofence action: {rig.cmd.status.failsafe}"
 
 
 def test_warning_only_keeps_flying_and_warns_once():

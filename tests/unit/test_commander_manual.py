@@ -6,6 +6,7 @@ COM_RCL_EXCEPT, COM_RC_IN_MODE's sources, and the stick override (COM_RC_OVERRID
 from __future__ import annotations
 
 import pytest
+from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.commander import manual_mode as mm
 from autopilot.commander.manual_signal import ManualControlSignal, ManualSticks
@@ -17,6 +18,7 @@ from autopilot.commander.status import MANUAL_SIGNAL_DISABLED, MANUAL_SIGNAL_MIS
 from autopilot.navigator.manual import PHASES, POSITION
 from autopilot.params.definitions import all_param_defs
 from autopilot.params.store import ParamStore
+from autopilot.mavlink.vehicle_messages import system_status
 from commander_fakes import Rig
 from contract.hil_timing import SENSOR_PERIOD_US
 
@@ -118,9 +120,11 @@ def test_loss_runs_nav_rcl_act_return_within_com_rc_loss_t_and_one_commander_per
     assert 0.5 <= reaction_s <= LOSS_BOUND_S, f"loss -> Return {reaction_s:.3f} s after the last sample"
     assert "Failsafe: manual control lost, returning" in rig.recorder.texts("failsafe")
     assert rig.cmd.status.failsafe == MANUAL_CONTROL_FAILSAFE
+    assert system_status(rig.cmd.status) == mavlink.MAV_STATE_CRITICAL, "HEARTBEAT during the failsafe"
     fly(rig, CENTRE, 0.1)                                     # regained: Return goes on (PX4), failsafe cleared
     assert "Manual control regained" in rig.recorder.texts("failsafe")
     assert rig.cmd.mode_name == "AUTO.RTL" and rig.cmd.status.failsafe is None
+    assert system_status(rig.cmd.status) == mavlink.MAV_STATE_ACTIVE
 
 
 def test_a_hold_the_loss_started_hands_back_to_the_mode_before_when_the_sticks_return():
