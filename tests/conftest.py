@@ -9,11 +9,31 @@ in-process flights. The markers are registered in pyproject.toml (--strict-marke
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 
 import pytest
 
 TESTS_DIR = Path(__file__).resolve().parent
+BYTECODE_CACHE_DIR = TESTS_DIR.parent / ".pytest_cache" / "pycache"
+
+
+def cache_bytecode_outside_the_tree() -> None:
+    """Under PYTHONDONTWRITEBYTECODE (set on CI images to keep checkouts free of .pyc files) every
+    test module's assertion rewrite and every simulator and autopilot a test starts (about 140 a
+    run) would compile their sources anew, 0.2-0.3 s of CPU each. The bytecode goes to
+    .pytest_cache/pycache instead (PYTHONPYCACHEPREFIX, inherited by the child processes): the
+    checkout stays clean and each source is compiled once. A prefix the user set is kept."""
+    if not sys.dont_write_bytecode or sys.pycache_prefix is not None:
+        return
+    sys.pycache_prefix = str(BYTECODE_CACHE_DIR)
+    sys.dont_write_bytecode = False
+    os.environ["PYTHONPYCACHEPREFIX"] = sys.pycache_prefix
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+
+
+cache_bytecode_outside_the_tree()
 MARKERS_BY_DIRECTORY = {
     "integration": ("stack",),
     "closed_loop": ("stack", "closed_loop"),

@@ -39,6 +39,7 @@ class MotorFailureDetector:
     def __init__(self, torque_columns, inertia_frd_kg_m2) -> None:
         self._b = np.array(torque_columns, dtype=float)
         self._inertia = np.array(inertia_frd_kg_m2, dtype=float)
+        self._inertia_rows = tuple(tuple(row) for row in self._inertia.tolist())
         self._b_norm2 = np.maximum(np.einsum("ij,ij->j", self._b, self._b), 1e-12)
         self.n_motors = self._b.shape[1]
         self._prev_omega = np.full(3, math.nan)
@@ -60,25 +61,34 @@ class MotorFailureDetector:
     def update(self, t_us: int, omega_frd_rad_s, eta, flying: bool, threshold: float, trigger_s: float) -> int:
         """One step; eta: the thrust fractions commanded now (used for the next interval).
         Returns failed_mask."""
-        omega = np.asarray(omega_frd_rad_s, dtype=float)
-        if not flying or not np.all(np.isfinite(omega)) or not np.all(np.isfinite(eta)):
+        wx, wy, wz = (float(v) for v in omega_frd_rad_s)   # 3-vectors in scalars: 50 Hz, every flight
+        eta = np.asarray(eta, dtype=float)
+        if not flying or not math.isfinite(wx + wy + wz + sum(eta.tolist())):
             self.reset()
             return self.failed_mask
         dt_s = (t_us - self._prev_t_us) * 1e-6
-        if self._prev_t_us < 0 or not 0.0 < dt_s <= MAX_STEP_S or not np.all(np.isfinite(self._prev_omega)):
-            self._remember(t_us, omega, eta)
+        px, py, pz = self._prev_omega.tolist()
+        if self._prev_t_us < 0 or not 0.0 < dt_s <= MAX_STEP_S or not math.isfinite(px + py + pz):
+            self._remember(t_us, (wx, wy, wz), eta)
             return self.failed_mask
-        alpha = (omega - self._prev_omega) / dt_s
-        i_w = self._inertia @ omega
-        measured = self._inertia @ alpha + np.cross(omega, i_w)
-        expected = self._b @ self._prev_eta
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self._inertia_rows
+        ax, ay, az = (wx - px) / dt_s, (wy - py) / dt_s, (wz - pz) / dt_s
+        hx = i00 * wx + i01 * wy + i02 * wz          # I w, kg m^2/s
+        hy = i10 * wx + i11 * wy + i12 * wz
+        hz = i20 * wx + i21 * wy + i22 * wz
+        measured = (i00 * ax + i01 * ay + i02 * az + wy * hz - wz * hy,
+                    i10 * ax + i11 * ay + i12 * az + wz * hx - wx * hz,
+                    i20 * ax + i21 * ay + i22 * az + wx * hy - wy * hx)
+        expected = (self._b @ self._prev_eta).tolist()
         k = 1.0 - math.exp(-dt_s / RESIDUAL_TAU_S)
-        self.residual_frd_nm += k * (measured - expected - self.residual_frd_nm)
-        self._remember(t_us, omega, eta)
+        r = self.residual_frd_nm
+        for axis in range(3):
+            r[axis] += k * (measured[axis] - expected[axis] - r[axis])
+        self._remember(t_us, (wx, wy, wz), eta)
         self._judge(t_us, threshold, trigger_s)
         return self.failed_mask
 
-    def _remember(self, t_us: int, omega: np.ndarray, eta) -> None:
+    def _remember(self, t_us: int, omega, eta) -> None:
         self._prev_omega[:] = omega
         self._prev_t_us = int(t_us)
         self._prev_eta[:] = eta
@@ -86,9 +96,9 @@ class MotorFailureDetector:
     def _judge(self, t_us: int, threshold: float, trigger_s: float) -> None:
         r = self.residual_frd_nm
         self.missing_fraction[:] = -(r @ self._b) / self._b_norm2
-        k = int(np.argmax(self.missing_fraction))
+        k = int(self.missing_fraction.argmax())
         s = float(self.missing_fraction[k])
-        r_norm = float(np.linalg.norm(r))
+        r_norm = math.hypot(*r.tolist())
         explained = s * math.sqrt(self._b_norm2[k]) / r_norm if r_norm > 0.0 else 0.0
         if self.failed_mask or s < threshold or explained < EXPLAINED_SHARE:
             self._suspect = -1

@@ -64,31 +64,31 @@ class PointMassVehicle:
             self.thrust = THR_IDLE
             self._ground_or_fall(dt_s, powered=False)
             return
-        v_cmd = np.zeros(3)
-        for i in range(3):
-            p, v = setpoint.pos_ned_m[i], setpoint.vel_ned_m_s[i]
+        pos, vel = self.pos_ned_m.tolist(), self.vel_ned_m_s.tolist()   # scalars: 250 Hz in every test
+        v_cmd = [0.0, 0.0, 0.0]
+        for i, (p, v) in enumerate(zip(setpoint.pos_ned_m.tolist(), setpoint.vel_ned_m_s.tolist())):
             ff = 0.0 if math.isnan(v) else v
-            v_cmd[i] = ff + self.POS_GAIN_1_S * (p - self.pos_ned_m[i]) if not math.isnan(p) else ff
+            v_cmd[i] = ff + self.POS_GAIN_1_S * (p - pos[i]) if not math.isnan(p) else ff
         v_cmd[2] = min(v_cmd[2], _or(setpoint.max_descent_m_s, 1.5))
         v_cmd[2] = max(v_cmd[2], -_or(setpoint.max_climb_m_s, 3.0))
         xy = math.hypot(v_cmd[0], v_cmd[1])
         lim = _or(setpoint.max_speed_xy_m_s, 12.0)
         if xy > lim:
-            v_cmd[:2] *= lim / xy
-        old = self.vel_ned_m_s.copy()
-        self.vel_ned_m_s += (v_cmd - self.vel_ned_m_s) * min(1.0, dt_s / self.VEL_TAU_S)
+            v_cmd[0], v_cmd[1] = v_cmd[0] * lim / xy, v_cmd[1] * lim / xy
         if not math.isnan(setpoint.yaw_rad):
             self.yaw_rad = setpoint.yaw_rad
-        pushing_down = self.on_ground and v_cmd[2] >= 0.0
-        if pushing_down:
+        if self.on_ground and v_cmd[2] >= 0.0:       # pushed into the ground
             self.thrust = max(THR_MIN, min(self.thrust, THR_HOVER) - self.THRUST_UNWIND_PER_S * dt_s)
             self.vel_ned_m_s[:] = 0.0
             self.accel_ned_m_s2[:] = 0.0
             return
-        self.thrust = THR_HOVER - (self.vel_ned_m_s[2] - old[2]) / dt_s / GRAVITY_M_S2 * THR_HOVER
+        gain = min(1.0, dt_s / self.VEL_TAU_S)
+        new_vel = [v + (c - v) * gain for v, c in zip(vel, v_cmd)]
+        self.thrust = THR_HOVER - (new_vel[2] - vel[2]) / dt_s / GRAVITY_M_S2 * THR_HOVER
         self.on_ground = False
-        self.pos_ned_m += self.vel_ned_m_s * dt_s
-        self.accel_ned_m_s2 = (self.vel_ned_m_s - old) / dt_s
+        self.vel_ned_m_s[:] = new_vel
+        self.pos_ned_m[:] = [p + v * dt_s for p, v in zip(pos, new_vel)]
+        self.accel_ned_m_s2 = np.array([(n - o) / dt_s for n, o in zip(new_vel, vel)])
         self._touch_ground()
 
     def _ground_or_fall(self, dt_s: float, powered: bool) -> None:
