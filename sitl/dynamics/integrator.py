@@ -21,7 +21,7 @@ from .layout import (B_DRAG_ON, B_GROUND_ON, B_GYRO_ON, B_INV_MASS, ERR_BAD_DT,
                      O_MEAN_OMEGA, O_MEAN_SPECIFIC_FORCE, O_ON_GROUND, O_SPECIFIC_FORCE, OK,
                      S_OMEGA, S_QUAT, S_VEL, W_FORCE)
 from .rigid_body import (JIT, air_velocity_frd, body_drag_force, normalize_quaternion,
-                         rigid_body_derivative, rotation_from_quat)
+                         rigid_body_derivative, rotation_from_quat, transfer_rotor_momentum)
 from .rotor_drag import inplane_drag_wrench
 from .rotors import advance_actuators, stage_rotor_wrenches
 
@@ -58,6 +58,11 @@ def check_inputs(state, rotors, servos, w_cmd, servo_cmd, wind_ned, dt):
 def rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag):
     """Classic fourth-order Runge-Kutta over the 13 rigid-body states, in place.
 
+    The rate is advanced as the total angular momentum L = I omega + h would be: each stage
+    state and the end state take the exact rotor momentum change since the step's start
+    (wrench rows 0, 1, 2 hold h at t, t + dt/2, t + dt), so the rotors' reaction -dh/dt
+    reaches the body in full, whatever the quadrature would make of dh/dt (rigid_body.py).
+
     Returns the integrals over the step of the specific force (FRD, m/s) and of the body rate
     (FRD, rad), by the same quadrature (weights dt/6, dt/3, dt/3, dt/6 on the four stages):
     what an IMU's delta-velocity and delta-angle accumulate, the ground excepted.
@@ -74,6 +79,7 @@ def rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag):
     daz = sixth * state[S_OMEGA + 2]
     for k in range(N_RIGID):
         rk[X_TMP, k] = state[k] + half * rk[K1, k]
+    transfer_rotor_momentum(rk[X_TMP], body, wrench[0], wrench[1])
     fx, fy, fz = rigid_body_derivative(rk[X_TMP], body, wrench[1], wind_ned, rot, drag, rk[K2])
     dvx += third * fx
     dvy += third * fy
@@ -83,6 +89,7 @@ def rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag):
     daz += third * rk[X_TMP, S_OMEGA + 2]
     for k in range(N_RIGID):
         rk[X_TMP, k] = state[k] + half * rk[K2, k]
+    transfer_rotor_momentum(rk[X_TMP], body, wrench[0], wrench[1])
     fx, fy, fz = rigid_body_derivative(rk[X_TMP], body, wrench[1], wind_ned, rot, drag, rk[K3])
     dvx += third * fx
     dvy += third * fy
@@ -92,6 +99,7 @@ def rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag):
     daz += third * rk[X_TMP, S_OMEGA + 2]
     for k in range(N_RIGID):
         rk[X_TMP, k] = state[k] + dt * rk[K3, k]
+    transfer_rotor_momentum(rk[X_TMP], body, wrench[0], wrench[2])
     fx, fy, fz = rigid_body_derivative(rk[X_TMP], body, wrench[2], wind_ned, rot, drag, rk[K4])
     dvx += sixth * fx
     dvy += sixth * fy
@@ -101,6 +109,7 @@ def rk4_rigid_body(state, body, wrench, wind_ned, dt, rk, rot, drag):
     daz += sixth * rk[X_TMP, S_OMEGA + 2]
     for k in range(N_RIGID):
         state[k] += sixth * (rk[K1, k] + 2.0 * rk[K2, k] + 2.0 * rk[K3, k] + rk[K4, k])
+    transfer_rotor_momentum(state, body, wrench[0], wrench[2])
     return dvx, dvy, dvz, dax, day, daz
 
 

@@ -1,8 +1,17 @@
 """Newton-Euler rigid-body equations in the body frame (numba kernels).
 
     m (dV/dt + omega x V) = F            V: velocity of the centre of mass, body FRD
-    I domega/dt + omega x (I omega + h) = M   h: angular momentum of the spinning rotors
+    dL/dt + omega x L = M,  L = I omega + h    h: angular momentum of the spinning rotors
     dp/dt = R(q) V,  dq/dt = 1/2 q (x) [0, omega]
+
+so I domega/dt = M - omega x (I omega + h) - dh/dt: the gyroscopic torque -omega x h and the
+rotors' reaction to their own speed and tilt changes, -dh/dt (the "inertial counter moment" of
+"Structural Design and Non-linear Modeling of a Highly Stable Multi-Rotor Hovercraft", section
+2.2.5). The rotor speeds and servo angles are known in closed form over a step (rotors.py), so
+h is known exactly at the RK4 stage times; `rigid_body_derivative` gives domega/dt without the
+-dh/dt term and `transfer_rotor_momentum` takes the exact change of h from the body's rate
+wherever RK4 forms a stage state or the end state. That is RK4 on L with h(t) given, and
+hands the body exactly the momentum the rotors gained or lost (integrator.py).
 
 F holds the rotor forces, the in-plane rotor drag (rotor_drag.py), body drag on the
 air-relative velocity and gravity; M the rotor moments and the moment of the in-plane rotor
@@ -22,7 +31,7 @@ from .layout import (B_DRAG_LIN, B_DRAG_ON, B_DRAG_QUAD, B_GRAVITY, B_INERTIA, B
 from .rotor_drag import inplane_drag_wrench
 
 __all__ = ["JIT", "air_velocity_frd", "body_drag_force", "normalize_quaternion",
-           "rigid_body_derivative", "rotation_from_quat"]
+           "rigid_body_derivative", "rotation_from_quat", "transfer_rotor_momentum"]
 
 
 @njit(inline="always", **JIT)
@@ -120,7 +129,7 @@ def rigid_body_derivative(x, body, wrench, wind_ned, rot, drag, dxdt):
     dxdt[S_QUAT + 2] = 0.5 * (qw * wy + qz * wx - qx * wz)
     dxdt[S_QUAT + 3] = 0.5 * (qw * wz + qx * wy - qy * wx)
 
-    # rates: I domega/dt = M - omega x (I omega + h)
+    # rates: I domega/dt = M - omega x (I omega + h); the -dh/dt part: transfer_rotor_momentum
     inertia = B_INERTIA
     lx = body[inertia] * wx + body[inertia + 1] * wy + body[inertia + 2] * wz + wrench[W_MOMENTUM]
     ly = body[inertia + 3] * wx + body[inertia + 4] * wy + body[inertia + 5] * wz \
@@ -135,3 +144,16 @@ def rigid_body_derivative(x, body, wrench, wind_ned, rot, drag, dxdt):
     dxdt[S_OMEGA + 1] = body[inv + 3] * tx + body[inv + 4] * ty + body[inv + 5] * tz
     dxdt[S_OMEGA + 2] = body[inv + 6] * tx + body[inv + 7] * ty + body[inv + 8] * tz
     return sfx, sfy, sfz
+
+
+@njit(inline="always", **JIT)
+def transfer_rotor_momentum(x, body, wrench_from, wrench_to):
+    """x's body rate takes the rotors' momentum change: omega -= I^-1 (h_to - h_from) (FRD,
+    rad/s), with h the W_MOMENTUM of two stage rows (N m s). Total L = I omega + h is kept."""
+    dhx = wrench_to[W_MOMENTUM] - wrench_from[W_MOMENTUM]
+    dhy = wrench_to[W_MOMENTUM + 1] - wrench_from[W_MOMENTUM + 1]
+    dhz = wrench_to[W_MOMENTUM + 2] - wrench_from[W_MOMENTUM + 2]
+    inv = B_INV_INERTIA
+    x[S_OMEGA] -= body[inv] * dhx + body[inv + 1] * dhy + body[inv + 2] * dhz
+    x[S_OMEGA + 1] -= body[inv + 3] * dhx + body[inv + 4] * dhy + body[inv + 5] * dhz
+    x[S_OMEGA + 2] -= body[inv + 6] * dhx + body[inv + 7] * dhy + body[inv + 8] * dhz

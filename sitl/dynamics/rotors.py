@@ -8,8 +8,9 @@ Both are evaluated exactly at the RK4 stage times t = 0, dt/2, dt, so the rigid-
 the true rotor wrench at each stage, and the end values become the new rotor/servo state.
 
 Rotor i (docs/architecture.md): thrust kF w^2 along its axis, drag torque -spin kM w^2 axis,
-angular momentum spin J w axis, in-plane drag -c w P v_hub at its hub (rotor_drag.py). A servo
-turns the axis about its tilt axis (Rodrigues).
+angular momentum spin J w axis (its gyroscopic torque and its change's reaction on the body:
+rigid_body.py), in-plane drag -c w P v_hub at its hub (rotor_drag.py). A servo turns the axis
+about its tilt axis (Rodrigues).
 """
 
 from __future__ import annotations

@@ -52,7 +52,7 @@ class PhysicsParams:
     gravity_m_s2: float = GRAVITY_M_S2  # down along NED z
     ground: bool = True  # ground plane at z = 0 NED
     drag: bool = True  # body drag and in-plane rotor drag from the airframe's coefficients
-    gyroscopic: bool = True  # rotor gyroscopic torque
+    gyroscopic: bool = True  # rotor angular momentum h: gyroscopic torque and -dh/dt reaction
 
 
 class VehicleError(ValueError):
