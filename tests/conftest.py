@@ -34,6 +34,20 @@ def cache_bytecode_outside_the_tree() -> None:
 
 
 cache_bytecode_outside_the_tree()
+
+
+def children_import_the_checkout() -> None:
+    """Every process a test starts (simulators, autopilots, stacks, scripts, whatever its working
+    directory) imports the packages of this checkout, as the tests themselves do, never an older
+    copy installed in site-packages by `pip install .`; one copy also means one numba kernel cache
+    to compile on a fresh clone instead of two."""
+    root = str(TESTS_DIR.parent)
+    paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    if root not in paths:
+        os.environ["PYTHONPATH"] = os.pathsep.join([root, *paths])
+
+
+children_import_the_checkout()
 MARKERS_BY_DIRECTORY = {
     "integration": ("stack",),
     "closed_loop": ("stack", "closed_loop"),
