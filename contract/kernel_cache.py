@@ -82,6 +82,22 @@ def compile_lock(root: Path, should_stop: Callable[[], bool] = lambda: False) ->
             handle.close()       # closing the file releases the lock
 
 
+def lock_held(root: Path) -> bool:
+    """Whether some process holds root's compile lock now (it compiles, or loads, the package's
+    kernels). A probe: takes and drops the lock at once if it is free."""
+    lock = root / "__pycache__" / LOCK_NAME
+    if fcntl is None or not lock.is_file():
+        return False
+    try:
+        with open(lock, "a+b") as handle:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:
+        return False
+    return False      # closing the file released it
+
+
 def _take(handle, should_stop: Callable[[], bool]) -> bool:
     while True:
         try:

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from contract import ports
+from fleet.kernel_progress import compile_note
 from fleet.launcher import Child, Supervisor
 from fleet.readiness import ReadinessMonitor
 from fleet.zenoh_router import DEFAULT_LISTEN, open_client_retrying, open_router
@@ -196,7 +197,8 @@ class Stack:
                     + self.tails(self.supervisor.children)
                 )
             if now_s >= next_progress_s:
-                self.progress(f"waiting ({now_s - start_s:.0f} s): {self.readiness.describe()}")
+                compiling = compile_note()
+                self.progress(f"waiting ({now_s - start_s:.0f} s): {compiling or self.readiness.describe()}")
                 next_progress_s = now_s + PROGRESS_PERIOD_S
             time.sleep(POLL_S)
 
