@@ -14,6 +14,7 @@ from .children import sitl_command, stop_process, wait_for_line
 from .cpu import CpuWindow
 from .key_counter import KeyCounter, kinds_of_counts
 from .key_kinds import UNRECORDED_KEYS
+from .memory import ProcessMemory, sample_memory
 from .monitor_watch import MONITOR_REFRESH_S, MonitorWatch
 from .recording_figures import RecordingFigures, analyse_recording
 
@@ -32,6 +33,7 @@ class Run:
     cpu: CpuWindow
     unrecorded: dict[str, dict[int, float]] = field(default_factory=dict)  # kind -> instance -> Hz
     step_costs: dict[str, dict[str, float]] = field(default_factory=dict)  # process -> figure -> us
+    memory: dict[str, list[ProcessMemory]] = field(default_factory=dict)   # role -> at the window's end
 
 
 def measure(stack: Stack, args, out: Path) -> Run:
@@ -56,6 +58,7 @@ def measure(stack: Stack, args, out: Path) -> Run:
             stack.raise_if_child_died()
             print(f"  {time.monotonic() - t0_s:5.1f} s of {args.duration:g} s", flush=True)
         cpu.stop()
+        memory = sample_memory(os.getpid())
         t1_s = time.monotonic()
         unrecorded = {}
         if counter is not None:
@@ -67,4 +70,4 @@ def measure(stack: Stack, args, out: Path) -> Run:
     summary = [line for line in rest.splitlines() if "received;" in line or line.startswith("  ")]
     return Run(recording=analyse_recording(out), recorder_exit=recorder.returncode,
                recorder_summary=summary, snapshots=watch.between(t0_s, t1_s),
-               monitor_wall_s=t1_s - t0_s, cpu=cpu, unrecorded=unrecorded)
+               monitor_wall_s=t1_s - t0_s, cpu=cpu, unrecorded=unrecorded, memory=memory)

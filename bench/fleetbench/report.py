@@ -7,6 +7,7 @@ import statistics
 from .cpu import CpuWindow
 from .key_kinds import MONITORED_KINDS, NOMINAL_HZ, UNRECORDED_KEYS
 from .measure import Run
+from .memory import memory_lines
 from .monitor_watch import MONITOR_REFRESH_S, newest_age_s
 from .verdicts import monitor_share, verdicts
 
@@ -101,7 +102,7 @@ def report(run: Run, args) -> bool:
     """Print everything; True when every target passed."""
     print(f"\nfleet load: {args.vehicles} vehicles, --speed {args.speed:g}, {run.monitor_wall_s:.1f} s")
     for line in (rate_table(run, args) + total_lines(run, args) + monitor_lines(run) + cpu_lines(run.cpu)
-                 + step_cost_lines(run.step_costs)):
+                 + step_cost_lines(run.step_costs) + memory_lines(run.memory)):
         print(line)
     print("recorder: " + ("\n  ".join(run.recorder_summary[:1]) or f"exit {run.recorder_exit}"))
     results = verdicts(run, args)

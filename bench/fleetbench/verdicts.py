@@ -5,6 +5,7 @@ import math
 
 from .key_kinds import NOMINAL_HZ
 from .measure import Run
+from .memory import memory_verdict
 from .monitor_watch import MONITOR_REFRESH_S, newest_age_s
 from .recording_figures import KindFigures
 
@@ -23,7 +24,7 @@ def monitor_share(run: Run) -> tuple[int, int]:
 
 def verdicts(run: Run, args) -> list[tuple[bool, str]]:
     return [rate_verdict(run, args), recorder_verdict(run), speed_verdict(run, args),
-            monitor_verdict(run, args)]
+            monitor_verdict(run, args), memory_verdict(run.memory)]
 
 
 def rate_verdict(run: Run, args) -> tuple[bool, str]:
