@@ -3,7 +3,10 @@
 The flight itself is gcs_scripts.takeoff_hover_land.fly over the stack's MAVLink GCS port. While
 it flies, the simulator's ground truth (Zenoh `sitl/{i}/truth`) and the autopilot's
 LOCAL_POSITION_NED are recorded; the figures are computed from ground truth when it arrived,
-else from LOCAL_POSITION_NED. Used by `sitl demo`, the flight-quality tests and the benchmark.
+else from LOCAL_POSITION_NED. Beside them: the control error (the estimate about the takeoff
+point, from LOCAL_POSITION_NED) and the navigation error over the hover (truth - estimate,
+geodetic, fleet/navigation_error.py), so a hover figure against truth can be told apart into
+controller and sensors. Used by `sitl demo`, the flight-quality tests and the benchmark.
 
 Clocks: the step times are vehicle time (the autopilot's time_boot_ms), which in lockstep is the
 simulation time of the HIL_SENSOR behind it (docs/commander.md "Time"), the clock of the ground
@@ -19,7 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from contract import ports
+from contract.autopilot_keys import estimate_key
+from contract.sitl_keys import truth_key
 from fleet.flight_metrics import FlightMetrics, MetricsError, StepTimes, compute_flight_metrics
+from fleet.navigation_error import GeodeticRecorder, NavigationError, navigation_error
 from fleet.stack import Stack
 from fleet.truth_recorder import PositionRecorder, TruthRecorder
 from gcs_scripts.common import MAV, ScriptError, Vehicle, connect
@@ -60,6 +66,7 @@ class DemoResult:
     disarmed: bool
     flight_vehicle_s: float  # connection to disarm, vehicle time
     flight_wall_s: float  # the same span, wall time
+    navigation: NavigationError | None = None  # truth - estimate over the hover; None without both
 
     @property
     def real_time_factor(self) -> float:
@@ -71,8 +78,11 @@ class DemoResult:
             lm = self.local_metrics
             lines.append(
                 f"autopilot's own estimate (LOCAL_POSITION_NED): hover RMS horizontal {lm.hover_rms_horizontal_m:.3f} m, "
-                f"vertical {lm.hover_rms_vertical_m:.3f} m, landing distance {lm.landing_distance_m:.3f} m"
+                f"vertical {lm.hover_rms_vertical_m:.3f} m, landing distance {lm.landing_distance_m:.3f} m "
+                "(the control error)"
             )
+        if self.navigation is not None:
+            lines.append(self.navigation.line("hover"))
         lines.append(f"disarmed after landing: {'yes' if self.disarmed else 'no'}")
         lines.append(
             f"real-time factor: {self.real_time_factor:.1f}x ({self.flight_vehicle_s:.1f} s of flight in "
@@ -133,6 +143,8 @@ def fly_measured(stack: Stack, alt_m: float, hover_s: float, instance: int = 0,
                  url: str | None = None) -> DemoResult:
     """Connect to vehicle `instance` of the stack, fly, measure. ScriptError on any failure."""
     truth = TruthRecorder(stack.session, instance) if stack.session is not None else None
+    geodetic = ([GeodeticRecorder(stack.session, truth_key(instance)),
+                 GeodeticRecorder(stack.session, estimate_key(instance))] if stack.session is not None else [])
     try:
         gcs_url = url or f"udpin:127.0.0.1:{stack.config.ports.gcs}"
         vehicle: Vehicle = connect(gcs_url, sysid=ports.system_id(instance))
@@ -149,7 +161,11 @@ def fly_measured(stack: Stack, alt_m: float, hover_s: float, instance: int = 0,
         finally:
             vehicle.conn.close()
         metrics, local_metrics = measure(timeline, alt_m, truth, local)
+        steps = step_times(timeline)
+        navigation = (navigation_error(geodetic[0].rows(), geodetic[1].rows(), steps.hover_start_s, steps.hover_end_s)
+                      if geodetic else None)
     finally:
-        if truth is not None:
-            truth.close()
-    return DemoResult(alt_m, hover_s, timeline, metrics, local_metrics, disarmed, flight_vehicle_s, flight_wall_s)
+        for recorder in ([truth] if truth is not None else []) + geodetic:
+            recorder.close()
+    return DemoResult(alt_m, hover_s, timeline, metrics, local_metrics, disarmed, flight_vehicle_s, flight_wall_s,
+                      navigation)

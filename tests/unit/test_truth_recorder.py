@@ -4,28 +4,7 @@ import json
 import numpy as np
 
 from fleet.truth_recorder import TruthStateRecorder
-
-
-class _Payload:
-    def __init__(self, data: bytes) -> None:
-        self._data = data
-
-    def to_bytes(self) -> bytes:
-        return self._data
-
-
-class _Sample:
-    def __init__(self, data: bytes) -> None:
-        self.payload = _Payload(data)
-
-
-class _Session:
-    def declare_subscriber(self, key, callback):
-        self.key, self.callback = key, callback
-        return self
-
-    def undeclare(self) -> None:
-        raise RuntimeError("session closed")          # close() must swallow it
+from zenoh_fakes import FakeSample as _Sample, FakeSession as _Session
 
 
 GOOD = {"time_usec": 2_000_000, "pos_ned_m": [1.0, 2.0, -3.0], "vel_ned_m_s": [0.5, 0.0, 0.0],
