@@ -2,9 +2,8 @@
 
 from .atmosphere import IsaState, geopotential_altitude_m, isa
 from contract.physical_constants import STANDARD_GRAVITY_M_S2 as GRAVITY_M_S2
-from .magnetic import (HOME_FIELD_NED_GAUSS, HOME_FIELD_SOURCE, dipole_field_ned_gauss,
-                       magnetic_field_ned_gauss)
+from .magnetic import HOME_FIELD_NED_GAUSS, HOME_FIELD_SOURCE, magnetic_field_ned_gauss
 from .wind import Wind
 
 __all__ = ["GRAVITY_M_S2", "HOME_FIELD_NED_GAUSS", "HOME_FIELD_SOURCE", "IsaState", "Wind",
-           "dipole_field_ned_gauss", "geopotential_altitude_m", "isa", "magnetic_field_ned_gauss"]
+           "geopotential_altitude_m", "isa", "magnetic_field_ned_gauss"]

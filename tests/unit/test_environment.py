@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from sitl.environment import (GRAVITY_M_S2, HOME_FIELD_NED_GAUSS, Wind, dipole_field_ned_gauss,
-                              geopotential_altitude_m, isa, magnetic_field_ned_gauss)
+from autopilot.estimator.params import ESTIMATOR_PARAMS
+from sitl.environment import (GRAVITY_M_S2, HOME_FIELD_NED_GAUSS, Wind, geopotential_altitude_m, isa,
+                              magnetic_field_ned_gauss)
+from sitl.environment.magnetic import WMM_EPOCH_YEAR, WMM_VALID_UNTIL_YEAR
 
 
 def test_standard_gravity():
@@ -54,44 +58,71 @@ def test_isa_rejects_bad_altitudes(bad):
         isa(bad)
 
 
-def test_home_field_matches_wmm2025_calculator():
+def test_home_field_constants_agree_with_the_model():
+    # HOME_FIELD_NED_GAUSS and EKF2_MAG_DECL's default are written down once (wmm-calculator
+    # 1.4.4, WMM2025 at 2026.0: X 21523.13, Y 1334.04, Z 43289.98 nT); the field the simulator
+    # computes at PX4's default home must still be that one
     field = magnetic_field_ned_gauss(47.397742, 8.545594, 488.0)
-    # NOAA wmm-calculator 1.4.4, WMM2025 at 2026-01-01: X 21523.13, Y 1334.04, Z 43289.98 nT
-    expected = np.array([21523.13, 1334.04, 43289.98]) * 1e-5
-    assert np.allclose(field, expected, atol=2e-8), f"home field {field} G, WMM {expected} G"
-    assert np.allclose(field, HOME_FIELD_NED_GAUSS, atol=2e-8)
+    assert np.allclose(field, HOME_FIELD_NED_GAUSS, atol=2e-8), f"home field {field} G, kept {HOME_FIELD_NED_GAUSS} G"
     declination_deg = math.degrees(math.atan2(field[1], field[0]))
-    assert abs(declination_deg - 3.547) < 1e-3, f"declination {declination_deg}"
+    decl_default_deg = next(p.default for p in ESTIMATOR_PARAMS if p.name == "EKF2_MAG_DECL")
+    assert abs(declination_deg - decl_default_deg) < 1e-3, f"declination {declination_deg} deg, EKF2_MAG_DECL {decl_default_deg}"
 
 
-# NOAA wmm-calculator 1.4.4 (WMM2025, 2026-01-01, height above the WGS84 ellipsoid), nT
-WMM_REFERENCE_POINTS = [
-    (-33.9, 18.4, 0.0, (9551.823, -4780.901, -22616.870)),  # Cape Town
-    (64.1, -21.9, 100.0, (12995.063, -2583.660, 50866.264)),  # Reykjavik
-    (-77.8, 166.7, 50.0, (-8124.637, 6803.453, -61063.897)),  # McMurdo
-    (0.0, -60.0, 3000.0, (25263.165, -7625.043, 4258.959)),  # equator, South America
-    (35.7, 139.7, 40.0, (30116.387, -4185.267, 35670.192)),  # Tokyo
+# NOAA NCEI's published WMM2025 test values (WMM2025_TEST_VALUES.txt, released with the
+# WMM2025 Technical Report and coefficient file): decimal year, height above the WGS84
+# ellipsoid km, geodetic lat deg, lon deg, X north nT, Y east nT, Z down nT, declination deg,
+# inclination deg, as printed (0.1 nT, 0.01 deg)
+NOAA_WMM2025_TEST_VALUES = [
+    (2025.0, 0.0, 80.0, 0.0, 6521.6, 145.9, 54791.5, 1.28, 83.21),
+    (2025.0, 0.0, 0.0, 120.0, 39677.8, -109.6, -10580.2, -0.16, -14.93),
+    (2025.0, 0.0, -80.0, 240.0, 6117.5, 15751.9, -52022.5, 68.78, -72.00),
+    (2025.0, 100.0, 80.0, 0.0, 6216.0, 92.4, 52598.8, 0.85, 83.26),
+    (2025.0, 100.0, 0.0, 120.0, 37688.6, -96.2, -10152.1, -0.15, -15.08),
+    (2025.0, 100.0, -80.0, 240.0, 5907.6, 14780.3, -49540.7, 68.21, -72.19),
+    (2027.5, 0.0, 80.0, 0.0, 6500.8, 294.5, 54869.4, 2.59, 83.24),
+    (2027.5, 0.0, 0.0, 120.0, 39701.6, -167.4, -10381.8, -0.24, -14.65),
+    (2027.5, 0.0, -80.0, 240.0, 6200.7, 15730.3, -51783.7, 68.49, -71.92),
+    (2027.5, 100.0, 80.0, 0.0, 6196.7, 233.8, 52670.5, 2.16, 83.29),
+    (2027.5, 100.0, 0.0, 120.0, 37711.5, -148.7, -9969.8, -0.23, -14.81),
+    (2027.5, 100.0, -80.0, 240.0, 5984.0, 14760.1, -49317.7, 67.93, -72.10),
 ]
+PRINTED_NT = 0.05 + 0.01  # half the printed unit of 0.1 nT, plus float slack
+PRINTED_DEG = 0.005 + 0.001  # half the printed unit of 0.01 deg, plus slack
 
 
-@pytest.mark.parametrize("lat, lon, alt, xyz_nt", WMM_REFERENCE_POINTS)
-def test_field_elsewhere_matches_wmm2025_calculator(lat, lon, alt, xyz_nt):
-    field_nt = magnetic_field_ned_gauss(lat, lon, alt) * 1e5
-    assert np.allclose(field_nt, xyz_nt, atol=0.01), f"({lat}, {lon}): {field_nt} nT vs {xyz_nt}"
+@pytest.mark.parametrize("year, height_km, lat, lon, x_nt, y_nt, z_nt, decl_deg, incl_deg", NOAA_WMM2025_TEST_VALUES)
+def test_field_matches_noaa_wmm2025_test_values(year, height_km, lat, lon, x_nt, y_nt, z_nt, decl_deg, incl_deg):
+    field_nt = magnetic_field_ned_gauss(lat, lon, height_km * 1000.0, year) * 1e5
+    error_nt = field_nt - (x_nt, y_nt, z_nt)
+    assert np.all(np.abs(error_nt) <= PRINTED_NT), f"{year} {height_km} km ({lat}, {lon}): {field_nt} nT, off by {error_nt}"
+    north, east, down = field_nt
+    decl = math.degrees(math.atan2(east, north))
+    incl = math.degrees(math.atan2(down, math.hypot(north, east)))
+    assert abs(decl - decl_deg) <= PRINTED_DEG and abs(incl - incl_deg) <= PRINTED_DEG, (decl, incl)
 
 
-def test_dipole_alone_is_a_poor_fit_in_europe():
-    dipole = dipole_field_ned_gauss(47.397742, 8.545594, 488.0)
-    declination_deg = math.degrees(math.atan2(dipole[1], dipole[0]))
-    assert -15.0 < declination_deg < -12.0, f"dipole declination {declination_deg}"
-    strength = np.linalg.norm(dipole)
-    assert 0.45 < strength < 0.51, f"dipole strength {strength} G"
+def test_the_package_carries_the_model_whose_validity_is_checked():
+    import wmm
+
+    coefficients = wmm.wmm_calc().load_coeffs()
+    assert (coefficients["model_name"], coefficients["epoch"]) == ("WMM-2025", WMM_EPOCH_YEAR), coefficients["model_name"]
+    assert WMM_VALID_UNTIL_YEAR == WMM_EPOCH_YEAR + 5.0
 
 
-@pytest.mark.parametrize("args", [(95.0, 0.0, 0.0), (0.0, 0.0, 2e6), (math.nan, 0.0, 0.0),
-                                  (0.0, 0.0, 0.0, 2040.0)])
+def test_importing_the_simulator_does_not_load_the_field_package():
+    # the package's import costs ~0.26 s; only building a sensor suite pays it
+    probe = "import sys, sitl.lockstep; print(sorted({'wmm', 'geomaglib'} & set(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "[]", f"importing sitl.lockstep loaded {done.stdout.strip()}"
+
+
+@pytest.mark.parametrize("args", [(95.0, 0.0, 0.0), (0.0, 400.0, 0.0), (0.0, -181.0, 0.0), (0.0, 0.0, 2e6),
+                                  (math.nan, 0.0, 0.0), (0.0, math.inf, 0.0), (0.0, 0.0, 0.0, 2040.0),
+                                  (0.0, 0.0, 0.0, 2030.0), (0.0, 0.0, 0.0, 2024.9), ("47", 8.5, 488.0)])
 def test_field_rejects_bad_positions(args):
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="magnetic field: "):
         magnetic_field_ned_gauss(*args)
 
 
