@@ -18,8 +18,10 @@ gives
     (declination +3.547 deg, inclination 63.520 deg, total 48363.69 nT),
 kept as HOME_FIELD_NED_GAUSS (EKF2_MAG_DECL's default is its declination).
 
-The package is imported inside the function: its import (geomaglib loads a geoid grid) costs
-about 0.26 s, which `import sitl.lockstep` and the command line need not pay.
+The package is imported inside the function: its import costs about 0.1 s (geomaglib builds a
+15-arc-minute geoid grid from a Python literal), which `import sitl.lockstep` and the command
+line need not pay; the first evaluation in a process, import included, takes 0.13-0.19 s, each
+further one about 7 ms.
 """
 
 from __future__ import annotations
@@ -66,7 +68,7 @@ def magnetic_field_ned_gauss(lat_deg: float, lon_deg: float, alt_m: float,
     """Earth's main field (WMM2025, degree 12) at geodetic lat/lon (deg) and alt_m (m above
     the WGS84 ellipsoid), NED (geodetic north, east, down), gauss, shape (3,)."""
     _check_position(lat_deg, lon_deg, alt_m, decimal_year)
-    import wmm  # 0.26 s: see the module docstring
+    import wmm  # about 0.1 s: see the module docstring
 
     model = wmm.wmm_calc()
     model.setup_env(float(lat_deg), float(lon_deg), float(alt_m), unit="m", msl=False)

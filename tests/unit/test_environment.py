@@ -111,7 +111,7 @@ def test_the_package_carries_the_model_whose_validity_is_checked():
 
 
 def test_importing_the_simulator_does_not_load_the_field_package():
-    # the package's import costs ~0.26 s; only building a sensor suite pays it
+    # the package's import costs ~0.1 s; only building a sensor suite pays it
     probe = "import sys, sitl.lockstep; print(sorted({'wmm', 'geomaglib'} & set(sys.modules)))"
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
