@@ -8,9 +8,10 @@ is built, never in the loop.
 
 Altitude: height above the WGS84 ellipsoid, as `wmm-calculator` means it with msl=False (its
 msl=True conversion is dropped in 1.4.4: the result is the same as msl=False). The home
-altitude the sensor suite passes is above mean sea level (sitl/geo.py); at PX4's default home
-the geoid lies 47 m above the ellipsoid (geomaglib's 15-arc-minute geoid grid), which moves the field by
-1.1 nT (2e-5 of it), far below the magnetometer's 6.3e-3 gauss noise per sample.
+altitude the sensor suite passes is above mean sea level (sitl/geo.py) and goes in as it is:
+at PX4's default home the geoid lies 47 m above the ellipsoid (geomaglib's 15-arc-minute geoid
+grid), which moves the field by 1.1 nT (2e-5 of it), far below the magnetometer's 6.3e-3 gauss
+noise per sample.
 
 For the default home (PX4's, 47.397742 N 8.545594 E, 488 m) at 2026.0, wmm-calculator 1.4.4
 gives
