@@ -299,17 +299,18 @@ def _right_pinv_into(B, M):
 
 @njit(cache=True)
 def _shift_range(base, v, n):
-    """Interval [lo, hi] of k with 0 <= base + k v <= 1 on the first n entries (lo > hi: none)."""
+    """Interval [lo, hi] of k with 0 <= base + k v <= 1 on the first n entries whose share v of
+    the collective is not negative (lo > hi: none). A rotor with a negative share (only with a
+    failed rotor: the one opposite it on a quad whose arms differ front to back, which the exact
+    zero-torque solution runs slightly below zero) would allow no collective but 0 at all; it is
+    left to the final clip at 0 instead, a small torque error."""
     lo = -1e30
     hi = 1e30
     for i in range(n):
         if v[i] > 1e-12:
             lo = max(lo, -base[i] / v[i])
             hi = min(hi, (1.0 - base[i]) / v[i])
-        elif v[i] < -1e-12:
-            lo = max(lo, (1.0 - base[i]) / v[i])
-            hi = min(hi, -base[i] / v[i])
-        elif base[i] < -1e-9 or base[i] > 1.0 + 1e-9:
+        elif v[i] >= -1e-12 and (base[i] < -1e-9 or base[i] > 1.0 + 1e-9):
             return 1.0, -1.0
     return lo, hi
 

@@ -66,7 +66,9 @@ CASES = (
     Case("GPS spoof 20 m over 20 s (sim)", "sim:gps-spoof:20,0,0:ramp=20", end_m=21.0, max_m=21.0),
     *(Case(f"motor {i} stopped, hex_x (sim)", f"sim:motor:{i}", "hex_x", MOTOR_LAND, "AUTO.LAND", (0.0, 0.5), 1.0, 6.0)
       for i in range(6)),
-    Case("motor 0 stopped, quad_x (sim)", "sim:motor:0", "quad_x", MOTOR_LAND, "AUTO.LAND", (0.0, 0.5), 2.0, 3.0),
+    # a quad without one motor cannot hover (two rotors at full thrust carry 0.92 of the Iris's weight)
+    # nor hold yaw: it comes down spinning and drifts while it does; never away (5 m of a 10 m fall)
+    Case("motor 0 stopped, quad_x (sim)", "sim:motor:0", "quad_x", MOTOR_LAND, "AUTO.LAND", (0.0, 0.5), 5.0, 5.0),
     Case("motor 1 off, quad_x, COM_ACT_FAIL_ACT 4 (inj)", f"inj:{MOTOR}:{OFF}:1", "quad_x",
          (("COM_ACT_FAIL_ACT", 4),), "TERMINATION", (0.0, 0.05), 2.0, 2.0),
     Case("motor 1 off, quad_x, PX4 defaults (inj)", f"inj:{MOTOR}:{OFF}:1", "quad_x", reaction="warning only",

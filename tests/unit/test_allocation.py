@@ -156,3 +156,23 @@ def test_airframe_without_yaw_authority_is_refused():
     }
     with pytest.raises(ValueError, match="rank deficient"):
         Allocator(autopilot_airframe_from_dict(data))
+
+
+@pytest.mark.parametrize("failed", range(4))
+def test_quad_x_without_one_motor_keeps_a_collective_when_the_exact_split_runs_a_rotor_below_zero(failed):
+    """The Iris arms differ front (0.22 m) to back (0.20 m): with one rotor removed, the zero-torque
+    split runs the opposite rotor slightly below zero (share -0.004 of the collective). That rotor
+    is clipped at 0 with a small torque error instead of leaving no collective at all (it left 0
+    thrust on every rotor, and the vehicle fell)."""
+    af = load_autopilot_airframe("quad_x")
+    alloc = Allocator(af)
+    alloc.set_failed_rotors([failed])
+    weight_n = af.mass_kg * STANDARD_GRAVITY_M_S2
+    most_n = 2 * af.rotors[0].thrust_max_n                 # two rotors at full thrust carry it all
+    for demand_n, want_n in ((0.5 * weight_n, 0.5 * weight_n), (weight_n, min(weight_n, most_n)),
+                             (1.2 * weight_n, min(1.2 * weight_n, most_n))):
+        alloc.allocate(np.array([0.0, 0.0, 0.0, demand_n]))
+        thrust_n = alloc.achieved[3]
+        assert thrust_n >= 0.97 * want_n, (failed, demand_n, thrust_n, want_n, alloc.eta)
+        assert np.max(np.abs(alloc.achieved[0:2])) < 0.1, (failed, alloc.achieved, alloc.eta)
+        assert abs(alloc.eta[failed]) < 1e-12, alloc.eta
