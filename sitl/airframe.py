@@ -57,7 +57,7 @@ class Rotor:
     w_max_rad_s: float  # rad/s, speed at full command
     tau_up_s: float  # s, first-order lag time constant when speeding up
     tau_down_s: float  # s, first-order lag time constant when slowing down
-    inertia_kg_m2: float  # kg m^2, prop + motor bell about the spin axis (rotor momentum h)
+    inertia_kg_m2: float  # kg m^2, rotor + prop inertia about its spin axis (gyroscopic torque)
     # N/((m/s)(rad/s)) = N s^2/m: in-plane drag -c |w| v_perp at the hub (0: none; optional)
     inplane_drag_n_s2_m: float
     servo: int | None  # index into Airframe.servos tilting this rotor's axis, or None

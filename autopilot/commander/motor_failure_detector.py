@@ -10,12 +10,7 @@ FD_ACT_MOT_THR / FD_ACT_MOT_TOUT); this one is ours. At each commander step (50 
     r            = tau_measured - tau_expected    low-passed with RESIDUAL_TAU_S
 
 A motor k that gives no thrust leaves r = -B_tau[:, k] eta_k: the residual lies along motor k's
-column, pointing against it. The motor is named from the roll and pitch rows alone (b_k below is
-the column's roll / pitch part, r the residual's): the yaw row also carries the rotors' reaction
-torque -J dw/dt (a stopping rotor hands its angular momentum to the body within the motor's time
-constant, and the speeds the others change to take over do the same), which the autopilot has no
-model of, and which points along another motor's yaw column. Motor k's missing thrust fraction is
-s_k = -(r . b_k) / |b_k|^2; motor k
+column, pointing against it. Its missing thrust fraction is s_k = -(r . b_k) / |b_k|^2; motor k
 is named failed when s_k is at least FD_MOT_RES_THR (a fraction of its maximum thrust), the
 column explains at least EXPLAINED_SHARE of the residual's length, and both held for
 FD_MOT_RES_TTRI seconds. The verdict latches (a stopped motor is removed from the allocation and
@@ -45,8 +40,7 @@ class MotorFailureDetector:
         self._b = np.array(torque_columns, dtype=float)
         self._inertia = np.array(inertia_frd_kg_m2, dtype=float)
         self._inertia_rows = tuple(tuple(row) for row in self._inertia.tolist())
-        self._b_tilt = self._b[0:2]         # roll and pitch rows: what names a motor (module docstring)
-        self._b_norm2 = np.maximum(np.einsum("ij,ij->j", self._b_tilt, self._b_tilt), 1e-12)
+        self._b_norm2 = np.maximum(np.einsum("ij,ij->j", self._b, self._b), 1e-12)
         self.n_motors = self._b.shape[1]
         self._prev_omega = np.full(3, math.nan)
         self._prev_t_us = -1
@@ -100,8 +94,8 @@ class MotorFailureDetector:
         self._prev_eta[:] = eta
 
     def _judge(self, t_us: int, threshold: float, trigger_s: float) -> None:
-        r = self.residual_frd_nm[0:2]
-        self.missing_fraction[:] = -(r @ self._b_tilt) / self._b_norm2
+        r = self.residual_frd_nm
+        self.missing_fraction[:] = -(r @ self._b) / self._b_norm2
         k = int(self.missing_fraction.argmax())
         s = float(self.missing_fraction[k])
         r_norm = math.hypot(*r.tolist())

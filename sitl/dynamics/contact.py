@@ -23,8 +23,8 @@ strongly unequal rotor speeds on the ground, the gyroscopic coupling tilts the b
 1e-7 rad/s, which the slop bounds at CONTACT_SLOP_M over the contact-point spacing; and the
 in-plane rotor drag, damping that start within the step, lets a held yaw torque creep the yaw
 by about 3e-8 rad/s (quad_x, two rotors at 400 rad/s: 0.05 N m; 4x less at half the step),
-which nothing bounds but stays below 1e-4 rad per hour. Likewise a rotor's reaction to its
-own spin-up, J dw/dt, strongest at the start of each step, leaves dt^2 / 12 times the angular
+which nothing bounds but stays below 1e-4 rad per hour. Likewise (PhysicsParams.rotor_reaction)
+a rotor's reaction to its own spin-up, J dw/dt, strongest at the start of each step, leaves dt^2 / 12 times the angular
 acceleration it would give the free body once per speed change (quad_x, two rotors 0 -> 400
 rad/s on the ground: 4.6e-6 rad of yaw; 4x less at half the step).
 """

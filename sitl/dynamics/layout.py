@@ -21,10 +21,11 @@ B_DRAG_QUAD = 23  # 3: N/(m/s)^2 per body axis
 B_GRAVITY = 26  # m/s^2, down along NED z
 B_FRICTION = 27  # Coulomb friction coefficient at the contact points
 B_GROUND_ON = 28  # 1.0: ground plane z = 0 NED present
-B_GYRO_ON = 29  # 1.0: rotor angular momentum on (gyroscopic torque and -dh/dt reaction)
+B_GYRO_ON = 29  # 1.0: rotor angular momentum on (gyroscopic torque, and -dh/dt with B_ROTOR_REACTION_ON)
 B_DRAG_ON = 30  # 1.0: body drag on
 B_CONTACT_RADIUS = 31  # m, largest distance of a contact point from the centre of mass
-N_BODY = 32
+B_ROTOR_REACTION_ON = 32  # 1.0: the rotors' -dh/dt reaction reaches the body (needs B_GYRO_ON)
+N_BODY = 33
 
 # ---- rotor table, one row per rotor
 R_POS = 0  # 3: hub position, FRD, m

@@ -26,7 +26,7 @@ import math
 from numba import njit
 
 from .jit import JIT
-from .layout import (B_DRAG_LIN, B_DRAG_ON, B_DRAG_QUAD, B_GRAVITY, B_INERTIA, B_INV_INERTIA,
+from .layout import (B_ROTOR_REACTION_ON, B_DRAG_LIN, B_DRAG_ON, B_DRAG_QUAD, B_GRAVITY, B_INERTIA, B_INV_INERTIA,
                      B_INV_MASS, S_OMEGA, S_POS, S_QUAT, S_VEL, W_FORCE, W_MOMENT, W_MOMENTUM)
 from .rotor_drag import inplane_drag_wrench
 
@@ -149,7 +149,10 @@ def rigid_body_derivative(x, body, wrench, wind_ned, rot, drag, dxdt):
 @njit(inline="always", **JIT)
 def transfer_rotor_momentum(x, body, wrench_from, wrench_to):
     """x's body rate takes the rotors' momentum change: omega -= I^-1 (h_to - h_from) (FRD,
-    rad/s), with h the W_MOMENTUM of two stage rows (N m s). Total L = I omega + h is kept."""
+    rad/s), with h the W_MOMENTUM of two stage rows (N m s). Total L = I omega + h is kept.
+    Nothing unless body[B_ROTOR_REACTION_ON] (PhysicsParams.rotor_reaction)."""
+    if body[B_ROTOR_REACTION_ON] == 0.0:
+        return
     dhx = wrench_to[W_MOMENTUM] - wrench_from[W_MOMENTUM]
     dhy = wrench_to[W_MOMENTUM + 1] - wrench_from[W_MOMENTUM + 1]
     dhz = wrench_to[W_MOMENTUM + 2] - wrench_from[W_MOMENTUM + 2]

@@ -52,7 +52,10 @@ class PhysicsParams:
     gravity_m_s2: float = GRAVITY_M_S2  # down along NED z
     ground: bool = True  # ground plane at z = 0 NED
     drag: bool = True  # body drag and in-plane rotor drag from the airframe's coefficients
-    gyroscopic: bool = True  # rotor angular momentum h: gyroscopic torque and -dh/dt reaction
+    gyroscopic: bool = True  # rotor angular momentum h: its gyroscopic torque
+    # the rotors' -dh/dt reaction on the body (with gyroscopic): off by default until the flight
+    # stack copes with the yaw kick of a stopping motor (docs/airframes.md, "Rotor inertia")
+    rotor_reaction: bool = False
 
 
 class VehicleError(ValueError):
@@ -72,6 +75,7 @@ def _body_array(airframe: Airframe, params: PhysicsParams) -> np.ndarray:
     body[L.B_FRICTION] = airframe.friction_coefficient
     body[L.B_GROUND_ON] = 1.0 if params.ground else 0.0
     body[L.B_GYRO_ON] = 1.0 if params.gyroscopic else 0.0
+    body[L.B_ROTOR_REACTION_ON] = 1.0 if params.gyroscopic and params.rotor_reaction else 0.0
     body[L.B_DRAG_ON] = 1.0 if params.drag else 0.0
     body[L.B_CONTACT_RADIUS] = float(np.max(np.linalg.norm(airframe.contact_points_frd_m, axis=1)))
     return body

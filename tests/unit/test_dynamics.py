@@ -205,16 +205,7 @@ def test_yaw_torque_below_friction_limit_does_not_spin_on_ground(quad):
     truth = vehicle.truth()
     yaw_steady = yaw_rad() - yaw_after_spin_up
     slide = float(np.linalg.norm(truth.pos_ned_m[:2]))
-    # rad: the ground holds the rotors' spin-up reaction J dw/dt (3.1 N m at the start) with
-    # an impulse that contact.py spreads evenly over its step, while the reaction decays within
-    # it: dt^2 / 12 times the initial angular acceleration it would give, once per spin-up
-    # (contact.py); a free body would yaw at 2 J w / Izz = 0.7 rad/s
-    reaction_rad_s2 = sum(r.inertia_kg_m2 * w / r.tau_up_s
-                          for r, w in zip(quad.rotors, cmd)) / quad.inertia_frd_kg_m2[2, 2]
-    spin_up_residual_rad = DT ** 2 / 12.0 * reaction_rad_s2
-    assert abs(yaw_after_spin_up) < 1.25 * spin_up_residual_rad, \
-        f"yawed {yaw_after_spin_up:.3e} rad while spinning up, " \
-        f"contact residual {spin_up_residual_rad:.3e} rad"
+    assert abs(yaw_after_spin_up) < 1e-6, f"yawed {yaw_after_spin_up:.3e} rad while spinning up"
     # rad: contact.py's known O(dt^2) creep (in-plane rotor drag damping the free yaw within a
     # step) is ~8e-8 rad here; a free body would turn by 0.5 (0.05 / 0.055) 3^2 ~ 4 rad
     assert abs(yaw_steady) < 1e-6, f"yawed {yaw_steady:.3e} rad in 3 s under a steady torque"

@@ -6,6 +6,8 @@ so torque-free, the total angular momentum R (I omega + h) (NED, N m s) stays pu
 rotors speed up, slow down or tilt: the "inertial counter moment" of "Structural Design and
 Non-linear Modeling of a Highly Stable Multi-Rotor Hovercraft" (section 2.2.5).
 
+The reaction is PhysicsParams(rotor_reaction=True), off by default (docs/airframes.md).
+
 Torque-free here: gravity 0 (it acts at the centre of mass anyway), ground off, body and
 in-plane rotor drag off (PhysicsParams), and every rotor's kF and kM set to 0 through
 set_rotor_faults(thrust_scale=0): no thrust and no drag torque, while the motor lag still moves
@@ -14,6 +16,7 @@ the rotor speeds towards their commands and the servos still slew.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -24,8 +27,18 @@ from sitl.dynamics import PHYSICS_DT_S, PhysicsParams, Vehicle
 from sitl.dynamics.rigid_body import rotation_from_quat
 
 DT = PHYSICS_DT_S
-TORQUE_FREE = PhysicsParams(gravity_m_s2=0.0, ground=False, drag=False)
+TORQUE_FREE = PhysicsParams(gravity_m_s2=0.0, ground=False, drag=False, rotor_reaction=True)
 CONSERVATION_TOLERANCE = 1e-9  # relative to |L| at the start (norm of the NED vector change)
+# kg m^2, about the spin axis: the 10-inch propeller and motor bell figure the reaction is meant to
+# be flown with (docs/airframes.md "Rotor inertia"); the packaged files still carry Gazebo's 2.74e-4
+PHYSICAL_ROTOR_INERTIA_KG_M2 = 4.85e-5
+
+
+def with_physical_rotors(airframe):
+    """The airframe with its 10-inch rotors' inertia made physical (the tcopter's small pair kept)."""
+    rotors = tuple(dataclasses.replace(r, inertia_kg_m2=PHYSICAL_ROTOR_INERTIA_KG_M2)
+                   if r.inertia_kg_m2 > 1e-4 else r for r in airframe.rotors)
+    return dataclasses.replace(airframe, rotors=rotors)
 
 
 def torque_free_vehicle(airframe, params=TORQUE_FREE) -> Vehicle:
@@ -74,7 +87,7 @@ TRI_SERVO_COMMANDS = (0.4, -0.4, 0.1, -0.25)  # rad, clamped to the servo's trav
                          ids=["quad_x", "tri_tilting_tail"])
 def test_total_angular_momentum_is_conserved_while_rotor_speeds_change(name, commands,
                                                                        servo_commands):
-    airframe = load_airframe(name)
+    airframe = with_physical_rotors(load_airframe(name))
     vehicle = torque_free_vehicle(airframe)
     vehicle.reset(pos_ned_m=(0.0, 0.0, -100.0), omega_frd_rad_s=(0.6, -0.4, 0.3))  # tumbling
     momentum0 = total_angular_momentum_ned(vehicle)
@@ -106,7 +119,7 @@ def test_total_angular_momentum_is_conserved_while_rotor_speeds_change(name, com
 def test_spin_up_from_rest_counter_rotates_the_body_by_the_closed_form():
     """One rotor 0 -> 800 rad/s, body at rest: I omega = -h, so omega_z = spin J w / Izz
     (axis -z FRD) at every instant of the spin-up, and 0.703 rad/s once it is done (quad_x)."""
-    quad = load_airframe("quad_x")
+    quad = with_physical_rotors(load_airframe("quad_x"))
     rotor = quad.rotors[0]
     izz = quad.inertia_frd_kg_m2[2, 2]
     vehicle = torque_free_vehicle(quad)
@@ -138,3 +151,16 @@ def test_gyroscopic_switch_off_leaves_the_body_unmoved_by_a_spin_up():
     omega = vehicle.truth().omega_frd_rad_s
     assert np.all(omega == 0.0), f"body rates {omega} with the rotor momentum switched off"
 
+
+
+def test_the_reaction_is_off_by_default():
+    """PhysicsParams() keeps the gyroscopic torque but not the -dh/dt reaction: a spin-up from rest
+    leaves a torque-free body unmoved (the default until the flight stack copes with it)."""
+    quad = load_airframe("quad_x")
+    params = PhysicsParams(gravity_m_s2=0.0, ground=False, drag=False)
+    assert params.gyroscopic and not params.rotor_reaction
+    vehicle = torque_free_vehicle(quad, params)
+    vehicle.reset(pos_ned_m=(0.0, 0.0, -100.0))
+    vehicle.step_n(500, DT, np.array([800.0, 0.0, 0.0, 0.0]))
+    omega = vehicle.truth().omega_frd_rad_s
+    assert np.all(omega == 0.0), f"body rates {omega} with the reaction off"
