@@ -3,13 +3,16 @@ install or after a kernel source changed: about a minute on two cores; later sta
 the cache in about a second).
 
 Found without importing the packages (the fleet's command line stays free of numba): the kernel
-packages' directories come from their import specs, a compile in progress from their compile locks
+packages' directories are the ones the stack's children import (`python -m sitl` in this working
+directory: the working directory first, then PYTHONPATH, then this process's own import path, so
+a clone that was `pip install .`-ed and is launched from is the clone), a compile in progress from their compile locks
 (contract/kernel_cache.py), the progress from the count of numba cache index files (one .nbi per
 compiled kernel) written so far.
 """
 from __future__ import annotations
 
 import importlib.util
+import os
 from pathlib import Path
 
 from contract.kernel_cache import lock_held
@@ -20,7 +23,12 @@ KERNEL_HALVES = (("sitl", "dynamics", "physics"), ("autopilot", "estimator", "es
 
 
 def package_dir(name: str) -> Path | None:
-    """The directory of the top-level package `name`, its __init__ not run; None if not found."""
+    """The directory of the top-level package `name` as a child started with `python -m` in this
+    working directory finds it, its __init__ not run; None if not found."""
+    bases = [Path.cwd(), *(Path(p) for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p)]
+    for base in bases:
+        if (base / name / "__init__.py").is_file():
+            return base / name
     spec = importlib.util.find_spec(name)
     if spec is None or not spec.submodule_search_locations:
         return None

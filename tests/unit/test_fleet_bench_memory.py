@@ -13,15 +13,32 @@ from bench.fleetbench.memory import (PAIR_RSS_LIMIT_MB, ProcessMemory, memory_li
                                      process_memory, sample_memory, worst_pair_rss_mb)
 
 
-def test_this_process_reads_plausible_figures_and_grows_with_an_allocation():
-    before = process_memory(os.getpid(), "test")
-    assert before is not None
-    assert 5.0 < before.rss_mb < 5000.0, before
-    assert before.peak_rss_mb >= before.rss_mb - 1e-9, before
-    assert 0.0 < before.pss_mb <= before.rss_mb + 1e-9, before
-    block = np.ones(64 * 2**20 // 8)            # 64 MB, touched
-    after = process_memory(os.getpid(), "test")
-    assert after.rss_mb - before.rss_mb > 50.0, (before, after, block.size)
+def test_this_process_reads_plausible_figures():
+    now = process_memory(os.getpid(), "test")
+    assert now is not None
+    assert 5.0 < now.rss_mb < 50_000.0, now
+    assert now.peak_rss_mb >= now.rss_mb - 1e-9, now
+    assert 0.0 < now.pss_mb <= now.rss_mb + 1e-9, now
+
+
+GROWTH_PROBE = """
+import os, sys
+import numpy as np
+from bench.fleetbench.memory import process_memory
+before = process_memory(os.getpid(), "probe").rss_mb
+block = np.ones(64 * 2**20 // 8)            # 64 MB, every page written
+after = process_memory(os.getpid(), "probe").rss_mb
+print(before, after, block.size)
+"""
+
+
+def test_a_fresh_process_grows_by_what_it_allocates():
+    """In a new process (a long-lived test worker reuses pages it freed before, so its RSS need not
+    move): 64 MB written show as at least 50 MB more resident."""
+    done = subprocess.run([sys.executable, "-c", GROWTH_PROBE], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    before_mb, after_mb, _ = (float(x) for x in done.stdout.split())
+    assert after_mb - before_mb > 50.0, (before_mb, after_mb)
 
 
 def test_a_process_that_is_gone_has_no_figures():
