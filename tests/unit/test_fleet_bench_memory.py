@@ -17,8 +17,9 @@ def test_this_process_reads_plausible_figures():
     now = process_memory(os.getpid(), "test")
     assert now is not None
     assert 5.0 < now.rss_mb < 50_000.0, now
-    assert now.peak_rss_mb >= now.rss_mb - 1e-9, now
-    assert 0.0 < now.pss_mb <= now.rss_mb + 1e-9, now
+    assert now.peak_rss_mb >= now.rss_mb - 1e-9, now    # both from one read of /proc/PID/status
+    # PSS shares every resident page, so it is at most the RSS (read a moment apart: 1 MB of slack)
+    assert 0.0 < now.pss_mb <= now.rss_mb + 1.0, now
 
 
 GROWTH_PROBE = """
