@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 
 from gcs_scripts import actions
-from gcs_scripts.common import ScriptError, add_connection_arguments, connect, run_script
+from gcs_scripts.common import ScriptError, check_option_range, add_connection_arguments, connect, run_script
 
 
 def main() -> None:
@@ -16,8 +16,7 @@ def main() -> None:
     add_connection_arguments(parser)
     parser.add_argument("--hold", type=float, default=2.0, help="vehicle seconds to stay armed")
     args = parser.parse_args()
-    if not 0.0 <= args.hold <= 60.0:
-        raise ScriptError(f"--hold {args.hold} s is outside 0..60 s (PX4 auto-disarms on the ground after ~10 s)")
+    check_option_range("hold", args.hold, 0.0, 60.0, "s", "PX4 auto-disarms on the ground after ~10 s")
     vehicle = connect(args.url, args.sysid, args.connect_timeout)
     if vehicle.armed:
         raise ScriptError("vehicle is already armed")

@@ -379,6 +379,12 @@ def connect(url: str, sysid: int | None = None, wall_timeout_s: float = 30.0, ec
     return vehicle
 
 
+def check_option_range(option: str, value: float, low: float, high: float, unit: str, why: str = "") -> None:
+    """ScriptError naming the command-line option when value is outside [low, high] (or NaN)."""
+    if not low <= value <= high:
+        raise ScriptError(f"--{option} {value:g} {unit} is outside {low:g}..{high:g} {unit}" + (f" ({why})" if why else ""))
+
+
 def add_connection_arguments(parser: Any) -> None:
     """The --url / --sysid options every script takes."""
     parser.add_argument("--url", default=GCS_URL, help="pymavlink connection url (default %(default)s)")

@@ -18,7 +18,7 @@ import math
 import time
 
 from gcs_scripts import actions
-from gcs_scripts.common import ScriptError, Vehicle, add_connection_arguments, connect, run_script
+from gcs_scripts.common import ScriptError, check_option_range, Vehicle, add_connection_arguments, connect, run_script
 
 STICK_PERIOD_WALL_S = 0.04  # 25 Hz of wall time, as a joystick sends
 THROTTLE_LOW, THROTTLE_CENTRE, THROTTLE_CLIMB = 0, 500, 800  # MANUAL_CONTROL.z for PX4: 0..1000
@@ -65,10 +65,8 @@ class StickStream:
 
 
 def check_arguments(alt_m: float, forward_s: float) -> None:
-    if not 1.0 <= alt_m <= 100.0:
-        raise ScriptError(f"--alt {alt_m:g} m is outside 1..100 m")
-    if not 0.0 <= forward_s <= 60.0:
-        raise ScriptError(f"--forward {forward_s:g} s is outside 0..60 s")
+    check_option_range("alt", alt_m, 1.0, 100.0, "m")
+    check_option_range("forward", forward_s, 0.0, 60.0, "s")
 
 
 def horizontal_speed_m_s(vehicle: Vehicle) -> float:

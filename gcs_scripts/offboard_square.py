@@ -17,7 +17,7 @@ import math
 import time
 
 from gcs_scripts import actions
-from gcs_scripts.common import MAV, ScriptError, Vehicle, add_connection_arguments, connect, run_script
+from gcs_scripts.common import MAV, ScriptError, check_option_range, Vehicle, add_connection_arguments, connect, run_script
 
 STREAM_PERIOD_VEHICLE_MS = 50  # 20 Hz of vehicle time, MAVSDK's offboard rate
 STREAM_PERIOD_WALL_S = 0.05  # and at least 20 Hz of wall time when the vehicle clock is slow
@@ -74,12 +74,9 @@ class PositionStream:
 
 
 def check_arguments(alt_m: float, side_m: float, hold_s: float) -> None:
-    if not 1.0 <= alt_m <= 100.0:
-        raise ScriptError(f"--alt {alt_m:g} m is outside 1..100 m")
-    if not 1.0 <= side_m <= 100.0:
-        raise ScriptError(f"--side {side_m:g} m is outside 1..100 m")
-    if not 0.0 <= hold_s <= 60.0:
-        raise ScriptError(f"--hold {hold_s:g} s is outside 0..60 s")
+    check_option_range("alt", alt_m, 1.0, 100.0, "m")
+    check_option_range("side", side_m, 1.0, 100.0, "m")
+    check_option_range("hold", hold_s, 0.0, 60.0, "s")
 
 
 def local_position(vehicle: Vehicle) -> tuple[float, float, float]:

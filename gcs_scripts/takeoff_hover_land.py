@@ -12,7 +12,7 @@ import argparse
 from dataclasses import dataclass
 
 from gcs_scripts import actions
-from gcs_scripts.common import ScriptError, Vehicle, add_connection_arguments, connect, run_script
+from gcs_scripts.common import ScriptError, check_option_range, Vehicle, add_connection_arguments, connect, run_script
 
 LAND_SPEED_BOUND_M_S = 0.4  # slowest descent the landing timeout allows for (PX4 MPC_LAND_SPEED is 0.7)
 LAND_MARGIN_S = 20.0  # extra vehicle seconds for the final slow-down, touchdown detection
@@ -33,10 +33,8 @@ class FlightTimeline:
 
 
 def check_flight_arguments(alt_m: float, hover_s: float) -> None:
-    if not 1.0 <= alt_m <= 100.0:
-        raise ScriptError(f"--alt {alt_m:g} m is outside 1..100 m")
-    if not 0.0 <= hover_s <= 600.0:
-        raise ScriptError(f"--hover {hover_s:g} s is outside 0..600 s")
+    check_option_range("alt", alt_m, 1.0, 100.0, "m")
+    check_option_range("hover", hover_s, 0.0, 600.0, "s")
 
 
 def fly(vehicle: Vehicle, alt_m: float, hover_s: float) -> FlightTimeline:

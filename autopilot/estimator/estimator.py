@@ -191,7 +191,6 @@ class Estimator:
         self._gps_problem: str | None = None
         self.in_air = False                # told by the commander's land detector (PX4 EKF2 in_air)
         self._mag_stale, self._baro_stale = StaleWatch(3), StaleWatch(1)
-        self._baro_one = np.zeros(1)
         self._mag_in = self.inputs[IN_MAG_FRD_GAUSS:IN_MAG_FRD_GAUSS + 3]   # a view: the sample just loaded
         for array in (self.pos_state, self.ring_index, self.status):
             array[:] = 0
@@ -286,8 +285,7 @@ class Estimator:
             h = pressure_altitude_m(pressure)
         except (TypeError, ValueError):
             return math.nan
-        self._baro_one[0] = pressure
-        if self._baro_stale.is_stale(self._baro_one, self.in_air):
+        if self._baro_stale.is_stale((pressure,), self.in_air):
             return math.nan                      # stale (stale_data.py): not fused
         if not math.isfinite(h):
             return math.nan

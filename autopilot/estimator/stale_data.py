@@ -12,20 +12,18 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 VALUE_EQUAL_COUNT = 100        # PX4 DataValidator VALUE_EQUAL_COUNT_DEFAULT
 
 
 class StaleWatch:
     def __init__(self, axes: int) -> None:
-        self._last = np.full(axes, math.nan)
+        self._last = [math.nan] * axes     # plain floats: compared at every sample
         self.count = 0
 
     def is_stale(self, values, in_air: bool) -> bool:
         """values: this sample's axes (a sequence of numbers). True when stale and in the air."""
         last = self._last
-        for i in range(last.shape[0]):
+        for i in range(len(last)):
             v = float(values[i])
             if v == last[i]:
                 self.count += 1
