@@ -32,6 +32,7 @@ import math
 from autopilot.navigator import stick_shaping as shape
 from autopilot.navigator.setpoint_writer import SetpointWriter
 from autopilot.navigator.track import Track
+from autopilot.navigator.yaw_slew import wrap_pi
 from autopilot.setpoint import Setpoint
 from contract.physical_constants import STANDARD_GRAVITY_M_S2
 
@@ -45,10 +46,6 @@ TAKEOFF_THROTTLE = 0.3        # PX4 FlightTaskManualAltitude::_checkTakeoff (thr
 YAW_FROZEN_THROTTLE = -0.9    # PX4 mc_att_control: the yaw setpoint does not move below this throttle
 NAN3 = (math.nan, math.nan, math.nan)
 NAN4 = (math.nan, math.nan, math.nan, math.nan)
-
-
-def _wrap_pi(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class ManualTask:
@@ -129,7 +126,7 @@ class ManualTask:
         if landed or math.isnan(self._man_yaw):
             self._man_yaw = yaw_rad
         elif s.throttle > YAW_FROZEN_THROTTLE:
-            self._man_yaw = _wrap_pi(self._man_yaw + yaw_rate * dt_s)
+            self._man_yaw = wrap_pi(self._man_yaw + yaw_rate * dt_s)
         if landed and thrust <= cfg.mot_idle_u ** 2:
             return self._out.idle()
         q = shape.tilt_quaternion(s.pitch, s.roll, math.radians(cfg.mpc_man_tilt_max), self._man_yaw)
