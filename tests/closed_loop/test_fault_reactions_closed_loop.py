@@ -167,9 +167,12 @@ def test_fault_reaction_delay_and_end_point(case):
 
 
 def test_table():
-    rows = [flown(c).row() for c in CASES]
-    print("\n" + TABLE_HEADER + "\n" + "\n".join(rows))
-    assert len(rows) == len(CASES)
+    """The table of docs/faults.md; and every reaction that changed the mode was announced by a
+    failsafe event (CRITICAL or worse, hence a STATUSTEXT) after the fault."""
+    outcomes = [flown(c) for c in CASES]
+    print("\n" + TABLE_HEADER + "\n" + "\n".join(o.row() for o in outcomes))
+    silent = [o.row() for o in outcomes if o.reaction not in ("none", "warning only") and not o.first_text]
+    assert not silent, f"mode changed without a failsafe event: {silent}"
 
 
 def test_no_false_motor_or_attitude_alarm_in_normal_flight():
