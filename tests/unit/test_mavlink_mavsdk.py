@@ -84,8 +84,11 @@ def test_mavsdk_identity_health_home_and_params(vehicle):
     info, telem, param = Info(system), Telemetry(system), Param(system)
     version = wait_for(lambda: version_or_none(info), what="AUTOPILOT_VERSION received by MAVSDK")
     assert (version.flight_sw_major, version.flight_sw_minor) == (1, 14), version
-    health = wait_for(lambda: (h := telem.health()).is_home_position_ok and h, what="home position ok")
-    assert health.is_armable and health.is_global_position_ok and health.is_gyrometer_calibration_ok, health
+    # home (HOME_POSITION) and armable (SYS_STATUS's pre-arm bit) reach MAVSDK in separate messages:
+    # wait for both, not for the first one
+    health = wait_for(lambda: (h := telem.health()).is_home_position_ok and h.is_armable and h,
+                      what="home position ok and armable")
+    assert health.is_global_position_ok and health.is_gyrometer_calibration_ok, health
     home = telem.home()
     assert home.latitude_deg == pytest.approx(HOME_LAT_DEG, abs=1e-7)
     assert home.absolute_altitude_m == pytest.approx(HOME_ALT_M, abs=1e-3)
