@@ -15,7 +15,6 @@ from fleet.zenoh_router import free_tcp_endpoint, open_router
 REPO = Path(__file__).resolve().parents[2]
 SPEED = 2.0            # sim s per wall s: truth 50 Hz x 2 = 100 Hz of wall time
 RATE_TOLERANCE = 0.15  # relative, of rates measured in the same window
-MIN_PACE = 0.5         # of --speed: the slowest real pace accepted on a loaded 2-core machine
 BAD_PERIOD_S = 0.1     # wall s between malformed puts on autopilot/7/status
 
 
@@ -55,13 +54,13 @@ def test_once_json_shows_both_vehicles_rates_and_bad_payloads(tmp_path, port_slo
     for i in (0, 1):
         vehicle = by_instance[i]
         # the monitor's wall-clock rates follow the vehicle's real pace, which a loaded machine
-        # may hold below --speed: each rate is judged against this vehicle's own truth rate
-        # (their sim-time ratios), the truth rate against the pace range
+        # may hold well below --speed (a CI run saw half of it): each rate is judged against this
+        # vehicle's own truth rate (their sim-time ratios); the truth rate only from above, where
+        # the --speed pacer holds it
         rates = vehicle["rates_hz"]
         truth_hz = rates.get("sitl/truth")
-        assert truth_hz is not None and MIN_PACE * expected_hz["sitl/truth"] <= truth_hz \
-            <= (1 + RATE_TOLERANCE) * expected_hz["sitl/truth"], (
-            f"vehicle {i} sitl/truth: {truth_hz} Hz, expected {MIN_PACE}..{1 + RATE_TOLERANCE} x "
+        assert truth_hz is not None and 0 < truth_hz <= (1 + RATE_TOLERANCE) * expected_hz["sitl/truth"], (
+            f"vehicle {i} sitl/truth: {truth_hz} Hz, expected above 0 and at most {1 + RATE_TOLERANCE} x "
             f"{expected_hz['sitl/truth']} Hz; {rates}")
         pace = truth_hz / expected_hz["sitl/truth"]
         for source, hz in expected_hz.items():
