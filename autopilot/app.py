@@ -83,7 +83,7 @@ class AutopilotApp:
                                       extra_endpoints=wiring.zenoh_mavlink_links(config, self.telemetry),
                                       tlogs=wiring.tlog_opener(config, start_unix_s),
                                       tlog_epoch_us=int(start_unix_s * 1e6))
-        self.hil = HilLink(config.hil, clock=wall_clock)
+        self.hil = HilLink(config.hil, clock=wall_clock, busy_poll_s=config.hil_busy_poll_s)
         self.packer = wiring.make_packer(self.system_id, self.airframe)
         self.stats = LoopStats()
         self.send_timer = SendTimer()     # keeps the process off the simulator's core (hil/core_steering.py)

@@ -12,6 +12,7 @@ import math
 import sys
 from pathlib import Path
 
+from contract.busy_poll import AUTOPILOT_DEFAULT_US, ENV_VAR, add_busy_poll_option, busy_poll_s_for_cli, flag_us
 from contract.cli_support import (EXIT_INTERNAL_ERROR, CliError, StopRequest, add_log_level_option,
                                   instance_number, port_number, run_main)
 from contract.ports import GCS_REMOTE_PORT, LOOPBACK_HOST, hil_port
@@ -69,6 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="Zenoh endpoint to join, e.g. tcp/127.0.0.1:7447 (without it: a "
                           "loopback-only peer with multicast scouting off)")
     run.add_argument("--no-zenoh", action="store_true", help="publish nothing over Zenoh")
+    add_busy_poll_option(run, f"{ENV_VAR} or {AUTOPILOT_DEFAULT_US:g}")
     run.add_argument("--no-zenoh-mavlink", action="store_true",
                      help="no MAVLink link over Zenoh (mavlink/{i}/out and mavlink/{i}/in); telemetry stays")
     run.add_argument("--stats", type=float, default=0.0, metavar="S", nargs="?", const=5.0,
@@ -104,7 +106,8 @@ def build_app(args, should_stop=lambda: False):
     config = AppConfig(
         airframe=args.airframe, instance=args.instance, hil=hil, endpoints=tuple(endpoints),
         state_dir=args.state_dir, use_ground_truth=args.use_ground_truth, zenoh=not args.no_zenoh,
-        zenoh_mavlink=not args.no_zenoh_mavlink, zenoh_connect=args.zenoh_connect, tlog_dir=args.tlog_dir, hil_timeout_s=args.hil_timeout, stats_period_s=args.stats or 0.0)
+        zenoh_mavlink=not args.no_zenoh_mavlink, zenoh_connect=args.zenoh_connect, tlog_dir=args.tlog_dir, hil_timeout_s=args.hil_timeout, stats_period_s=args.stats or 0.0,
+        hil_busy_poll_s=busy_poll_s_for_cli(flag_us(args), AUTOPILOT_DEFAULT_US))
     try:
         return AutopilotApp(config, should_stop=should_stop)
     except AirframeConfigError as exc:
@@ -127,9 +130,10 @@ def cmd_run(args) -> int:
         log.info("autopilot stopped before it was ready (on %s): %s", stop.signal_name, exc)
         return 0
     log.info("autopilot ready: instance %d, airframe %s, system id %d, HIL %s, GCS %s:%d -> %s:%d, "
-             "API %s:%d -> %s:%d, zenoh %s, %s", args.instance, app.airframe.name, app.system_id,
-             app.config.hil, *_link_ports(app), "off" if app.telemetry is None else (args.zenoh_connect or "peer"),
-             "ground truth" if args.use_ground_truth else "estimator")
+             "API %s:%d -> %s:%d, zenoh %s, %s, HIL busy poll %g us", args.instance, app.airframe.name,
+             app.system_id, app.config.hil, *_link_ports(app),
+             "off" if app.telemetry is None else (args.zenoh_connect or "peer"),
+             "ground truth" if args.use_ground_truth else "estimator", app.hil.busy_poll_s * 1e6)
     status = 0
     try:
         app.run(stop.is_set)

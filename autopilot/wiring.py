@@ -27,6 +27,7 @@ from autopilot.params.definitions import all_param_defs
 from autopilot.params.store import ParamStore
 from autopilot.rotor_power import RotorPower
 from autopilot.telemetry import AutopilotTelemetry
+from contract.busy_poll import AUTOPILOT_DEFAULT_US
 
 log = logging.getLogger("autopilot")   # the app's logger: these lines have always carried its name
 
@@ -48,6 +49,7 @@ class AppConfig:
     zenoh_mavlink: bool = True        # with zenoh: a MAVLink link on mavlink/{i}/out and /in
     tlog_dir: Path | None = None      # a .tlog per MAVLink link per run in this directory (None: none)
     hil_timeout_s: float = 1.0
+    hil_busy_poll_s: float = AUTOPILOT_DEFAULT_US * 1e-6   # contract/busy_poll.py
     stats_period_s: float = 0.0       # > 0: log loop statistics this often (wall)
 
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from contract import ports
+from contract.busy_poll import MAX_US as MAX_BUSY_POLL_US, stack_children_busy_poll_us
 from fleet.kernel_progress import compile_note
 from fleet.launcher import Child, Supervisor
 from fleet.readiness import ReadinessMonitor
@@ -75,6 +76,7 @@ class StackConfig:
     state_dir: Path | None = None  # autopilot parameter storage (params_instance<i>.json in it)
     log_dir: Path | None = None  # where children's logs go (a fresh temp dir when None)
     ready_timeout_s: float = READY_TIMEOUT_S
+    busy_poll_us: float | None = None  # the children's --busy-poll-us; None: contract/busy_poll.py decides
 
     def validate(self) -> None:
         if not 1 <= self.vehicles <= MAX_VEHICLES:
@@ -86,6 +88,8 @@ class StackConfig:
             raise StackError(f"--speed {self.speed} must be 0 (as fast as possible) or within 0.01..1000")
         if self.seed < 0:
             raise StackError(f"--seed {self.seed} must be >= 0")
+        if self.busy_poll_us is not None and not 0.0 <= self.busy_poll_us <= MAX_BUSY_POLL_US:
+            raise StackError(f"--busy-poll-us {self.busy_poll_us} must be within 0..{MAX_BUSY_POLL_US:g}")
         top = max(self.ports.hil_base, self.ports.api_base, self.ports.gcs_bind_base, self.ports.api_bind_base)
         if min(self.ports.hil_base, self.ports.gcs, self.ports.api_base) < 1024 or top + self.first_instance + self.vehicles > 65535:
             raise StackError(f"ports {self.ports} do not fit 1024..65535 for {self.vehicles} vehicles")
@@ -107,6 +111,13 @@ class StackConfig:
         return self.zenoh_listen or DEFAULT_LISTEN
 
 
+def busy_poll_argv(config: StackConfig) -> list[str]:
+    """--busy-poll-us for both children of every pair: as configured, or 0 when the pairs need
+    more cores than this machine allows (contract/busy_poll.py); nothing: their own default."""
+    us = stack_children_busy_poll_us(config.busy_poll_us, config.vehicles)
+    return [] if us is None else ["--busy-poll-us", f"{us:g}"]
+
+
 def sim_argv(config: StackConfig, i: int) -> list[str]:
     ports = config.ports.for_instance(i)
     return [
@@ -117,6 +128,7 @@ def sim_argv(config: StackConfig, i: int) -> list[str]:
         "--seed", str(config.seed + i),
         "--hil-port", str(ports["hil"]),
         "--zenoh-connect", config.zenoh_endpoint,
+        *busy_poll_argv(config),
         *config.sim_args,
     ]
 
@@ -135,6 +147,7 @@ def autopilot_argv(config: StackConfig, i: int, state_root: Path, tlog_root: Pat
         "--zenoh-connect", config.zenoh_endpoint,
         "--state-dir", str(state_root),  # the autopilot keeps params_instance<i>.json there
         "--tlog-dir", str(tlog_root),  # one .tlog per MAVLink link per run
+        *busy_poll_argv(config),
         *config.autopilot_args,
     ]
 

@@ -31,6 +31,7 @@ from typing import Callable
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from contract.busy_poll import SIM_DEFAULT_US
 from contract.mavlink_framing import (CRC_EXTRA_BYTES, HIL_ACTUATOR_WIRE, ID_HIL_ACTUATOR_CONTROLS, crc_ok,
                                  frame_message_id, full_payload)
 from contract.rate_limited_log import RateLimitedLog
@@ -38,7 +39,6 @@ from contract.rate_limited_log import RateLimitedLog
 log = logging.getLogger("sitl.hil_link")
 
 PEER_SILENT_TAKEOVER_S = 1.0      # wall time of peer silence after which another address may take over
-BUSY_POLL_S = 150e-6              # non-blocking polling before blocking (UDP round trip ~6 us polled, ~85 us blocking)
 MAX_TCP_CONNECTIONS = 4           # open connections (peer + candidates); more are refused
 MAX_TCP_BACKLOG_BYTES = 1 << 20   # output queued for a TCP peer that stopped reading; beyond it, drop
 _RECV_BYTES = 65536
@@ -364,8 +364,10 @@ class HilLink:
 
     def __init__(self, transport, counters: LinkCounters, packer,
                  clock: Callable[[], float] = time.perf_counter,
-                 command_handler: CommandHandler | None = None):
+                 command_handler: CommandHandler | None = None,
+                 busy_poll_s: float = SIM_DEFAULT_US * 1e-6):
         self._transport = transport
+        self.busy_poll_s = busy_poll_s        # wall s of non-blocking polling before service() blocks
         self.counters = counters
         self._packer = packer
         self._clock = clock
@@ -406,8 +408,8 @@ class HilLink:
     def service(self, timeout_s: float) -> int:
         """Process all pending input; if there is none, wait up to timeout_s for some.
 
-        Busy-polls for BUSY_POLL_S before blocking, which cuts a loopback round trip from
-        ~85 us to a few us. Returns the number of datagrams / stream chunks processed.
+        Busy-polls for busy_poll_s before blocking, which cuts a loopback round trip from
+        ~85 us to a few us (contract/busy_poll.py). Returns the number of datagrams / stream chunks processed.
         """
         receive = self._transport.receive
         on_chunk = self._on_chunk
@@ -415,13 +417,14 @@ class HilLink:
         if count or timeout_s <= 0.0:
             return count
         clock = self._clock
-        busy_end_s = clock() + min(BUSY_POLL_S, timeout_s)
+        busy_s = self.busy_poll_s
+        busy_end_s = clock() + min(busy_s, timeout_s)
         while clock() < busy_end_s:
             count = receive(on_chunk, 0.0)
             if count:
                 return count
             _yield_cpu()   # lets an autopilot that shares this core run its reply
-        remaining_s = timeout_s - BUSY_POLL_S
+        remaining_s = timeout_s - busy_s
         return receive(on_chunk, remaining_s) if remaining_s > 0.0 else 0
 
     def close(self) -> None:

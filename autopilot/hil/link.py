@@ -25,11 +25,11 @@ from autopilot.hil.frames import (
     SensorFrame, decode_hil_gps, decode_hil_sensor, decode_hil_state_quaternion, frame_message_id,
 )
 
+from contract.busy_poll import AUTOPILOT_DEFAULT_US
 from contract.rate_limited_log import RateLimitedLog
 
 log = logging.getLogger("autopilot.hil_link")  # the name log lines have always carried
 
-BUSY_POLL_S = 200e-6             # non-blocking polling before blocking: a loopback reply in a few us
 RECONNECT_PERIOD_S = 0.5         # TCP connect retry period, wall time (PX4 retries every 500 us; we are gentler)
 MAX_TCP_BACKLOG_BYTES = 1 << 20  # output queued for a simulator that stopped reading; beyond it, drop
 _RECV_BYTES = 65536
@@ -100,8 +100,10 @@ class HilLink:
     the pymavlink message. A UDP datagram with one well-formed HIL frame is decoded directly
     (autopilot/hil/frames.py); everything else goes through pymavlink."""
 
-    def __init__(self, address: HilAddress, clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(self, address: HilAddress, clock: Callable[[], float] = time.monotonic,
+                 busy_poll_s: float = AUTOPILOT_DEFAULT_US * 1e-6) -> None:
         self.address = address
+        self.busy_poll_s = busy_poll_s   # wall s of non-blocking polling before receive() blocks
         self.counters = HilCounters()
         self._clock = clock
         self._limited = RateLimitedLog(log, clock=clock)
@@ -228,18 +230,19 @@ class HilLink:
         return True
 
     def receive(self, timeout_s: float, on_message) -> int:
-        """Hand the messages that arrived to on_message(msg_id, msg); busy-polls BUSY_POLL_S, then
+        """Hand the messages that arrived to on_message(msg_id, msg); busy-polls busy_poll_s, then
         blocks up to timeout_s for the first. Returns how many were handed over."""
         n = self._drain(on_message)
         if n or timeout_s <= 0.0 or self._sock is None:
             return n
-        busy_end = time.perf_counter() + min(BUSY_POLL_S, timeout_s)
+        busy_s = self.busy_poll_s
+        busy_end = time.perf_counter() + min(busy_s, timeout_s)
         while time.perf_counter() < busy_end:
             n = self._drain(on_message)
             if n or self._sock is None:
                 return n
             os.sched_yield()   # on a shared core, let the simulator run instead of spinning against it
-        remaining = timeout_s - BUSY_POLL_S
+        remaining = timeout_s - busy_s
         if remaining > 0.0 and self._sock is not None:
             try:
                 select.select(self._wait_list, [], [], remaining)

@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+from contract.busy_poll import ENV_VAR, add_busy_poll_option, flag_us
 from contract.cli_support import CliError, add_log_level_option
 from fleet.launcher import StopRequested, raise_on_stop_signals
 from fleet.stack import POLL_S, READY_TIMEOUT_S, Stack, StackConfig, StackError, StackPorts
@@ -37,6 +38,8 @@ def add_stack_arguments(parser, default_speed: float) -> None:
                         help="wall seconds to wait for every autopilot to be ready (default %(default)g)")
     parser.add_argument("--sim-arg", action="append", default=None, metavar="ARG",
                         help="extra argument for every `sitl run` (repeat; e.g. --sim-arg=--wind --sim-arg=5)")
+    add_busy_poll_option(parser, f"{ENV_VAR} or each process's own; 0 when the vehicles need more "
+                                 "cores than the machine allows, two each")
 
 
 def register(subparsers) -> None:
@@ -69,6 +72,7 @@ def stack_config(args, vehicles: int, zenoh_listen: str | None) -> StackConfig:
         state_dir=args.state_dir,
         log_dir=args.log_dir,
         ready_timeout_s=args.ready_timeout,
+        busy_poll_us=flag_us(args),
     )
 
 

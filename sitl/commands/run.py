@@ -7,6 +7,7 @@ import gc
 import logging
 import math
 
+from contract.busy_poll import ENV_VAR, SIM_DEFAULT_US, add_busy_poll_option, busy_poll_s_for_cli, flag_us
 from contract.cli_support import (EXIT_INTERNAL_ERROR, CliError, StopRequest, add_log_level_option,
                                   instance_number, non_negative_number, port_number)
 from contract.ports import hil_port
@@ -75,6 +76,7 @@ def register(subparsers) -> None:
                              "motor:2@t=30, prop:0:0.3@t=20, gps-jam@t=40+15, gps-spoof:5,0,0@t=40, "
                              "gust:8,0,0:rise=1@t=10+3, clear@t=60 (sim time, s; docs/faults.md); "
                              "more at run time with `sitl fault` over Zenoh (sitl/INSTANCE/fault)")
+    add_busy_poll_option(parser, f"{ENV_VAR} or {SIM_DEFAULT_US:g}")
     add_log_level_option(parser)
     parser.set_defaults(handler=run)
 
@@ -85,11 +87,11 @@ def run(args) -> int:
     sim, link, telemetry, airframe_name = build(args)
     try:
         log.info("sitl ready: instance %d, airframe %s, HIL %s %s:%d (waiting for the autopilot's "
-                 "HEARTBEAT), physics %d Hz, speed %s, %s, seed %d, zenoh %s",
+                 "HEARTBEAT), physics %d Hz, speed %s, %s (busy poll %g us), seed %d, zenoh %s",
                  args.instance, airframe_name, link.transport.kind.upper(),
                  *link.transport.local_address, args.physics_hz,
                  "unthrottled" if args.speed == 0 else f"{args.speed:g}x",
-                 "no lockstep" if args.no_lockstep else "lockstep", args.seed,
+                 "no lockstep" if args.no_lockstep else "lockstep", link.busy_poll_s * 1e6, args.seed,
                  "off" if telemetry is None else _zenoh_description(telemetry))
         gc.freeze()     # start-up objects live for the whole run: keep them out of GC passes
         sim.run(stop.is_set)
@@ -166,7 +168,8 @@ def build(args):
     except LinkError as exc:
         raise CliError(str(exc)) from None
     packer = HilPacker()
-    link = HilLink(transport, counters, packer)
+    link = HilLink(transport, counters, packer,
+                   busy_poll_s=busy_poll_s_for_cli(flag_us(args), SIM_DEFAULT_US))
     inbox = None if args.no_zenoh else FaultInbox(len(airframe.rotors))
     faults = FaultInjector(vehicle, sensors.gps.interference, inbox)
     for spec in fault_specs:     # given before the run: scheduled at the loop's first step time

@@ -10,7 +10,7 @@ from scripted_autopilot import ScriptedAutopilot
 
 RUN_FLAGS = ("--airframe", "--instance", "--speed", "--seed", "--tcp", "--no-lockstep", "--wind",
              "--turbulence", "--home", "--physics-hz", "--no-noise", "--gps-profile", "--hil-port",
-             "--zenoh-connect", "--no-zenoh", "--log-level")
+             "--zenoh-connect", "--no-zenoh", "--busy-poll-us", "--log-level")
 
 
 def test_help_lists_commands_and_every_run_flag():
@@ -32,7 +32,7 @@ def assert_user_error(result, *needles: str) -> None:
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert result.returncode == 2, f"exit {result.returncode}, stderr:\n{result.stderr}"
     assert "Traceback" not in result.stderr, result.stderr
-    errors = [line for line in lines if "error" in line]
+    errors = [line for line in lines if ": error" in line]   # not the usage lines (--log-level ...error})
     assert len(errors) == 1, f"expected one error line, got:\n{result.stderr}"
     for needle in needles:
         assert needle in errors[0], f"{needle!r} not in {errors[0]!r}"
@@ -57,6 +57,30 @@ def test_unknown_gps_profile_is_a_clear_error_naming_the_profiles():
                       "--gps-profile", "rtk9000", "px4", "standalone")
 
 
+@pytest.mark.parametrize("flag, env", [(("--busy-poll-us", "-1"), None), (("--busy-poll-us", "nan"), None),
+                                       ((), {"MAVSITL_BUSY_POLL_US": "fast"})])
+def test_bad_busy_poll_window_is_a_clear_error(flag, env, monkeypatch):
+    if env:
+        monkeypatch.setenv(*next(iter(env.items())))
+    result = run_sitl_command("run", "--no-zenoh", *flag)
+    assert_user_error(result, "--busy-poll-us" if flag else "MAVSITL_BUSY_POLL_US", "0..10000")
+
+
+def test_no_busy_polling_still_steps_in_lockstep(sitl_process, free_udp_port):
+    """--busy-poll-us 0: the simulator blocks for every reply; each reply still advances one step."""
+    port = free_udp_port()
+    sim = sitl_process("--hil-port", str(port), "--speed", "0", "--no-zenoh", "--busy-poll-us", "0")
+    ready = sim.find_line("sitl ready:")
+    assert "(busy poll 0 us)" in ready, ready
+    ap = ScriptedAutopilot(port)
+    try:
+        assert ap.run_until(1_000_000, wall_timeout_s=30.0) >= 1_000_000
+    finally:
+        ap.close()
+    assert sim.stop(signal.SIGTERM) == 0, sim.text()[-2000:]
+    assert "sim t=1.0" in sim.find_line("sitl stopped:"), sim.text()[-2000:]
+
+
 def test_port_in_use_is_a_clear_error(free_udp_port):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
         taken.bind(("127.0.0.1", 0))
@@ -70,7 +94,7 @@ def test_signal_stops_cleanly_with_one_summary_line(sitl_process, free_udp_port,
     port = free_udp_port()
     sim = sitl_process("--hil-port", str(port), "--speed", "0", "--no-zenoh")
     ready = sim.find_line("sitl ready:")
-    assert f"127.0.0.1:{port}" in ready, ready
+    assert f"127.0.0.1:{port}" in ready and "(busy poll 150 us)" in ready, ready
     ap = ScriptedAutopilot(port)
     try:
         ap.run_until(1_000_000, wall_timeout_s=30.0)

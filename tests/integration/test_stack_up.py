@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from contract import busy_poll
+
 from stack_support import alive, command_line, descendants, port_offset, read_until_ready
 from fleet.zenoh_router import free_tcp_endpoint
 
@@ -64,6 +66,10 @@ def test_two_vehicles_ready_line_and_clean_stop(tmp_path, port_slot, stop_signal
         names = [command_line(p) for p in tree]
         assert sum(" run " in n and "sitl" in n for n in names) == 2, names
         assert sum(" run " in n and "autopilot" in n for n in names) == 2, names
+        # two pairs need four cores; with fewer every child blocks for its peer instead of spinning
+        blocking = busy_poll.from_environment() is None and 2 * 2 > busy_poll.cores_allowed()
+        runs = [n for n in names if " run " in n]
+        assert all(("--busy-poll-us 0" in n) == blocking for n in runs), (blocking, runs)
         proc.send_signal(stop_signal)
         out, err = finish(proc)
         assert proc.returncode == 0, f"exit code {proc.returncode} after {stop_signal.name}; stderr {err}"
