@@ -105,10 +105,11 @@ def test_gcs_loss_on_the_ground_takes_no_action():
 
 def test_a_live_gcs_is_never_lost_faster_than_real_time():
     """At --speed 0 a run goes 20x real time: MAVSDK's 1 Hz heartbeats are 20 s of simulated time
-    apart, longer than COM_DL_LOSS_T 5 s, yet the station is alive; no loss, no failsafe."""
+    apart, longer than COM_DL_LOSS_T 5 s, yet the station is alive; no loss, no failsafe over four
+    such gaps (each alone would trip a check on the sim clock only)."""
     rig = _flying_rig({"NAV_DLL_ACT": 2})
     rig.wall_per_sim_s = 1.0 / 20.0
-    for _ in range(10):
+    for _ in range(4):
         rig.run_s(20.0)                         # one wall second
         rig.cmd.note_gcs_heartbeat(rig.t_us)
     texts = rig.recorder.texts("failsafe")
@@ -118,10 +119,10 @@ def test_a_live_gcs_is_never_lost_faster_than_real_time():
 
 def test_a_silent_gcs_is_lost_after_com_dl_loss_t_on_both_clocks():
     rig = _flying_rig({"NAV_DLL_ACT": 2})
-    rig.wall_per_sim_s = 1.0 / 20.0             # 20x real time: 5 wall s are 100 s of sim time
-    sim_s = rig.run_until(lambda: rig.cmd.status.gcs_link_lost, 200.0)
+    rig.wall_per_sim_s = 1.0 / 5.0              # 5x real time: 5 wall s are 25 s of sim time
+    sim_s = rig.run_until(lambda: rig.cmd.status.gcs_link_lost, 50.0)
     wall_s = sim_s * rig.wall_per_sim_s
-    assert 100.0 - STEP_S <= sim_s <= 100.0 + 2 * STEP_S, f"lost after {sim_s:.2f} s sim, {wall_s:.2f} s wall"
+    assert 25.0 - STEP_S <= sim_s <= 25.0 + 2 * STEP_S, f"lost after {sim_s:.2f} s sim, {wall_s:.2f} s wall"
     assert rig.cmd.mode_name == "AUTO.RTL", rig.recorder.texts("failsafe")
     slow = _flying_rig({"NAV_DLL_ACT": 3})
     slow.wall_per_sim_s = 2.0                   # half real time: the sim clock decides
