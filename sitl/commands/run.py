@@ -124,7 +124,7 @@ def build(args):
     CliError for anything the user can fix."""
     from sitl.actuators import ActuatorMap
     from sitl.airframe import AirframeError, load_airframe
-    from sitl.dynamics.vehicle import Vehicle
+    from sitl.dynamics.vehicle import PhysicsParams, Vehicle
     from sitl.environment import Wind
     from sitl.faults.inbox import FaultInbox
     from sitl.faults.injector import FaultInjector
@@ -158,7 +158,7 @@ def build(args):
         wind = Wind(args.wind, args.turbulence, seed=args.seed)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    vehicle = Vehicle(airframe)
+    vehicle = Vehicle(airframe, PhysicsParams(home_alt_m=home.alt_m))   # body drag at the air density flown
     actuators = ActuatorMap(airframe)
     warm_up_dynamics(airframe, config.physics_hz)
     counters = LinkCounters()

@@ -9,7 +9,9 @@ from pathlib import Path
 from contract.kernel_cache import ensure_fresh_cache
 
 KERNEL_FILES = ("jit.py", "layout.py", "rigid_body.py", "rotor_drag.py", "rotors.py", "contact.py",
-                "integrator.py", "readout.py")
+                "integrator.py", "readout.py", "air_density.py",
+                # constants the kernels read from other packages
+                "../environment/atmosphere.py", "../../contract/physical_constants.py")
 PACKAGE_DIR = Path(__file__).resolve().parent
 
 

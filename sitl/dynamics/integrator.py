@@ -19,7 +19,7 @@ from .layout import (B_DRAG_ON, B_GROUND_ON, B_GYRO_ON, B_INV_MASS, ERR_BAD_DT,
                      ERR_NONFINITE_INPUT, ERR_NONFINITE_STATE, ERR_SHAPE_SERVO_CMD,
                      ERR_SHAPE_W_CMD, ERR_SHAPE_WIND, N_RIGID, N_STAGES, O_CONTACT_IMPULSE,
                      O_MEAN_OMEGA, O_MEAN_SPECIFIC_FORCE, O_ON_GROUND, O_SPECIFIC_FORCE, OK,
-                     S_OMEGA, S_QUAT, S_VEL, W_FORCE)
+                     S_OMEGA, S_POS, S_QUAT, S_VEL, W_FORCE)
 from .rigid_body import (JIT, air_velocity_frd, body_drag_force, normalize_quaternion,
                          rigid_body_derivative, rotation_from_quat, transfer_rotor_momentum)
 from .rotor_drag import inplane_drag_wrench
@@ -123,7 +123,7 @@ def write_outputs(state, body, wrench_end, wind_ned, impulse, loaded, dt, rot, d
     vx = state[S_VEL]
     vy = state[S_VEL + 1]
     vz = state[S_VEL + 2]
-    body_drag_force(body, rot, vx, vy, vz, wind_ned, drag)
+    body_drag_force(body, rot, vx, vy, vz, state[S_POS + 2], wind_ned, drag)
     ax, ay, az = air_velocity_frd(rot, vx, vy, vz, wind_ned)
     rfx, rfy, rfz, _, _, _ = inplane_drag_wrench(wrench_end, ax, ay, az, state[S_OMEGA],
                                                  state[S_OMEGA + 1], state[S_OMEGA + 2])

@@ -25,7 +25,8 @@ B_GYRO_ON = 29  # 1.0: rotor angular momentum on (gyroscopic torque, and -dh/dt 
 B_DRAG_ON = 30  # 1.0: body drag on
 B_CONTACT_RADIUS = 31  # m, largest distance of a contact point from the centre of mass
 B_ROTOR_REACTION_ON = 32  # 1.0: the rotors' -dh/dt reaction reaches the body (needs B_GYRO_ON)
-N_BODY = 33
+B_HOME_ALT_M = 33  # m above mean sea level of NED z = 0: the altitude of the air density body drag sees
+N_BODY = 34
 
 # ---- rotor table, one row per rotor
 R_POS = 0  # 3: hub position, FRD, m

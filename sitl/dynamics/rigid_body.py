@@ -26,7 +26,8 @@ import math
 from numba import njit
 
 from .jit import JIT
-from .layout import (B_ROTOR_REACTION_ON, B_DRAG_LIN, B_DRAG_ON, B_DRAG_QUAD, B_GRAVITY, B_INERTIA, B_INV_INERTIA,
+from .air_density import air_density_ratio
+from .layout import (B_HOME_ALT_M, B_ROTOR_REACTION_ON, B_DRAG_LIN, B_DRAG_ON, B_DRAG_QUAD, B_GRAVITY, B_INERTIA, B_INV_INERTIA,
                      B_INV_MASS, S_OMEGA, S_POS, S_QUAT, S_VEL, W_FORCE, W_MOMENT, W_MOMENTUM)
 from .rotor_drag import inplane_drag_wrench
 
@@ -71,18 +72,20 @@ def air_velocity_frd(rot, vx, vy, vz, wind_ned):
 
 
 @njit(**JIT)
-def body_drag_force(body, rot, vx, vy, vz, wind_ned, force):
-    """Drag on the air-relative body velocity: F = -D_lin va - |va| D_quad va (FRD, N)."""
+def body_drag_force(body, rot, vx, vy, vz, down_m, wind_ned, force):
+    """Drag on the air-relative body velocity: F = -D_lin va - (rho / rho0) |va| D_quad va
+    (FRD, N); D_quad is the airframe's figure at ISA sea level, rho the ISA density at the
+    body's altitude (home altitude - down_m, air_density.py)."""
     if body[B_DRAG_ON] == 0.0:
         force[0] = 0.0
         force[1] = 0.0
         force[2] = 0.0
         return
     ax, ay, az = air_velocity_frd(rot, vx, vy, vz, wind_ned)
-    speed = math.sqrt(ax * ax + ay * ay + az * az)
-    force[0] = -(body[B_DRAG_LIN] + speed * body[B_DRAG_QUAD]) * ax
-    force[1] = -(body[B_DRAG_LIN + 1] + speed * body[B_DRAG_QUAD + 1]) * ay
-    force[2] = -(body[B_DRAG_LIN + 2] + speed * body[B_DRAG_QUAD + 2]) * az
+    q = math.sqrt(ax * ax + ay * ay + az * az) * air_density_ratio(body[B_HOME_ALT_M] - down_m)
+    force[0] = -(body[B_DRAG_LIN] + q * body[B_DRAG_QUAD]) * ax
+    force[1] = -(body[B_DRAG_LIN + 1] + q * body[B_DRAG_QUAD + 1]) * ay
+    force[2] = -(body[B_DRAG_LIN + 2] + q * body[B_DRAG_QUAD + 2]) * az
 
 
 @njit(**JIT)
@@ -111,7 +114,7 @@ def rigid_body_derivative(x, body, wrench, wind_ned, rot, drag, dxdt):
     dxdt[S_POS + 2] = rot[2, 0] * vx + rot[2, 1] * vy + rot[2, 2] * vz
 
     # velocity: dV/dt = F/m + R^T g_ned - omega x V
-    body_drag_force(body, rot, vx, vy, vz, wind_ned, drag)
+    body_drag_force(body, rot, vx, vy, vz, x[S_POS + 2], wind_ned, drag)
     ax, ay, az = air_velocity_frd(rot, vx, vy, vz, wind_ned)
     rfx, rfy, rfz, rmx, rmy, rmz = inplane_drag_wrench(wrench, ax, ay, az, wx, wy, wz)
     inv_m = body[B_INV_MASS]

@@ -56,6 +56,9 @@ class PhysicsParams:
     # the rotors' -dh/dt reaction on the body (with gyroscopic): off by default until the flight
     # stack copes with the yaw kick of a stopping motor (docs/airframes.md, "Rotor inertia")
     rotor_reaction: bool = False
+    # m above mean sea level of NED z = 0 (the home): body drag sees the ISA air density of the
+    # altitude flown (0: sea level, the density the airframes' drag figures are given at)
+    home_alt_m: float = 0.0
 
 
 class VehicleError(ValueError):
@@ -77,6 +80,7 @@ def _body_array(airframe: Airframe, params: PhysicsParams) -> np.ndarray:
     body[L.B_GYRO_ON] = 1.0 if params.gyroscopic else 0.0
     body[L.B_ROTOR_REACTION_ON] = 1.0 if params.gyroscopic and params.rotor_reaction else 0.0
     body[L.B_DRAG_ON] = 1.0 if params.drag else 0.0
+    body[L.B_HOME_ALT_M] = params.home_alt_m
     body[L.B_CONTACT_RADIUS] = float(np.max(np.linalg.norm(airframe.contact_points_frd_m, axis=1)))
     return body
 

@@ -27,7 +27,7 @@ from autopilot.wiring import motor_channels
 from autopilot.setpoint import Setpoint
 from sitl.actuators import ActuatorMap
 from sitl.airframe import load_airframe
-from sitl.dynamics import Vehicle
+from sitl.dynamics import PhysicsParams, Vehicle
 from sitl.environment.wind import Wind
 from sitl.faults.injector import FaultInjector
 from sitl.faults.spec import parse_fault_spec
@@ -58,7 +58,7 @@ class ClosedLoop:
     def __init__(self, airframe: str, noise: bool = True, seed: int = 1, wind_ned_m_s=(0.0, 0.0, 0.0),
                  turbulence_m_s: float = 0.0, params: dict | None = None, sensor_params=None) -> None:
         sim_airframe = load_airframe(airframe)
-        self.vehicle = Vehicle(sim_airframe)
+        self.vehicle = Vehicle(sim_airframe, PhysicsParams(home_alt_m=DEFAULT_HOME.alt_m))   # as `sitl run`
         self.sensors = SensorSuite(DEFAULT_HOME, seed=seed, noise=noise, params=sensor_params)
         self.actuators = ActuatorMap(sim_airframe)
         self.wind = Wind(mean_ned_m_s=wind_ned_m_s, turbulence_m_s=turbulence_m_s, seed=seed)

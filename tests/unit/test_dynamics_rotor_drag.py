@@ -11,6 +11,7 @@ import pytest
 
 from sitl.airframe import load_airframe
 from sitl.dynamics import PhysicsParams, Vehicle
+from sitl.dynamics.air_density import air_density_ratio
 from sitl.environment import GRAVITY_M_S2
 
 G = GRAVITY_M_S2
@@ -96,7 +97,7 @@ def test_rotor_drag_force_and_moment_match_the_formula(name, servo_angle):
 
 
 def test_rotor_drag_is_proportional_to_rotor_speed_and_zero_when_stopped():
-    """Level, no rotation, 5 m/s wind: horizontal force = -(D_quad |va| + sum c w) va."""
+    """Level, no rotation, 5 m/s wind: horizontal force = -(rho/rho0 D_quad |va| + sum c w) va."""
     airframe = load_airframe("hex_x")
     wind_ned = np.array([5.0, 0.0, 0.0])  # m/s
     forces_n = []
@@ -106,7 +107,8 @@ def test_rotor_drag_is_proportional_to_rotor_speed_and_zero_when_stopped():
         vehicle.reset(pos_ned_m=(0.0, 0.0, -50.0), rotor_w_rad_s=speeds)
         vehicle.step(TINY_DT_S, speeds, None, wind_ned)
         forces_n.append(vehicle.truth().specific_force_frd_m_s2[0] * airframe.mass_kg)
-    body_n = airframe.drag_quadratic_n_s2_m2[0] * 5.0 * 5.0  # va = -5 m/s along x: drag +x
+    # va = -5 m/s along x: drag +x, at the ISA density 50 m above a sea-level home
+    body_n = airframe.drag_quadratic_n_s2_m2[0] * 5.0 * 5.0 * air_density_ratio(50.0)
     c_total = sum(r.inplane_drag_n_s2_m for r in airframe.rotors)
     expected = [body_n + c_total * w * 5.0 for w in (0.0, 300.0, 600.0)]
     assert np.allclose(forces_n, expected, rtol=1e-6), \
