@@ -134,9 +134,11 @@ def flown(case: Case) -> Outcome:
     t0, n_events, mode_before = f.t_s, len(f.events_seen), f.cmd.mode_name
     _start_fault(f, case.fault)
     largest, reaction, reaction_t, drift_t = 0.0, None, math.nan, math.nan
+    position = f.loop.vehicle.truth_view().pos_ned_m     # a view the step refreshes below
     while f.cmd.armed and f.t_s - t0 < FLIGHT_AFTER_FAULT_S:
         f.step()
-        distance = float(np.hypot(*(f.loop.truth().pos_ned_m - point)[:2]))
+        f.loop.vehicle.truth_view()
+        distance = math.hypot(position[0] - point[0], position[1] - point[1])
         largest = max(largest, distance)
         if distance >= DRIFT_M and math.isnan(drift_t):
             drift_t = f.t_s - t0
